@@ -1,0 +1,53 @@
+# Two entry points: `make run` (the main job) and `make test`. Both set the workspace up first;
+# every setup step is idempotent and skipped when already done.
+SHELL := /bin/bash
+.DEFAULT_GOAL := run
+PYTHON ?= python3.11
+VENV := .venv
+ENV := source env.sh &&
+PKG_SOURCES := $(shell find hrc_interfaces hrc_sim hrc_motion hrc_task_rl hrc_perception \
+	-type f -not -path '*/__pycache__/*' -not -path '*/test/*' 2>/dev/null)
+
+.PHONY: run test setup build lint bench clean apt
+
+setup: apt $(VENV)/.requirements.stamp install/.build.stamp
+
+# Build tools: cmake, make and g++ (the interface package compiles C type support).
+apt:
+	@missing=""; for t in cmake make g++; do command -v $$t >/dev/null || missing=1; done; \
+	if [ -n "$$missing" ]; then \
+	  echo "installing build tools with apt"; \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq cmake make g++; \
+	fi; \
+	command -v $(PYTHON) >/dev/null || { echo "need $(PYTHON) on PATH"; exit 1; }
+
+# torch goes first and exact: torch==2.13.0 is a local CPU build; anything that pulls torch
+# unpinned before it would download a multi-GB CUDA build.
+$(VENV)/.requirements.stamp: requirements.txt
+	test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
+	$(VENV)/bin/pip install -q --disable-pip-version-check "$$(grep '^torch==' requirements.txt)"
+	$(VENV)/bin/pip install -q --disable-pip-version-check -r requirements.txt
+	touch $@
+
+install/.build.stamp: $(VENV)/.requirements.stamp $(PKG_SOURCES)
+	$(ENV) colcon --log-base build/log build --symlink-install \
+	  --event-handlers console_cohesion- status- summary+ \
+	  --cmake-args -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$$VIRTUAL_ENV/bin/python"
+	touch $@
+
+build: setup
+
+lint: setup
+	$(ENV) ruff check .
+
+test: setup lint
+	$(ENV) python -m pytest
+
+run: setup
+	$(ENV) python launch_scripts/hrc_bringup.py --demo
+
+bench: setup
+	$(ENV) python bench/ros_latency.py
+
+clean:
+	rm -rf build install log

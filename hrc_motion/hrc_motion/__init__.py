@@ -1,0 +1,1 @@
+"""Collision model, OMPL planning and the re-RRT* motion server."""

@@ -1,0 +1,1 @@
+"""ArUco block localisation and ZED skeleton to arm obstacles."""

@@ -1,0 +1,1 @@
+"""PPO task planner, baselines and the Gym adapters over ROS and in-process."""

@@ -1,0 +1,21 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>hrc_task_rl</name>
+  <version>0.1.0</version>
+  <description>PPO task planner, baselines and the Gym adapters over ROS and in-process.</description>
+  <maintainer email="hrc@example.org">hrc developers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>hrc_interfaces</exec_depend>
+  <exec_depend>hrc_sim</exec_depend>
+  <exec_depend>hrc_motion</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>
