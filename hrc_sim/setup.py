@@ -18,7 +18,7 @@ setup(
     zip_safe=False,
     maintainer="hrc developers",
     maintainer_email="hrc@example.org",
-    description="PyBullet human-robot collaboration world and the sim node standing in for a Panda.",
+    description="PyBullet HRC world and the sim node standing in for a Panda.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [

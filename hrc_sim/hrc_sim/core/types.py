@@ -1,0 +1,114 @@
+"""Plain data passed between the layers of the stack (no rclpy, no pybullet).
+
+Frames: everything is in the robot base frame ("world" in the sim; the Panda base sits at the
+origin on the table top, z up, +x towards the human), metres and radians.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import IntEnum
+
+import numpy as np
+
+
+class Side(IntEnum):
+    """Which human arm. Values equal hrc_interfaces/ArmCapsule SIDE_*."""
+
+    LEFT = 0
+    RIGHT = 1
+
+
+class CapsuleKind(IntEnum):
+    """Values equal hrc_interfaces/ArmCapsule KIND_*."""
+
+    CYLINDER = 0
+    SPHERE = 1
+
+
+class BlockState(IntEnum):
+    """Values equal hrc_interfaces/TaskObject STATE_*."""
+
+    ON_TABLE = 0
+    HELD = 1
+    IN_BIN = 2
+
+
+def _vec3(value) -> np.ndarray:
+    array = np.asarray(value, dtype=np.float64).reshape(3)
+    array.setflags(write=False)
+    return array
+
+
+@dataclass(frozen=True)
+class Capsule:
+    """One human-arm primitive.
+
+    A cylinder is the swept sphere of ``radius`` along the segment start→end (a capsule:
+    conservative for a flat-ended forearm); a sphere has start == end.
+
+    Attributes:
+        side: which arm.
+        kind: cylinder (forearm, elbow→wrist) or sphere (hand).
+        start: (3,) float64, metres. Cylinder elbow end, or sphere centre.
+        end: (3,) float64, metres. Cylinder wrist end, or equal to start for a sphere.
+        radius: metres, without safety inflation.
+    """
+
+    side: Side
+    kind: CapsuleKind
+    start: np.ndarray
+    end: np.ndarray
+    radius: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "side", Side(self.side))
+        object.__setattr__(self, "kind", CapsuleKind(self.kind))
+        object.__setattr__(self, "start", _vec3(self.start))
+        object.__setattr__(self, "end", _vec3(self.end))
+        object.__setattr__(self, "radius", float(self.radius))
+        if not (np.all(np.isfinite(self.start)) and np.all(np.isfinite(self.end))):
+            raise ValueError("Capsule end points must be finite")
+        if not np.isfinite(self.radius) or self.radius <= 0.0:
+            raise ValueError(f"Capsule radius must be finite and > 0, got {self.radius}")
+
+
+@dataclass(frozen=True)
+class HumanArmsState:
+    """The human's arms at one instant.
+
+    Attributes:
+        stamp: seconds (sim time, or ROS time of the observation).
+        capsules: the primitives, typically per side one cylinder and one sphere.
+    """
+
+    stamp: float
+    capsules: tuple[Capsule, ...] = field(default_factory=tuple)
+
+    def hand_xy(self, side: Side) -> np.ndarray | None:
+        """(2,) table-plane position of that side's hand sphere, or None if absent."""
+        for capsule in self.capsules:
+            if capsule.side == side and capsule.kind == CapsuleKind.SPHERE:
+                return np.array(capsule.start[:2])
+        return None
+
+
+@dataclass(frozen=True)
+class Block:
+    """One task object (a ~5 cm cube carrying ArUco marker ``id`` on its top face).
+
+    Attributes:
+        id: block id, equal to its marker id.
+        position: (3,) float64, metres, the cube's centre.
+        yaw: rotation about z, radians.
+        state: on table, held or in the bin.
+    """
+
+    id: int
+    position: np.ndarray
+    yaw: float = 0.0
+    state: BlockState = BlockState.ON_TABLE
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "position", _vec3(self.position))
+        object.__setattr__(self, "state", BlockState(self.state))

@@ -1,0 +1,238 @@
+"""Start ROS 2 node executables the way `ros2 run` does, as supervised process groups.
+
+`ros2 run PKG EXE ARGS` is a lookup: ament index -> <prefix of PKG>/lib/PKG/EXE, then exec.
+This module does the same lookup (so the install tree works unchanged with the real ros2cli)
+and adds what tests and bring-up need: each node in its own process group with a log file,
+graceful SIGINT -> SIGTERM -> SIGKILL shutdown, and removal of FastDDS shared-memory segments
+that a killed process of ours left behind.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import subprocess
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+SHM_DIR = Path("/dev/shm")
+
+
+def find_executable(package: str, executable: str) -> Path:
+    """Resolve PKG/EXE exactly like `ros2 run`: <package prefix>/lib/<package>/<executable>."""
+    from ament_index_python.packages import PackageNotFoundError, get_package_prefix
+
+    try:
+        prefix = get_package_prefix(package)
+    except PackageNotFoundError as exc:
+        raise LookupError(f"package '{package}' not found in AMENT_PREFIX_PATH") from exc
+    path = Path(prefix) / "lib" / package / executable
+    if not (path.is_file() and os.access(path, os.X_OK)):
+        available = sorted(p.name for p in (Path(prefix) / "lib" / package).glob("*"))
+        raise LookupError(f"no executable '{executable}' in package '{package}' "
+                          f"(available: {', '.join(available) or 'none'})")
+    return path
+
+
+def ros_args(
+    name: str | None = None,
+    namespace: str | None = None,
+    params: dict | None = None,
+    param_files: list[str] | tuple[str, ...] = (),
+    remaps: dict[str, str] | None = None,
+) -> list[str]:
+    """Build the `--ros-args ...` tail of a node command line."""
+    args: list[str] = []
+    if name:
+        args += ["-r", f"__node:={name}"]
+    if namespace:
+        args += ["-r", f"__ns:={namespace}"]
+    for path in param_files:
+        args += ["--params-file", str(path)]
+    for key, value in (params or {}).items():
+        args += ["-p", f"{key}:={_param_literal(value)}"]
+    for src, dst in (remaps or {}).items():
+        args += ["-r", f"{src}:={dst}"]
+    return ["--ros-args", *args] if args else []
+
+
+def _param_literal(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (list, tuple)):
+        return "[" + ",".join(_param_literal(v) for v in value) + "]"
+    return str(value)
+
+
+def fastdds_segments() -> set[str]:
+    """Names of the FastDDS shared-memory files currently in /dev/shm."""
+    if not SHM_DIR.is_dir():
+        return set()
+    return {p.name for p in SHM_DIR.iterdir() if p.name.startswith(("fastrtps_", "fastdds_"))}
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def clean_dead_fastdds_segments(before: set[str]) -> list[str]:
+    """Remove FastDDS segments created since `before` whose lock file has no live owner.
+
+    FastDDS names a port's segment ``fastrtps_port<N>`` with a ``_el`` lock beside it and
+    per-participant segments ``fastrtps_<guid>``; a process killed with SIGKILL cannot remove
+    them. Only segments that appeared after `before` are considered, so other users' graphs
+    are never touched; port segments are shared and left alone unless their lock is gone.
+    """
+    removed = []
+    for name in sorted(fastdds_segments() - before):
+        path = SHM_DIR / name
+        if name.endswith("_el") or name.endswith("_sl"):
+            continue
+        lock = SHM_DIR / (name + "_el")
+        if "port" in name and lock.exists():
+            continue
+        path.unlink(missing_ok=True)
+        removed.append(name)
+        for suffix in ("_el", "_sl"):
+            (SHM_DIR / (name + suffix)).unlink(missing_ok=True)
+    return removed
+
+
+@dataclass
+class NodeProcess:
+    """One node executable running in its own process group."""
+
+    label: str
+    argv: list[str]
+    log_path: Path
+    env: dict[str, str]
+    popen: subprocess.Popen | None = field(default=None, repr=False)
+
+    def start(self) -> NodeProcess:
+        self.log_path.parent.mkdir(parents=True, exist_ok=True)
+        log = open(self.log_path, "wb")  # noqa: SIM115 - owned by the child for its lifetime
+        try:
+            self.popen = subprocess.Popen(
+                self.argv, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
+                env=self.env, start_new_session=True,
+            )
+        finally:
+            log.close()
+        return self
+
+    @property
+    def pid(self) -> int:
+        assert self.popen is not None, "not started"
+        return self.popen.pid
+
+    def poll(self) -> int | None:
+        return None if self.popen is None else self.popen.poll()
+
+    def is_running(self) -> bool:
+        return self.popen is not None and self.popen.poll() is None
+
+    def log_text(self) -> str:
+        try:
+            return self.log_path.read_text(errors="replace")
+        except FileNotFoundError:
+            return ""
+
+    def signal_group(self, sig: int) -> None:
+        if self.popen is None:
+            return
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(self.popen.pid, sig)
+
+    def stop(self, timeout: float = 10.0) -> int | None:
+        """SIGINT the group (what Ctrl-C does), escalate to SIGTERM then SIGKILL; reap it."""
+        if self.popen is None:
+            return None
+        for sig, wait in ((signal.SIGINT, timeout), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):
+            if self.popen.poll() is not None:
+                break
+            self.signal_group(sig)
+            try:
+                self.popen.wait(timeout=wait)
+            except subprocess.TimeoutExpired:
+                continue
+        # Children that outlived the leader still belong to the group.
+        self.signal_group(signal.SIGKILL)
+        return self.popen.wait()
+
+    def kill(self) -> int | None:
+        """SIGKILL the whole group at once (fault injection)."""
+        self.signal_group(signal.SIGKILL)
+        return None if self.popen is None else self.popen.wait()
+
+
+class Graph:
+    """A set of node processes sharing one ROS environment; a context manager.
+
+    Args:
+        log_dir: where each node's stdout/stderr goes (``<label>.log``).
+        domain_id: ROS_DOMAIN_ID for every process of this graph (None keeps the environment's).
+        extra_env: further environment variables for the processes.
+    """
+
+    def __init__(self, log_dir: str | Path, domain_id: int | None = None,
+                 extra_env: dict[str, str] | None = None) -> None:
+        self.log_dir = Path(log_dir)
+        self.env = dict(os.environ)
+        if domain_id is not None:
+            self.env["ROS_DOMAIN_ID"] = str(domain_id)
+        self.env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        self.env["PYTHONUNBUFFERED"] = "1"
+        self.env.update(extra_env or {})
+        self.processes: list[NodeProcess] = []
+        self._shm_before = fastdds_segments()
+
+    def start(self, package: str, executable: str, *, label: str | None = None,
+              name: str | None = None, namespace: str | None = None,
+              params: dict | None = None, param_files: list[str] | tuple[str, ...] = (),
+              remaps: dict[str, str] | None = None, args: list[str] | None = None) -> NodeProcess:
+        """Start PKG/EXE like `ros2 run PKG EXE [args] --ros-args ...`."""
+        path = find_executable(package, executable)
+        argv = [str(path), *(args or []),
+                *ros_args(name, namespace, params, param_files, remaps)]
+        label = label or name or executable
+        proc = NodeProcess(label, argv, self.log_dir / f"{label}.log", dict(self.env))
+        self.processes.append(proc.start())
+        return proc
+
+    def start_command(self, label: str, argv: list[str]) -> NodeProcess:
+        """Start an arbitrary command (e.g. a python test peer) under the same supervision."""
+        proc = NodeProcess(label, list(argv), self.log_dir / f"{label}.log", dict(self.env))
+        self.processes.append(proc.start())
+        return proc
+
+    def stop_all(self, timeout: float = 10.0) -> dict[str, int | None]:
+        """Stop every process (newest first) and clean segments our dead processes left."""
+        codes = {}
+        for proc in reversed(self.processes):
+            codes[proc.label] = proc.stop(timeout)
+        clean_dead_fastdds_segments(self._shm_before)
+        return codes
+
+    def wait_any_exit(self, timeout: float) -> NodeProcess | None:
+        """Return the first process that has exited within `timeout` seconds, else None."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            for proc in self.processes:
+                if proc.poll() is not None:
+                    return proc
+            time.sleep(0.05)
+        return None
+
+    def __enter__(self) -> Graph:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop_all()
