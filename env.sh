@@ -5,10 +5,12 @@ export HRC_ROOT
 # shellcheck disable=SC1091
 source "$HRC_ROOT/.venv/bin/activate"
 # colcon's setup script adds every workspace package to AMENT_PREFIX_PATH and PYTHONPATH.
-if [ -f "$HRC_ROOT/install/setup.bash" ]; then
-  # shellcheck disable=SC1091
-  COLCON_TRACE='' source "$HRC_ROOT/install/setup.bash"
-fi
+# (colcon's scripts read unset variables: relax `set -u` while they run.)
+case "$-" in *u*) _hrc_nounset=1; set +u ;; *) _hrc_nounset= ;; esac
+# shellcheck disable=SC1091
+[ -f "$HRC_ROOT/install/setup.bash" ] && source "$HRC_ROOT/install/setup.bash"
+[ -n "$_hrc_nounset" ] && set -u
+unset _hrc_nounset
 # The ROS wheels live in the venv, which colcon does not chain: add it so ament_index finds
 # rosidl_typesupport_c, rclpy's message packages and friends.
 case ":${AMENT_PREFIX_PATH:-}:" in
