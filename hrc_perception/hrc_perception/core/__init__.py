@@ -1,0 +1,1 @@
+"""Plain-Python core of hrc_perception (no rclpy, no hrc_interfaces)."""
