@@ -8,7 +8,7 @@ ENV := source env.sh &&
 PKG_SOURCES := $(shell find hrc_interfaces hrc_sim hrc_motion hrc_task_rl hrc_perception \
 	-type f -not -path '*/__pycache__/*' -not -path '*/test/*' 2>/dev/null)
 
-.PHONY: run test setup build lint bench clean apt
+.PHONY: run test setup build lint bench clean apt requirements-lock
 
 setup: apt $(VENV)/.requirements.stamp install/.build.stamp
 
@@ -48,6 +48,14 @@ run: setup
 
 bench: setup
 	$(ENV) python bench/ros_latency.py
+
+# Re-resolve requirements.in into requirements.txt (pins only what pip itself installed: the ROS
+# wheels carry inner egg-info entries that `pip freeze` would list but no index serves).
+requirements-lock:
+	$(VENV)/bin/pip install -q -r requirements.in
+	{ echo "# Pinned resolution of requirements.in (every distribution pip installed into .venv)."; \
+	  echo "# Regenerate: make requirements-lock. torch is installed first by the Makefile."; \
+	  $(VENV)/bin/python launch_scripts/pip_pins.py; } > requirements.txt
 
 clean:
 	rm -rf build install log
