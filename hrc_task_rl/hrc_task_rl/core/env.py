@@ -1,0 +1,138 @@
+"""The task-planning environment (gymnasium API) over injected collaborators."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from hrc_sim.core.scene import SceneConfig
+
+from .goal_check import GripperColumnCheck
+from .grid import ActionMap, WorkspaceGrid
+from .strategies import PlannerView
+from .task import PickTask, RewardWeights
+from .types import GoalCheck, StepResult, TaskExecutor, TaskWorld
+
+SEED_LIMIT = 2**31 - 1
+
+
+class HrcEnv(gym.Env):
+    """Choose which block the Panda picks next while a human's arms move over the table.
+
+    Description:
+        The RL task planner of the paper (Algorithm 2). Each step the agent names a point on
+        the table; the remaining block nearest to it becomes the task unless the point's grasp
+        goal is occupied by a human arm; the task is then picked and dropped in the bin by the
+        re-RRT* executor, which counts its replanning requests. The env holds no robot or
+        scene itself: it is handed a ``world`` (blocks, arms, reset by seed), an ``executor``
+        (one pick-and-drop → outcome) and a ``goal_check``, so the same class runs in-process
+        (hrc_sim World + hrc_motion executor, see :mod:`hrc_task_rl.core.inproc`) and over ROS
+        (:mod:`hrc_task_rl.ros.ros_env`).
+
+    Action space:
+        ``Box(-1, 1, (2,), float32)``: a point on the table, linearly mapped onto the workspace
+        rectangle (index 0 → x, 1 → y; -1 → ``workspace_low``, +1 → ``workspace_high``).
+        Values outside [-1, 1] are clipped; non-finite values raise ValueError.
+
+    Observation space:
+        ``Box(-1, 1, (3, 10, 10), float32)``, the paper's feature grid over the workspace
+        (row = x cell, column = y cell, see :mod:`hrc_task_rl.core.grid`):
+        layer 0 is +1 where a remaining block's centre lies, layer 1 / 2 is -1 in the cells
+        the left / right human arm covers (``arm_marking``), 0 elsewhere.
+
+    Rewards:
+        Eq. (1): ``α0·achieved − α1·goal_collision − α2·replans − α3·distance`` with distance
+        the metres from the action point to the nearest remaining block; defaults and their
+        reasons in :class:`~hrc_task_rl.core.task.RewardWeights`.
+
+    Starting state:
+        ``world.reset(seed)``: a seeded block layout (default 12 blocks) and human-arm motion.
+        ``reset(seed=s)`` uses ``s``; later ``reset()`` calls draw the episode seed from the
+        env's generator, so a seeded env yields a reproducible sequence of episodes.
+
+    Episode end:
+        terminated when ``num_to_pick`` blocks are in the bin (paper: 6 of 12) or none is left;
+        truncated after ``max_steps`` steps.
+
+    Info (every step): ``task_id`` (-1 when the goal was occupied and nothing ran),
+        ``goal_collision``, ``achieved``, ``replans``, ``min_distance`` (metres), ``contacts``,
+        ``distance``, and the episode counters ``episode_steps``, ``picked``, ``failures``
+        (steps not achieved: the paper's task failure count), ``goal_collisions``,
+        ``replans_total``, ``contacts_total``, ``min_separation``; plus ``episode_seed``.
+
+    Args:
+        world: the :class:`~hrc_task_rl.core.types.TaskWorld`.
+        executor: the :class:`~hrc_task_rl.core.types.TaskExecutor`.
+        goal_check: ``(xy, arms) -> occupied``; default a
+            :class:`~hrc_task_rl.core.goal_check.GripperColumnCheck`.
+        scene: workspace geometry (default ``SceneConfig()``).
+        num_to_pick: blocks to pick per episode.
+        max_steps: step limit per episode.
+        weights: eq. (1) weights.
+        arm_marking: ``"footprint"`` or ``"hand"``.
+        occupied_hold: simulated seconds the robot holds when a step's goal is occupied, so the
+            human moves on before the next decision.
+    """
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, world: TaskWorld, executor: TaskExecutor,
+                 goal_check: GoalCheck | None = None, scene: SceneConfig | None = None,
+                 num_to_pick: int = 6, max_steps: int = 20,
+                 weights: RewardWeights | None = None, arm_marking: str = "footprint",
+                 occupied_hold: float = 1.0) -> None:
+        super().__init__()
+        if occupied_hold < 0 or not np.isfinite(occupied_hold):
+            raise ValueError(f"occupied_hold must be finite and >= 0, got {occupied_hold}")
+        self.scene = scene or SceneConfig()
+        self.world = world
+        self.executor = executor
+        self.goal_check = goal_check or GripperColumnCheck(self.scene)
+        self.grid = WorkspaceGrid(self.scene, arm_marking=arm_marking)
+        self.task = PickTask(ActionMap(self.scene), num_to_pick=num_to_pick,
+                             max_steps=max_steps, weights=weights)
+        self.occupied_hold = float(occupied_hold)
+        self.observation_space = spaces.Box(-1.0, 1.0, self.grid.shape, dtype=np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
+        self.episode_seed: int | None = None
+        self.last_result: StepResult | None = None
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        if seed is not None and not 0 <= seed <= SEED_LIMIT:
+            raise ValueError(f"seed must be in [0, {SEED_LIMIT}], got {seed}")
+        super().reset(seed=seed)
+        self.episode_seed = (int(seed) if seed is not None
+                             else int(self.np_random.integers(SEED_LIMIT)))
+        self.world.reset(self.episode_seed)
+        self.task.start()
+        self.last_result = None
+        return self._observe(), self._info(None)
+
+    def step(self, action):
+        if self.episode_seed is None:
+            raise RuntimeError("call reset() before step()")
+        decision = self.task.decide(action, self.world.remaining_blocks())
+        occupied = bool(self.goal_check(decision.action_xy, self.world.human_arms()))
+        if occupied or decision.nearest is None:
+            self.executor.hold(self.occupied_hold)
+            outcome = None
+        else:
+            outcome = self.executor.execute(decision.nearest)
+        result = self.task.score(decision, occupied, outcome)
+        self.last_result = result
+        terminated = self.task.terminated(len(self.world.remaining_blocks()))
+        truncated = not terminated and self.task.truncated()
+        return self._observe(), result.reward, terminated, truncated, self._info(result)
+
+    def planner_view(self) -> PlannerView:
+        """What a strategy needs for the next decision (observation, blocks, arms)."""
+        return PlannerView(self._observe(), tuple(self.world.remaining_blocks()),
+                           self.world.human_arms())
+
+    def _observe(self) -> np.ndarray:
+        return self.grid.encode(self.world.remaining_blocks(), self.world.human_arms())
+
+    def _info(self, result: StepResult | None) -> dict:
+        info = self.task.info(result)
+        info["episode_seed"] = self.episode_seed
+        return info

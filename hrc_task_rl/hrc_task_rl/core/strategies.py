@@ -1,0 +1,152 @@
+"""Task-picking strategies behind one interface: PPO and the paper's three baselines.
+
+Every strategy answers an action in the env's action space (Box(2) in [-1, 1]), so the same
+env, reward and records serve all of them; a baseline aims exactly at the block it picks, so
+Algorithm 2's nearest-block assignment gives it that block.
+
+- ``random``: any remaining block, uniformly (the system without a task planner).
+- ``logical``: a block that is accessible now (its grasp goal is not occupied by an arm),
+  uniformly among those; any remaining block when none is accessible.
+- ``sequential``: the fixed order of ascending block id; a failed block is tried again.
+- ``ppo``: a Stable-Baselines3 model acting on the 3×10×10 observation (deterministic).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Protocol
+
+import numpy as np
+from hrc_sim.core.types import Block, HumanArmsState
+
+from .grid import ActionMap
+from .types import GoalCheck
+
+STRATEGY_NAMES = ("ppo", "random", "logical", "sequential")
+
+
+@dataclass(frozen=True)
+class PlannerView:
+    """What a strategy sees at one decision.
+
+    Attributes:
+        observation: (3, 10, 10) float32, the env observation.
+        blocks: remaining blocks, ascending id.
+        arms: the human arms now.
+    """
+
+    observation: np.ndarray
+    blocks: tuple[Block, ...]
+    arms: HumanArmsState
+
+
+class Strategy(Protocol):
+    """Chooses the next action."""
+
+    name: str
+
+    def reset(self, seed: int | None = None) -> None:
+        """Start an episode (re-seeds a random strategy when ``seed`` is given)."""
+        ...
+
+    def act(self, view: PlannerView) -> np.ndarray:
+        """(2,) float32 action in [-1, 1]."""
+        ...
+
+
+class RandomStrategy:
+    """Any remaining block, uniformly at random."""
+
+    name = "random"
+
+    def __init__(self, actions: ActionMap, seed: int | None = None) -> None:
+        self.actions = actions
+        self.rng = np.random.default_rng(seed)
+
+    def reset(self, seed: int | None = None) -> None:
+        if seed is not None:
+            self.rng = np.random.default_rng(seed)
+
+    def act(self, view: PlannerView) -> np.ndarray:
+        if not view.blocks:
+            return np.zeros(2, dtype=np.float32)
+        block = view.blocks[int(self.rng.integers(len(view.blocks)))]
+        return self.actions.to_action(block.position[:2])
+
+
+class LogicalStrategy(RandomStrategy):
+    """A currently accessible block (goal check passes), uniformly among those."""
+
+    name = "logical"
+
+    def __init__(self, actions: ActionMap, goal_check: GoalCheck,
+                 seed: int | None = None) -> None:
+        super().__init__(actions, seed)
+        self.goal_check = goal_check
+
+    def act(self, view: PlannerView) -> np.ndarray:
+        accessible = tuple(block for block in view.blocks
+                           if not self.goal_check(block.position[:2], view.arms))
+        return super().act(PlannerView(view.observation, accessible or view.blocks, view.arms))
+
+
+class SequentialStrategy:
+    """The remaining block with the lowest id (a fixed, hard-coded sequence)."""
+
+    name = "sequential"
+
+    def __init__(self, actions: ActionMap) -> None:
+        self.actions = actions
+
+    def reset(self, seed: int | None = None) -> None:
+        pass
+
+    def act(self, view: PlannerView) -> np.ndarray:
+        if not view.blocks:
+            return np.zeros(2, dtype=np.float32)
+        block = min(view.blocks, key=lambda b: b.id)
+        return self.actions.to_action(block.position[:2])
+
+
+class PpoStrategy:
+    """A trained Stable-Baselines3 policy, acting deterministically.
+
+    Args:
+        model: an SB3 model with ``predict``, or a path to its saved ``.zip``.
+    """
+
+    name = "ppo"
+
+    def __init__(self, model) -> None:
+        if isinstance(model, str | Path):
+            from stable_baselines3 import PPO
+
+            path = Path(model)
+            if not path.is_file():
+                raise FileNotFoundError(f"no PPO model at {path}")
+            model = PPO.load(str(path), device="cpu")
+        self.model = model
+
+    def reset(self, seed: int | None = None) -> None:
+        pass
+
+    def act(self, view: PlannerView) -> np.ndarray:
+        action, _ = self.model.predict(view.observation, deterministic=True)
+        return np.clip(np.asarray(action, dtype=np.float32).reshape(2), -1.0, 1.0)
+
+
+def make_strategy(name: str, actions: ActionMap, goal_check: GoalCheck,
+                  seed: int | None = None, model=None) -> Strategy:
+    """Build a strategy by name (one of :data:`STRATEGY_NAMES`); ``model`` for ``ppo``."""
+    if name == "random":
+        return RandomStrategy(actions, seed)
+    if name == "logical":
+        return LogicalStrategy(actions, goal_check, seed)
+    if name == "sequential":
+        return SequentialStrategy(actions)
+    if name == "ppo":
+        if model is None:
+            raise ValueError("strategy 'ppo' needs a model (an SB3 model or a .zip path)")
+        return PpoStrategy(model)
+    raise ValueError(f"unknown strategy {name!r}; choose one of {STRATEGY_NAMES}")

@@ -1,0 +1,156 @@
+"""HrcEnv's step logic over hand-written collaborators (a static scene and a scripted executor).
+
+These pin the env's own semantics (Algorithm 2's order, info, episode end); the registered ids
+over the real hrc_sim World and hrc_motion executor are tested in test_env_ids.py.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+from hrc_sim.core.types import Block, BlockState, Capsule, CapsuleKind, HumanArmsState, Side
+from hrc_task_rl.core.env import HrcEnv
+from hrc_task_rl.core.grid import ActionMap
+from hrc_task_rl.core.types import TaskOutcome
+
+ARM_OVER_CENTRE = (
+    Capsule(Side.RIGHT, CapsuleKind.CYLINDER, (0.50, 0.0, 0.1), (0.78, 0.0, 0.1), 0.045),
+    Capsule(Side.RIGHT, CapsuleKind.SPHERE, (0.50, 0.0, 0.1), (0.50, 0.0, 0.1), 0.06),
+)
+
+
+class StaticWorld:
+    """Seeded block layout on a 4×3 lattice with jitter; arms fixed; blocks leave when picked."""
+
+    def __init__(self, arms=ARM_OVER_CENTRE) -> None:
+        self.arms = HumanArmsState(0.0, arms)
+        self.blocks: dict[int, Block] = {}
+        self.resets: list[int] = []
+
+    def reset(self, seed: int) -> None:
+        rng = np.random.default_rng(seed)
+        self.resets.append(seed)
+        xs, ys = np.meshgrid(np.linspace(0.34, 0.66, 4), np.linspace(-0.28, 0.28, 3))
+        jitter = rng.uniform(-0.01, 0.01, size=(12, 2))
+        self.blocks = {i: Block(i, (x + jx, y + jy, 0.025)) for i, (x, y, (jx, jy))
+                       in enumerate(zip(xs.ravel(), ys.ravel(), jitter))}
+
+    def remaining_blocks(self):
+        return tuple(self.blocks[i] for i in sorted(self.blocks))
+
+    def human_arms(self):
+        return self.arms
+
+
+class ScriptedExecutor:
+    """Achieves every task with one replan, except blocks named in ``fail``."""
+
+    def __init__(self, world: StaticWorld, fail=()) -> None:
+        self.world, self.fail = world, set(fail)
+        self.executed: list[int] = []
+        self.held = 0.0
+
+    def execute(self, block: Block) -> TaskOutcome:
+        self.executed.append(block.id)
+        if block.id in self.fail:
+            return TaskOutcome(False, goal_collision=True, replans=0, min_distance=0.05)
+        self.world.blocks.pop(block.id)
+        return TaskOutcome(True, replans=1, min_distance=0.2, contacts=0)
+
+    def hold(self, duration: float) -> None:
+        self.held += duration
+
+
+def make_env(**kwargs):
+    world = StaticWorld()
+    executor = ScriptedExecutor(world, kwargs.pop("fail", ()))
+    return HrcEnv(world, executor, **kwargs), world, executor
+
+
+def aim(block: Block) -> np.ndarray:
+    return ActionMap().to_action(block.position[:2])
+
+
+def test_checkers_pass_on_the_env_class():
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    env, _, _ = make_env()
+    check_env(env, skip_render_check=True)
+    sb3_check_env(make_env()[0], warn=True)
+
+
+def test_reset_observation_and_seed_sequence():
+    env, world, _ = make_env()
+    obs, info = env.reset(seed=7)
+    assert obs.shape == (3, 10, 10) and obs[0].sum() == 12 and obs[2].min() == -1
+    assert info["episode_seed"] == 7 and info["episode_steps"] == 0
+    env.reset()
+    env.reset()
+    again, _, _ = make_env()
+    again.reset(seed=7)
+    again.reset()
+    again.reset()
+    assert world.resets == again.world.resets and len(set(world.resets)) == 3
+    with pytest.raises(ValueError):
+        env.reset(seed=-1)
+
+
+def test_step_before_reset_raises():
+    env, _, _ = make_env()
+    with pytest.raises(RuntimeError):
+        env.step(np.zeros(2, dtype=np.float32))
+
+
+def test_free_goal_executes_nearest_block():
+    env, world, executor = make_env()
+    env.reset(seed=1)
+    target = world.blocks[0]
+    obs, reward, terminated, truncated, info = env.step(aim(target) * 0.98)
+    assert executor.executed == [0] and info["task_id"] == 0 and info["achieved"]
+    assert info["replans"] == 1 and reward == pytest.approx(1.0 - 0.1 - info["distance"])
+    assert obs[0].sum() == 11 and not terminated and not truncated
+
+
+def test_occupied_action_point_executes_nothing_and_holds():
+    env, _, executor = make_env(occupied_hold=2.5)
+    env.reset(seed=1)
+    _, reward, _, _, info = env.step(ActionMap().to_action((0.55, 0.0)))  # under the arm
+    assert executor.executed == [] and executor.held == 2.5
+    assert info["task_id"] == -1 and info["goal_collision"] and not info["achieved"]
+    assert reward == pytest.approx(-1.0 - info["distance"])
+    assert info["failures"] == 1 and info["goal_collisions"] == 1
+
+
+def test_executor_goal_collision_counts_as_failure():
+    env, world, executor = make_env(fail={3})
+    env.reset(seed=1)
+    _, reward, _, _, info = env.step(aim(world.blocks[3]))
+    assert executor.executed == [3] and info["task_id"] == 3 and info["goal_collision"]
+    assert info["failures"] == 1 and 3 in world.blocks
+
+
+def test_terminates_after_num_to_pick_and_truncates_at_limit():
+    env, world, _ = make_env(num_to_pick=3, max_steps=5)
+    env.reset(seed=2)
+    free = [b for b in world.remaining_blocks() if abs(b.position[1]) > 0.1]
+    for step, target in enumerate(free[:3]):
+        _, _, terminated, truncated, info = env.step(aim(target))
+        assert terminated == (step == 2) and not truncated
+    assert info["picked"] == 3 and info["failures"] == 0 and info["replans_total"] == 3
+
+    env.reset(seed=2)
+    occupied = ActionMap().to_action((0.55, 0.0))
+    for step in range(5):
+        _, _, terminated, truncated, info = env.step(occupied)
+        assert not terminated and truncated == (step == 4)
+    assert info["failures"] == 5
+
+
+def test_planner_view_matches_observation():
+    env, world, _ = make_env()
+    obs, _ = env.reset(seed=3)
+    view = env.planner_view()
+    np.testing.assert_array_equal(view.observation, obs)
+    assert [b.id for b in view.blocks] == list(range(12))
+    assert all(b.state == BlockState.ON_TABLE for b in view.blocks)
