@@ -1,0 +1,375 @@
+"""re-RRT* execution (paper Algorithm 1) and the fixed-frequency replanner it is compared to.
+
+One `Executor.move_to(q_goal)` drives the robot to a joint-space goal, one control tick at a
+time, through a `RobotInterface` (in-process World or ROS: identical logic). Each tick:
+
+1. Observe the human arms. No observation, or one older than ``max_obstacle_age`` seconds of
+   robot time -> **hold** this tick (stale data never moves the robot).
+2. ``Collision_Check(q_M)``: the goal configuration is occupied -> stop and fail
+   (``goal_collision``).
+3. Strategy ``re-rrt``: ``Collision_Check`` the next ``lookahead`` (m) waypoints. Any occupied ->
+   replan from the current state and count one replanning request. Otherwise follow: send the
+   first waypoint and delete it.
+   Strategy ``fixed-k``: replan every ``replan_period`` (k) ticks regardless; between replans,
+   follow — but the next waypoint is still checked and the robot holds instead of sending one
+   the checker rejects (the safety rule holds for every strategy).
+4. The move succeeds when the path is used up and the robot is within ``goal_tolerance`` of the
+   goal; it fails on timeout (``max_duration`` seconds of robot time).
+
+Planning latency is charged in robot time: while planning the robot holds, and after a
+planning request the executor keeps holding (ticking the robot, so the humans keep moving)
+until ``now() >= t_request + latency``. ``latency_charge="measured"`` charges the planner's
+wall-clock time (in a free-running ROS sim that time has already elapsed on the sim clock, so
+nothing extra is waited); ``"fixed"`` charges ``fixed_latency`` seconds per request, which with
+an iteration-budget planner makes a run bit-for-bit reproducible (in-process and ROS ``sync``).
+A newly planned path is not followed in the tick it was planned in: the next tick re-checks it
+against the arms as they are after the charged latency.
+
+Collaborators are injected (see the `CollisionChecker` and `PlanFunction` protocols), so the
+executor does not depend on a particular kinematics, collision or planner implementation.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+from hrc_sim.core.panda import QD_MAX
+from hrc_sim.core.types import HumanArmsState
+
+from .robot_interface import RobotInterface, SafetySample
+
+logger = logging.getLogger(__name__)
+
+STRATEGIES = ("re-rrt", "fixed-k")
+LATENCY_CHARGES = ("measured", "fixed")
+
+
+class CollisionChecker(Protocol):
+    """The executor's view of the collision model (the paper's Collision_Check)."""
+
+    def set_obstacles(self, arms: HumanArmsState) -> None:
+        """Replace the human-arm obstacles (inflation is the checker's own setting)."""
+        ...
+
+    def config_valid(self, q: np.ndarray) -> bool:
+        """True when the (7,) configuration touches no obstacle."""
+        ...
+
+    def configs_valid(self, qs: np.ndarray) -> np.ndarray:
+        """(N,) bool validity of the (N, 7) configurations, one batched call."""
+        ...
+
+
+@dataclass(frozen=True)
+class PlanOutcome:
+    """What a planning request returns.
+
+    Attributes:
+        success: a collision-free path was found.
+        path: (N, 7) joint waypoints from the start to the goal, radians (N >= 2), any spacing;
+            empty (0, 7) on failure.
+        planning_time: wall-clock seconds the planner used.
+        message: why planning failed (empty on success).
+    """
+
+    success: bool
+    path: np.ndarray
+    planning_time: float
+    message: str = ""
+
+
+# (start (7,), goal (7,)) -> PlanOutcome; plans against the checker's current obstacles.
+PlanFunction = Callable[[np.ndarray, np.ndarray], PlanOutcome]
+# (7,) configuration -> (3,) end-effector (grasp point) position, metres, base frame.
+EePositionFunction = Callable[[np.ndarray], np.ndarray]
+# (7,) configuration -> metres to the nearest human-arm primitive (<= 0: contact).
+DistanceFunction = Callable[[np.ndarray], float]
+
+
+@dataclass(frozen=True)
+class ExecutorConfig:
+    """Parameters of the executor (all times in robot seconds).
+
+    Attributes:
+        strategy: "re-rrt" (Algorithm 1) or "fixed-k" (replan every `replan_period` ticks).
+        lookahead: m, the number of upcoming waypoints checked each tick (>= 1).
+        replan_period: k, ticks between two replans of the fixed-k strategy (>= 1).
+        max_obstacle_age: human-arm data older than this (s) means hold.
+        max_duration: a move that has not reached its goal after this long fails (s).
+        goal_tolerance: max |joint error| (rad) at which the goal counts as reached.
+        settle_ticks: ticks the robot may take to converge once the path is used up.
+        speed_scale: fraction of the Panda's joint velocity limits used between waypoints.
+        latency_charge: "measured" (planner wall time) or "fixed" (`fixed_latency`).
+        fixed_latency: seconds charged per planning request when latency_charge == "fixed".
+    """
+
+    strategy: str = "re-rrt"
+    lookahead: int = 10
+    replan_period: int = 5
+    max_obstacle_age: float = 0.5
+    max_duration: float = 20.0
+    goal_tolerance: float = 0.01
+    settle_ticks: int = 30
+    speed_scale: float = 0.5
+    latency_charge: str = "measured"
+    fixed_latency: float = 0.1
+
+    def __post_init__(self) -> None:
+        if self.strategy not in STRATEGIES:
+            raise ValueError(f"strategy must be one of {STRATEGIES}, got {self.strategy!r}")
+        if self.latency_charge not in LATENCY_CHARGES:
+            raise ValueError(f"latency_charge must be one of {LATENCY_CHARGES}, "
+                             f"got {self.latency_charge!r}")
+        for name in ("lookahead", "replan_period", "settle_ticks"):
+            if int(getattr(self, name)) != getattr(self, name) or getattr(self, name) < 1:
+                raise ValueError(f"{name} must be an integer >= 1, got {getattr(self, name)}")
+        for name in ("max_obstacle_age", "max_duration", "goal_tolerance", "fixed_latency"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"{name} must be finite and >= 0, got {value}")
+        if not (0.0 < self.speed_scale <= 1.0):
+            raise ValueError(f"speed_scale must be in (0, 1], got {self.speed_scale}")
+
+
+@dataclass(frozen=True)
+class MoveResult:
+    """Outcome of one `Executor.move_to`.
+
+    Attributes:
+        success: the goal configuration was reached.
+        goal_collision: failed because the goal configuration was occupied by a human arm.
+        replans: replanning requests (the initial plan is not one).
+        plan_requests: all planning requests, initial ones included.
+        planning_failures: requests that returned no path.
+        ee_path_length: end-effector path length over the move, metres (measured states).
+        duration: robot time from start to end of the move, seconds.
+        min_distance: smallest robot-human separation seen, metres (inf if never measured).
+        contacts: robot-human contact events during the move (a tick in contact after a
+            contact-free one).
+        ticks: control ticks spent.
+        hold_ticks: ticks spent holding (planning latency, stale data, blocked waypoint).
+        stale_ticks: ticks held because the human-arm data was missing or stale.
+        message: short reason ("reached", "goal occupied by a human arm", "timeout ...").
+    """
+
+    success: bool
+    goal_collision: bool
+    replans: int
+    plan_requests: int
+    planning_failures: int
+    ee_path_length: float
+    duration: float
+    min_distance: float
+    contacts: int
+    ticks: int
+    hold_ticks: int
+    stale_ticks: int
+    message: str
+
+
+def densify(path: np.ndarray, max_step: np.ndarray) -> np.ndarray:
+    """Resample a (N, 7) joint path so that consecutive waypoints differ by <= max_step.
+
+    Returns the (K, 7) waypoints *after* path[0] (path[0] is the current state), ending exactly
+    at path[-1]; one waypoint is sent per control tick, so `max_step` (7,) (rad) is the joint
+    speed limit times the control period.
+    """
+    path = np.asarray(path, dtype=float)
+    pieces = []
+    for a, b in zip(path[:-1], path[1:]):
+        steps = max(1, int(np.ceil(np.max(np.abs(b - a) / max_step) - 1e-9)))
+        fractions = np.arange(1, steps + 1)[:, None] / steps
+        pieces.append(a + fractions * (b - a))
+    return np.concatenate(pieces) if pieces else np.empty((0, path.shape[1]))
+
+
+class _MoveState:
+    """Book-keeping of one move (mutable, private to the executor)."""
+
+    def __init__(self, robot: RobotInterface, ee_position: EePositionFunction) -> None:
+        self.t_start = robot.now()
+        self.replans = self.plan_requests = self.planning_failures = 0
+        self.ticks = self.hold_ticks = self.stale_ticks = self.contacts = 0
+        self.min_distance = math.inf
+        self.ee_length = 0.0
+        self.ee_last = np.asarray(ee_position(robot.joint_positions()), dtype=float)
+        self.path: np.ndarray | None = None
+        self.ticks_since_plan = 0
+        self.settle_ticks = 0
+        self.engulfed_ticks = 0
+        self.in_contact = False
+
+
+class Executor:
+    """Executes joint-space moves with re-RRT* or the fixed-k replanner.
+
+    Args:
+        robot: the robot (in-process World or ROS).
+        checker: the collision model (Collision_Check) shared with the planner.
+        plan: planning function; plans against the checker's current obstacles.
+        ee_position: forward kinematics of the end-effector (for the path length).
+        config: executor parameters.
+        distance: robot-human separation of a configuration; used for `min_distance` and
+            `contacts` only when the robot cannot measure them (`tick_safety()` is None).
+        should_stop: polled every tick; True aborts the move (action cancel).
+    """
+
+    def __init__(
+        self,
+        robot: RobotInterface,
+        checker: CollisionChecker,
+        plan: PlanFunction,
+        ee_position: EePositionFunction,
+        config: ExecutorConfig | None = None,
+        distance: DistanceFunction | None = None,
+        should_stop: Callable[[], bool] | None = None,
+    ) -> None:
+        self.robot = robot
+        self.checker = checker
+        self.plan = plan
+        self.ee_position = ee_position
+        self.config = config or ExecutorConfig()
+        self.distance = distance
+        self.should_stop = should_stop or (lambda: False)
+        self.max_step = QD_MAX * self.config.speed_scale * robot.control_period
+        # Called after every tick with the current (K, 7) remaining path (for visualisation).
+        self.on_path: Callable[[np.ndarray], None] | None = None
+
+    # ------------------------------------------------------------------ one move
+    def move_to(self, q_goal: np.ndarray) -> MoveResult:
+        """Drive the robot to the (7,) goal configuration (radians). Never raises on failure."""
+        q_goal = np.asarray(q_goal, dtype=float).reshape(7)
+        cfg = self.config
+        state = _MoveState(self.robot, self.ee_position)
+        while True:
+            if self.should_stop():
+                return self._finish(state, False, False, "cancelled")
+            if self.robot.now() - state.t_start > cfg.max_duration:
+                return self._finish(state, False, False,
+                                    f"timeout after {cfg.max_duration:.1f} s")
+            arms = self.robot.human_arms()
+            if arms is None or self.robot.now() - arms.stamp > cfg.max_obstacle_age:
+                state.stale_ticks += 1
+                self._hold_tick(state)
+                continue
+            self.checker.set_obstacles(arms)
+            if not self.checker.config_valid(q_goal):
+                self.robot.hold()
+                return self._finish(state, False, True, "goal occupied by a human arm")
+            if not self.checker.config_valid(self.robot.joint_positions()):
+                # A human arm reached into the (inflated) robot: no plan can start here and
+                # moving is unsafe, so hold until it withdraws (not a replanning request).
+                state.engulfed_ticks += 1
+                self._hold_tick(state)
+                continue
+            if state.path is None:
+                self._request_plan(state, q_goal, counts_as_replan=False)
+                continue
+            if len(state.path) == 0:
+                if self._converged(q_goal):
+                    return self._finish(state, True, False, "reached")
+                if state.settle_ticks >= cfg.settle_ticks:
+                    return self._finish(state, False, False,
+                                        "did not converge to the goal configuration")
+                # The goal was checked free this tick: keep sending it until the robot settles.
+                state.settle_ticks += 1
+                self.robot.send(q_goal)
+                self._tick(state)
+                continue
+            if cfg.strategy == "re-rrt":
+                window = state.path[: cfg.lookahead]
+                if not np.all(self.checker.configs_valid(window)):
+                    self._request_plan(state, q_goal, counts_as_replan=True)
+                    continue
+            else:
+                if state.ticks_since_plan >= cfg.replan_period:
+                    self._request_plan(state, q_goal, counts_as_replan=True)
+                    continue
+                if not self.checker.config_valid(state.path[0]):
+                    self._hold_tick(state)
+                    continue
+            self._follow_tick(state)
+
+    # ------------------------------------------------------------------ tick kinds
+    def _follow_tick(self, state: _MoveState) -> None:
+        self.robot.send(state.path[0])
+        state.path = state.path[1:]
+        self._tick(state)
+
+    def _hold_tick(self, state: _MoveState) -> None:
+        self.robot.hold()
+        state.hold_ticks += 1
+        self._tick(state)
+
+    def _tick(self, state: _MoveState) -> None:
+        self.robot.tick()
+        state.ticks += 1
+        state.ticks_since_plan += 1
+        q = self.robot.joint_positions()
+        ee = np.asarray(self.ee_position(q), dtype=float)
+        state.ee_length += float(np.linalg.norm(ee - state.ee_last))
+        state.ee_last = ee
+        sample = self.robot.tick_safety()
+        if sample is None and self.distance is not None:
+            separation = float(self.distance(q))
+            sample = SafetySample(separation, separation <= 0.0)
+        if sample is not None:
+            state.min_distance = min(state.min_distance, sample.min_distance)
+            # A contact event is a tick in contact after a contact-free one.
+            state.contacts += int(sample.in_contact and not state.in_contact)
+            state.in_contact = sample.in_contact
+        if self.on_path is not None and state.path is not None:
+            self.on_path(state.path)
+
+    def _converged(self, q_goal: np.ndarray) -> bool:
+        error = np.max(np.abs(self.robot.joint_positions() - q_goal))
+        return bool(error <= self.config.goal_tolerance)
+
+    # ------------------------------------------------------------------ planning
+    def _request_plan(self, state: _MoveState, q_goal: np.ndarray, counts_as_replan: bool) -> None:
+        """Plan from the current state while holding; charge the latency in robot time."""
+        self.robot.hold()
+        t_request = self.robot.now()
+        state.plan_requests += 1
+        state.replans += int(counts_as_replan)
+        state.ticks_since_plan = 0
+        q_now = self.robot.joint_positions()
+        wall_start = time.perf_counter()
+        outcome = self.plan(q_now, q_goal)
+        wall = time.perf_counter() - wall_start
+        if outcome.success and len(outcome.path) >= 2:
+            path = np.asarray(outcome.path, dtype=float)
+            # The planner starts at q_now; waypoint 0 is the current state, not a target.
+            state.path = densify(np.vstack([q_now, path[1:]]), self.max_step)
+        else:
+            state.planning_failures += 1
+            logger.debug("planning failed: %s", outcome.message)
+        latency = wall if self.config.latency_charge == "measured" else self.config.fixed_latency
+        # At least one tick always passes, so a failing planner cannot spin without time moving.
+        self._hold_tick(state)
+        while self.robot.now() < t_request + latency - 1e-9:
+            self._hold_tick(state)
+
+    def _finish(self, state: _MoveState, success: bool, goal_collision: bool,
+                message: str) -> MoveResult:
+        return MoveResult(
+            success=success,
+            goal_collision=goal_collision,
+            replans=state.replans,
+            plan_requests=state.plan_requests,
+            planning_failures=state.planning_failures,
+            ee_path_length=state.ee_length,
+            duration=self.robot.now() - state.t_start,
+            min_distance=state.min_distance,
+            contacts=state.contacts,
+            ticks=state.ticks,
+            hold_ticks=state.hold_ticks,
+            stale_ticks=state.stale_ticks,
+            message=message,
+        )

@@ -1,0 +1,136 @@
+"""Message <-> core conversions of the motion server: pure functions, no node state.
+
+Every ``*_from_msg`` validates and raises ValueError with a message saying what is wrong, so a
+node can drop the message with a throttled warning (topics) or reject the goal (actions).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from builtin_interfaces.msg import Duration
+from geometry_msgs.msg import Point
+from hrc_sim.core.panda import ARM_JOINT_NAMES
+from hrc_sim.core.types import Block, Capsule, HumanArmsState
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+from visualization_msgs.msg import Marker, MarkerArray
+
+from hrc_interfaces.action import ExecuteTask
+from hrc_interfaces.msg import HumanArms, TaskObjectArray
+
+from ..core.pick_and_drop import TaskResult
+
+
+def stamp_seconds(stamp) -> float:
+    """builtin_interfaces/Time -> seconds."""
+    return float(stamp.sec) + 1e-9 * float(stamp.nanosec)
+
+
+def duration_msg(seconds: float) -> Duration:
+    """Seconds (>= 0) -> builtin_interfaces/Duration."""
+    nanoseconds = int(round(seconds * 1e9))
+    return Duration(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
+
+
+def _vec(point) -> np.ndarray:
+    return np.array([point.x, point.y, point.z], dtype=float)
+
+
+def arm_positions_from_joint_state(msg: JointState) -> np.ndarray:
+    """(7,) panda_joint1..7 positions (radians) from a JointState, by name.
+
+    Raises ValueError when a joint is missing, sizes disagree or a value is not finite.
+    """
+    if len(msg.name) != len(msg.position):
+        raise ValueError(f"JointState has {len(msg.name)} names but {len(msg.position)} positions")
+    index = {name: i for i, name in enumerate(msg.name)}
+    missing = [name for name in ARM_JOINT_NAMES if name not in index]
+    if missing:
+        raise ValueError(f"JointState lacks joints {missing}")
+    q = np.array([msg.position[index[name]] for name in ARM_JOINT_NAMES], dtype=float)
+    if not np.all(np.isfinite(q)):
+        raise ValueError("JointState arm positions contain NaN or inf")
+    return q
+
+
+def human_arms_from_msg(msg: HumanArms) -> HumanArmsState:
+    """HumanArms -> HumanArmsState (stamp from the header, seconds). Raises ValueError."""
+    capsules = []
+    for i, capsule in enumerate(msg.capsules):
+        try:
+            capsules.append(Capsule(capsule.side, capsule.kind, _vec(capsule.start),
+                                    _vec(capsule.end), capsule.radius))
+        except ValueError as exc:  # Side/CapsuleKind enum errors are ValueErrors too
+            raise ValueError(f"capsule {i}: {exc}") from exc
+    return HumanArmsState(stamp_seconds(msg.header.stamp), tuple(capsules))
+
+
+def blocks_from_msg(msg: TaskObjectArray) -> dict[int, Block]:
+    """TaskObjectArray -> {id: Block} (yaw from the pose quaternion). Raises ValueError."""
+    blocks: dict[int, Block] = {}
+    for obj in msg.objects:
+        position = _vec(obj.pose.position)
+        q = obj.pose.orientation
+        yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+        if not (np.all(np.isfinite(position)) and math.isfinite(yaw)):
+            raise ValueError(f"task object {obj.id} has a non-finite pose")
+        blocks[int(obj.id)] = Block(int(obj.id), position, yaw, obj.state)
+    return blocks
+
+
+def target_from_goal(goal: ExecuteTask.Goal) -> np.ndarray:
+    """(3,) grasp target of an ExecuteTask goal, metres (may be non-finite: caller checks)."""
+    return _vec(goal.target)
+
+
+def trajectory_msg(q_target: np.ndarray, time_from_start: float) -> JointTrajectory:
+    """One-point JointTrajectory reaching the (7,) target after ``time_from_start`` seconds.
+
+    The header stamp stays zero: JointTrajectoryController semantics then start it on receipt.
+    """
+    point = JointTrajectoryPoint(positions=[float(v) for v in q_target],
+                                 time_from_start=duration_msg(time_from_start))
+    return JointTrajectory(joint_names=list(ARM_JOINT_NAMES), points=[point])
+
+
+def path_markers(ee_points: np.ndarray, frame_id: str, stamp, replanned: bool) -> MarkerArray:
+    """The (N, 3) end-effector path (metres) as one LINE_STRIP marker (ns "motion_path").
+
+    Green while following, orange right after a replan; an empty path deletes the marker.
+    """
+    marker = Marker()
+    marker.header.frame_id = frame_id
+    marker.header.stamp = stamp
+    marker.ns = "motion_path"
+    marker.id = 0
+    if len(ee_points) < 2:
+        marker.action = Marker.DELETE
+        return MarkerArray(markers=[marker])
+    marker.type = Marker.LINE_STRIP
+    marker.action = Marker.ADD
+    marker.pose.orientation.w = 1.0
+    marker.scale.x = 0.01
+    marker.color.a = 1.0
+    marker.color.r, marker.color.g, marker.color.b = (1.0, 0.5, 0.0) if replanned else (
+        0.1, 0.9, 0.2)
+    marker.points = [Point(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in ee_points]
+    return MarkerArray(markers=[marker])
+
+
+def result_msg(result: TaskResult) -> ExecuteTask.Result:
+    """TaskResult -> ExecuteTask.Result (min_distance inf is sent as a large finite 1e9)."""
+    min_distance = result.min_distance if math.isfinite(result.min_distance) else 1e9
+    return ExecuteTask.Result(
+        success=result.success, goal_collision=result.goal_collision,
+        replans=int(result.replans), ee_path_length=float(result.ee_path_length),
+        duration=float(result.duration), min_distance=float(min_distance),
+        contacts=int(result.contacts), message=result.message)
+
+
+def rejection_msg(message: str) -> ExecuteTask.Result:
+    """An ExecuteTask.Result for a goal refused before the robot moved."""
+    return ExecuteTask.Result(success=False, goal_collision=False, replans=0,
+                              ee_path_length=0.0, duration=0.0, min_distance=1e9, contacts=0,
+                              message=message)

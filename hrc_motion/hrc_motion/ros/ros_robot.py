@@ -1,0 +1,173 @@
+"""`RobotInterface` over ROS: the executor's robot when it runs in the motion_server node.
+
+- joint state: ``/joint_states`` (sensor_msgs/JointState, panda_joint1..7 by name);
+- human arms: ``/perception/human_arms`` (hrc_interfaces/HumanArms; remap to
+  ``/sim/human_arms`` for the sim's ground truth);
+- commands: ``/arm_controller/joint_trajectory`` (trajectory_msgs/JointTrajectory), one point per
+  control tick reaching the waypoint after one control period (JointTrajectoryController
+  semantics: each new trajectory replaces the running one);
+- gripper: the ``/gripper/command`` service (hrc_interfaces/GripperCommand).
+
+Robot time (`now()`) is the stamp of the latest JointState: sim time with the sim, ROS time
+on a real robot — the clock the HumanArms stamps use too, so the staleness test compares like
+with like. `tick()` blocks until a JointState at least one control period newer than the one
+the tick started from arrives. That works unchanged in both sim clock modes: in ``realtime``
+the sim publishes every control period; in ``sync`` it advances one control period once the
+controller has acknowledged the latest state, and the command (or hold) the executor sends
+every tick is that acknowledgement (see hrc_sim's sim_node).
+
+Callbacks run in the given callback group; the executor's loop must run in another thread of
+a MultiThreadedExecutor (the motion server's action callback) — `tick()` and `gripper()` wait on
+events set by those callbacks, never spin themselves.
+"""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+from hrc_sim.core.types import HumanArmsState
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory
+
+from hrc_interfaces.msg import HumanArms
+from hrc_interfaces.srv import GripperCommand
+
+from ..core.robot_interface import GripperOutcome, SafetySample
+from . import conversions
+
+
+class RobotTimeout(RuntimeError):
+    """The robot (driver or sim) stopped answering."""
+
+
+class RosRobot:
+    """The motion server's robot, over topics and a service of ``node``.
+
+    Args:
+        node: the owning rclpy Node (this object never spins it).
+        control_period: seconds per control tick (the sim's control period).
+        callback_group: group of the subscriptions and the gripper client.
+        state_timeout: wall seconds `tick()` waits for a newer JointState before raising.
+        gripper_timeout: wall seconds a gripper call may take before raising.
+    """
+
+    def __init__(self, node, control_period: float, callback_group=None,
+                 state_timeout: float = 5.0, gripper_timeout: float = 15.0) -> None:
+        if not control_period > 0.0:
+            raise ValueError(f"control_period must be > 0 s, got {control_period}")
+        self._node = node
+        self._period = float(control_period)
+        self._state_timeout = float(state_timeout)
+        self._gripper_timeout = float(gripper_timeout)
+        self._condition = threading.Condition()
+        self._q: np.ndarray | None = None
+        self._stamp = -np.inf
+        self._arms: HumanArmsState | None = None
+        self._last_command: np.ndarray | None = None
+        self.dropped_messages = 0
+        self._trajectory_pub = node.create_publisher(
+            JointTrajectory, "/arm_controller/joint_trajectory", 10)
+        node.create_subscription(JointState, "/joint_states", self._on_joint_state, 10,
+                                 callback_group=callback_group)
+        node.create_subscription(HumanArms, "/perception/human_arms", self._on_human_arms, 10,
+                                 callback_group=callback_group)
+        self._gripper_client = node.create_client(GripperCommand, "/gripper/command",
+                                                  callback_group=callback_group)
+
+    # ------------------------------------------------------------------ callbacks
+    def _on_joint_state(self, msg: JointState) -> None:
+        try:
+            q = conversions.arm_positions_from_joint_state(msg)
+        except ValueError as exc:
+            self.dropped_messages += 1
+            self._node.get_logger().warning(f"dropping /joint_states: {exc}",
+                                            throttle_duration_sec=5.0)
+            return
+        stamp = conversions.stamp_seconds(msg.header.stamp)
+        with self._condition:
+            if stamp < self._stamp:
+                return  # out of order (or a sim reset going back in time: see has_state)
+            self._q, self._stamp = q, stamp
+            self._condition.notify_all()
+
+    def _on_human_arms(self, msg: HumanArms) -> None:
+        try:
+            arms = conversions.human_arms_from_msg(msg)
+        except ValueError as exc:
+            self.dropped_messages += 1
+            self._node.get_logger().warning(f"dropping human arms: {exc}",
+                                            throttle_duration_sec=5.0)
+            return
+        with self._condition:
+            self._arms = arms
+
+    # ------------------------------------------------------------------ RobotInterface
+    @property
+    def control_period(self) -> float:
+        return self._period
+
+    def has_state(self) -> bool:
+        """True once a valid JointState has arrived."""
+        with self._condition:
+            return self._q is not None
+
+    def wait_for_state(self, timeout: float) -> bool:
+        """Block up to ``timeout`` wall seconds for a first JointState."""
+        with self._condition:
+            return self._condition.wait_for(lambda: self._q is not None, timeout)
+
+    def restart_clock(self) -> None:
+        """Forget the latest stamp (after a sim reset the clock may restart from zero)."""
+        with self._condition:
+            self._stamp = -np.inf
+            self._q = None
+
+    def now(self) -> float:
+        with self._condition:
+            return float(self._stamp)
+
+    def joint_positions(self) -> np.ndarray:
+        with self._condition:
+            if self._q is None:
+                raise RobotTimeout("no /joint_states received yet")
+            return self._q.copy()
+
+    def human_arms(self) -> HumanArmsState | None:
+        with self._condition:
+            return self._arms
+
+    def send(self, q_target: np.ndarray) -> None:
+        self._last_command = np.asarray(q_target, dtype=float).copy()
+        self._trajectory_pub.publish(conversions.trajectory_msg(self._last_command, self._period))
+
+    def hold(self) -> None:
+        self.send(self.joint_positions())
+
+    def tick(self) -> None:
+        with self._condition:
+            start = self._stamp
+            # Half a period of slack: stamps are rounded to the sim's physics step.
+            newer = self._condition.wait_for(
+                lambda: self._stamp >= start + 0.5 * self._period, self._state_timeout)
+        if not newer:
+            raise RobotTimeout(f"no new /joint_states for {self._state_timeout:.1f} s")
+
+    def tick_safety(self) -> SafetySample | None:
+        return None  # no contact truth over ROS: the executor uses its distance function
+
+    def gripper(self, close: bool, width: float = 0.0) -> GripperOutcome:
+        if not self._gripper_client.wait_for_service(timeout_sec=self._gripper_timeout):
+            raise RobotTimeout("/gripper/command is not available")
+        request = GripperCommand.Request(
+            command=GripperCommand.Request.CLOSE if close else GripperCommand.Request.OPEN,
+            width=float(width))
+        done = threading.Event()
+        future = self._gripper_client.call_async(request)
+        future.add_done_callback(lambda _: done.set())
+        if not done.wait(self._gripper_timeout):
+            self._gripper_client.remove_pending_request(future)
+            raise RobotTimeout(f"/gripper/command gave no answer in {self._gripper_timeout} s")
+        response = future.result()
+        return GripperOutcome(bool(response.success), bool(response.holding),
+                              int(response.held_id), str(response.message))
