@@ -1,0 +1,97 @@
+"""Human arm geometry from hand positions: capsules (what planners avoid) and BODY_18 keypoints.
+
+Convention (core/skeleton.py): a forearm is a cylinder elbow -> wrist of ``forearm_length``, the
+hand a sphere centred ``hand_offset`` beyond the wrist along the forearm. The human stands at
++x facing the robot (-x), so the human's left shoulder is at -y. Each forearm lies in the
+horizontal plane z = ``scene.arm_height`` and points from its shoulder towards its hand.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .scene import SceneConfig
+from .skeleton import ARM_KEYPOINTS, BODY_18_INDEX, BODY_18_NAMES, DEFAULT_HAND_OFFSET
+from .types import Capsule, CapsuleKind, HumanArmsState, Side
+
+SIDES: tuple[Side, Side] = (Side.LEFT, Side.RIGHT)  # row order of (2, 2) hand arrays
+
+SHOULDER_HALF_WIDTH = 0.20  # metres, |y| of each shoulder
+SHOULDER_BEHIND_EDGE = 0.15  # metres, shoulders this far beyond the table edge (+x)
+SHOULDER_ABOVE_ARM = 0.30  # metres, shoulder height above the forearm plane
+
+
+@dataclass(frozen=True)
+class ArmPose:
+    """One arm's keypoints, (3,) float64 metres world frame each."""
+
+    side: Side
+    shoulder: np.ndarray
+    elbow: np.ndarray
+    wrist: np.ndarray
+    hand: np.ndarray
+
+
+def shoulder_position(scene: SceneConfig, side: Side) -> np.ndarray:
+    """(3,) shoulder keypoint of ``side``, metres."""
+    y = -SHOULDER_HALF_WIDTH if side == Side.LEFT else SHOULDER_HALF_WIDTH
+    return np.array([scene.human_side_x + SHOULDER_BEHIND_EDGE, y,
+                     scene.arm_height + SHOULDER_ABOVE_ARM])
+
+
+def arm_poses(hands_xy: np.ndarray, scene: SceneConfig,
+              hand_offset: float = DEFAULT_HAND_OFFSET) -> tuple[ArmPose, ArmPose]:
+    """Keypoints of both arms from (2, 2) hand-sphere centres (left, right), metres."""
+    hands_xy = np.asarray(hands_xy, dtype=float).reshape(2, 2)
+    poses = []
+    for side, hand_xy in zip(SIDES, hands_xy, strict=True):
+        shoulder = shoulder_position(scene, side)
+        hand = np.array([hand_xy[0], hand_xy[1], scene.arm_height])
+        direction = hand[:2] - shoulder[:2]
+        norm = float(np.linalg.norm(direction))
+        # A hand right under its shoulder has no forearm direction: point it at the robot.
+        unit = direction / norm if norm > 1e-6 else np.array([-1.0, 0.0])
+        unit3 = np.array([unit[0], unit[1], 0.0])
+        wrist = hand - hand_offset * unit3
+        elbow = wrist - scene.forearm_length * unit3
+        poses.append(ArmPose(side, shoulder, elbow, wrist, hand))
+    return poses[0], poses[1]
+
+
+def arm_capsules(poses, scene: SceneConfig) -> tuple[Capsule, ...]:
+    """Per arm a forearm cylinder (elbow -> wrist) and a hand sphere, in SIDES order."""
+    capsules = []
+    for pose in poses:
+        capsules.append(Capsule(pose.side, CapsuleKind.CYLINDER, pose.elbow, pose.wrist,
+                                scene.forearm_radius))
+        capsules.append(Capsule(pose.side, CapsuleKind.SPHERE, pose.hand, pose.hand,
+                                scene.hand_radius))
+    return tuple(capsules)
+
+
+def arms_state(hands_xy: np.ndarray, scene: SceneConfig, stamp: float,
+               hand_offset: float = DEFAULT_HAND_OFFSET) -> HumanArmsState:
+    """HumanArmsState (4 capsules) for (2, 2) hand positions at time ``stamp`` (seconds)."""
+    return HumanArmsState(stamp, arm_capsules(arm_poses(hands_xy, scene, hand_offset), scene))
+
+
+def body18_keypoints(poses) -> tuple[np.ndarray, np.ndarray]:
+    """ZED BODY_18 keypoints (18, 3) metres and confidences (18,) in [0, 1].
+
+    Shoulders, elbows, wrists, neck and nose are given (confidence 1); the rest (hips, legs,
+    eyes, ears: hidden by the table or irrelevant) are zeros with confidence 0.
+    """
+    keypoints = np.zeros((len(BODY_18_NAMES), 3))
+    confidences = np.zeros(len(BODY_18_NAMES), dtype=np.float32)
+    for pose in poses:
+        for index, point in zip(ARM_KEYPOINTS[pose.side], (pose.shoulder, pose.elbow, pose.wrist),
+                                strict=True):
+            keypoints[index] = point
+            confidences[index] = 1.0
+    neck = 0.5 * (poses[0].shoulder + poses[1].shoulder)
+    keypoints[BODY_18_INDEX["neck"]] = neck
+    keypoints[BODY_18_INDEX["nose"]] = neck + np.array([-0.08, 0.0, 0.20])
+    confidences[BODY_18_INDEX["neck"]] = confidences[BODY_18_INDEX["nose"]] = 1.0
+    return keypoints, confidences

@@ -1,0 +1,104 @@
+"""Joint trajectory interpolation with ros2_control JointTrajectoryController semantics.
+
+A trajectory is a list of waypoints with ``time_from_start``; it starts at ``start_time``
+from the state the controller had then (an implicit first segment from there to waypoint 0).
+Between waypoints positions are interpolated linearly, or with cubic Hermite splines when
+every waypoint carries velocities (as JTC does). After the last waypoint the last position
+is held. A new trajectory replaces the running one (the caller owns that).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def validate_waypoints(times, positions, velocities=None, dof: int = 7,
+                       q_min=None, q_max=None, tolerance: float = 1e-6):
+    """Check and convert waypoints; returns float arrays (N,), (N, dof), (N, dof) or None.
+
+    Raises ValueError with a message naming what is wrong (shape, NaN/inf, ordering, limits).
+    """
+    times = np.asarray(times, dtype=float)
+    positions = np.asarray(positions, dtype=float)
+    if times.ndim != 1 or len(times) == 0:
+        raise ValueError("a trajectory needs at least one waypoint (times shape (N,))")
+    if positions.shape != (len(times), dof):
+        raise ValueError(f"positions must have shape ({len(times)}, {dof}), got {positions.shape}")
+    if not (np.all(np.isfinite(times)) and np.all(np.isfinite(positions))):
+        raise ValueError("trajectory times and positions must be finite (no NaN/inf)")
+    if times[0] < 0 or np.any(np.diff(times) <= 0):
+        raise ValueError("time_from_start must be >= 0 and strictly increasing")
+    if q_min is not None and np.any(positions < np.asarray(q_min) - tolerance):
+        raise ValueError("trajectory position below the joint lower limits")
+    if q_max is not None and np.any(positions > np.asarray(q_max) + tolerance):
+        raise ValueError("trajectory position above the joint upper limits")
+    if velocities is not None:
+        velocities = np.asarray(velocities, dtype=float)
+        if velocities.shape != positions.shape:
+            raise ValueError(f"velocities must have shape {positions.shape}")
+        if not np.all(np.isfinite(velocities)):
+            raise ValueError("trajectory velocities must be finite")
+    return times, positions, velocities
+
+
+class TrajectoryFollower:
+    """Samples the desired joint state of one trajectory at any time.
+
+    Args:
+        start_time: seconds (sim time) at which time_from_start = 0.
+        start_positions: (dof,) radians, the controller's state at start_time.
+        times: (N,) seconds from start, strictly increasing.
+        positions: (N, dof) radians.
+        velocities: optional (N, dof) rad/s (then cubic interpolation).
+        start_velocities: (dof,) rad/s at start_time, used by the cubic first segment.
+    """
+
+    def __init__(self, start_time: float, start_positions, times, positions,
+                 velocities=None, start_velocities=None) -> None:
+        times, positions, velocities = validate_waypoints(
+            times, positions, velocities, dof=len(np.asarray(start_positions)))
+        start_positions = np.asarray(start_positions, dtype=float)
+        if times[0] > 0:
+            # The implicit segment from the current state to the first waypoint.
+            times = np.concatenate([[0.0], times])
+            positions = np.vstack([start_positions, positions])
+            if velocities is not None:
+                v0 = (np.zeros_like(start_positions) if start_velocities is None
+                      else np.asarray(start_velocities, dtype=float))
+                velocities = np.vstack([v0, velocities])
+        self.start_time = float(start_time)
+        self.times = times
+        self.positions = positions
+        self.velocities = velocities
+
+    @property
+    def end_time(self) -> float:
+        """Sim time (s) of the last waypoint."""
+        return self.start_time + float(self.times[-1])
+
+    @property
+    def final_positions(self) -> np.ndarray:
+        return self.positions[-1].copy()
+
+    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Desired (positions (dof,), velocities (dof,)) at sim time ``t`` seconds."""
+        local = t - self.start_time
+        times = self.times
+        if local <= times[0]:
+            return self.positions[0].copy(), np.zeros(self.positions.shape[1])
+        if local >= times[-1]:
+            return self.positions[-1].copy(), np.zeros(self.positions.shape[1])
+        k = int(np.searchsorted(times, local, side="right")) - 1
+        duration = times[k + 1] - times[k]
+        s = (local - times[k]) / duration
+        q0, q1 = self.positions[k], self.positions[k + 1]
+        if self.velocities is None:
+            return q0 + s * (q1 - q0), (q1 - q0) / duration
+        v0, v1 = self.velocities[k] * duration, self.velocities[k + 1] * duration
+        h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
+        h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
+        q = h00 * q0 + h10 * v0 + h01 * q1 + h11 * v1
+        dh00, dh10 = 6 * s**2 - 6 * s, 3 * s**2 - 4 * s + 1
+        dh01, dh11 = -6 * s**2 + 6 * s, 3 * s**2 - 2 * s
+        qd = (dh00 * q0 + dh10 * v0 + dh01 * q1 + dh11 * v1) / duration
+        return q, qd

@@ -1,0 +1,520 @@
+"""The PyBullet HRC world: a Panda, a table, a bin, ArUco blocks and two human arms.
+
+Frames and units: world = robot base frame (Panda base at the origin on the table top, z up,
++x towards the human), metres, radians, seconds of simulated time.
+
+Public API (stable; hrc_motion, hrc_task_rl and the sim node code against it):
+
+    world = World(scene=SceneConfig(), control_period=1/30, gui=False, ...)
+    blocks = world.reset(seed, num_blocks=12, human_model="gaussian", sigma=..., ...)
+    world.time                     # float, sim seconds since reset
+    world.joint_positions()        # (7,) rad; joint_velocities() (7,) rad/s
+    world.finger_width()           # total gripper opening, metres (0..0.08)
+    world.set_arm_targets(q)       # (7,) hold target from the next tick (cancels a trajectory)
+    world.follow_trajectory(times, positions, velocities=None)  # JTC semantics, replaces
+    world.trajectory_active()      # True until the running trajectory's last waypoint time
+    world.step_control_period()    # advance physics one control period (+ human motion)
+    world.human_arms()             # HumanArmsState stamped with world.time
+    world.hand_positions()         # (2, 2) hand centres (left, right) on the table plane
+    world.arm_poses()              # keypoints of both arms (core/arms.ArmPose)
+    world.blocks()                 # list[Block] still to do (on the table or held)
+    world.all_blocks()             # list[Block] of the episode, any state
+    world.gripper_open(width=0.0)  # releases a held block (into the bin when above it)
+    world.gripper_close()          # -> held block id or None
+    world.held_block()             # -> id or None
+    world.contacts_this_step()     # robot-arm contact pairs during the last tick
+    world.min_human_distance()     # smallest robot-arm distance during the last tick (m)
+    world.safety                   # SafetyStats accumulated over the episode
+    world.render_camera()          # (rgb (H, W, 3) uint8, K (3, 3), T_world_camera (4, 4))
+    world.grasp_target_position()  # (3,) the Panda's grasp target (link 11) in the world
+    world.set_joint_positions(q)   # teleport (tests, IK); also becomes the hold target
+    world.client_id, world.robot_id, world.pb   # the PyBullet client (FK verification)
+    world.close()
+
+Grasp rule: ``gripper_close`` grasps the nearest block on the table whose centre lies within
+``grasp_tolerance_xy`` (horizontally) of the grasp target, with the grasp target between the
+block's bottom and ``grasp_tolerance_z`` above its top face; the block is then fixed to the
+hand (a fixed constraint, robot-block collisions off). ``gripper_open`` releases it; a block
+released with its centre over the bin's inner floor is IN_BIN at once (and falls in), and any
+block that comes to lie inside the bin becomes IN_BIN. Blocks in the bin leave ``blocks()``.
+
+Safety truth: the human arms are kinematic (no physics response). A tick first moves the
+arms to their pose at the end of the tick, then runs the physics steps; a contact is a robot
+link (or the held block) at distance <= 0 from a forearm cylinder or hand sphere at any physics
+step; ``min_human_distance`` is the robot-arm separation at the end of the tick.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import shutil
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pybullet as p
+import pybullet_data
+from pybullet_utils.bullet_client import BulletClient
+
+from . import bodies
+from .arms import ArmPose, arm_poses, arms_state
+from .camera import CameraConfig
+from .human_motion import (
+    DEFAULT_HUMAN_SPEED,
+    DEFAULT_RESAMPLE_PERIOD,
+    DEFAULT_SIGMA,
+    HumanMotionModel,
+    make_human_model,
+)
+from .layout import scatter_blocks
+from .markers import aruco_dictionary, write_block_assets
+from .panda import FINGER_MAX, Q_HOME, Q_MAX, Q_MIN, within_limits
+from .scene import SceneConfig
+from .skeleton import DEFAULT_HAND_OFFSET
+from .trajectory import TrajectoryFollower, validate_waypoints
+from .types import Block, BlockState, HumanArmsState
+
+log = logging.getLogger(__name__)
+
+ARM_JOINTS = tuple(range(7))
+FINGER_JOINTS = (9, 10)
+HAND_LINK = 8
+GRASP_TARGET_LINK = 11
+ARM_FORCES = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)  # N m, Franka's torque limits
+FINGER_FORCE = 20.0  # N
+DISTANCE_HORIZON = 1.5  # metres; farther than this the distance reads as inf
+MAX_SEED = 2**32 - 1
+
+
+@dataclass
+class SafetyStats:
+    """Per-episode safety accumulators.
+
+    Attributes:
+        contact_ticks: control ticks with at least one robot-arm contact.
+        contact_events: ticks in contact whose previous tick was contact-free.
+        min_distance: smallest robot-arm distance of the episode, metres (inf before any tick).
+    """
+
+    contact_ticks: int = 0
+    contact_events: int = 0
+    min_distance: float = float("inf")
+
+
+class World:
+    """One simulated HRC cell in its own PyBullet client (see the module docstring).
+
+    Args:
+        scene: geometry of table, bin, workspace, blocks and arms (default SceneConfig()).
+        control_period: seconds per ``step_control_period``; a multiple of 1/physics_hz.
+        gui: open the PyBullet GUI instead of DIRECT.
+        physics_hz: physics steps per second.
+        camera: the overhead camera (default CameraConfig()).
+        aruco_dictionary: cv2.aruco dictionary name for the block markers.
+        hand_offset: wrist -> hand-sphere centre distance (metres, core/skeleton.py).
+        human_speed: bound on the human hand speed (m/s) for the sampling models.
+        grasp_tolerance_xy, grasp_tolerance_z: grasp acceptance (metres, see above).
+        asset_dir: where marker textures are written; a private temporary folder if None.
+    """
+
+    def __init__(self, scene: SceneConfig | None = None, control_period: float = 1 / 30,
+                 gui: bool = False, physics_hz: float = 240.0,
+                 camera: CameraConfig | None = None,
+                 aruco_dictionary_name: str = "DICT_4X4_50",
+                 hand_offset: float = DEFAULT_HAND_OFFSET,
+                 human_speed: float = DEFAULT_HUMAN_SPEED,
+                 grasp_tolerance_xy: float = 0.02, grasp_tolerance_z: float = 0.03,
+                 asset_dir: str | Path | None = None) -> None:
+        substeps = control_period * physics_hz
+        if not (np.isfinite(substeps) and substeps >= 1 - 1e-9
+                and abs(substeps - round(substeps)) < 1e-6):
+            raise ValueError(f"control_period {control_period} s must be a positive multiple "
+                             f"of the physics step 1/{physics_hz} s")
+        self.scene = scene or SceneConfig()
+        self.camera = camera or CameraConfig()
+        self.physics_dt = 1.0 / physics_hz
+        self.substeps = int(round(substeps))
+        self.control_period = self.substeps * self.physics_dt
+        self.hand_offset = float(hand_offset)
+        self.human_speed = float(human_speed)
+        self.grasp_tolerance_xy = float(grasp_tolerance_xy)
+        self.grasp_tolerance_z = float(grasp_tolerance_z)
+        self.aruco_dictionary_name = aruco_dictionary_name
+        self._marker_count = len(aruco_dictionary(aruco_dictionary_name).bytesList)
+        self._own_asset_dir = asset_dir is None
+        self.asset_dir = Path(tempfile.mkdtemp(prefix="hrc_sim_") if asset_dir is None
+                              else asset_dir)
+        self.pb = BulletClient(connection_mode=p.GUI if gui else p.DIRECT)
+        self.client_id: int = self.pb._client
+        self.robot_id = -1
+        self.time = 0.0
+        self._episode_ready = False
+        self._build_static_world()
+
+    # ----------------------------------------------------------------------------- episodes
+    def _build_static_world(self) -> None:
+        pb = self.pb
+        pb.resetSimulation()
+        pb.setAdditionalSearchPath(pybullet_data.getDataPath())
+        pb.setGravity(0, 0, -9.81)
+        pb.setPhysicsEngineParameter(fixedTimeStep=self.physics_dt,
+                                     deterministicOverlappingPairs=1)
+        self.robot_id = pb.loadURDF("franka_panda/panda.urdf", useFixedBase=True,
+                                    flags=p.URDF_USE_INERTIA_FROM_FILE)
+        self.table_id = bodies.make_table(pb, self.scene)
+        self.bin_id = bodies.make_bin(pb, self.scene)
+        self._arm_bodies = bodies.make_arm_bodies(pb, self.scene)
+        self._robot_links = tuple(range(-1, pb.getNumJoints(self.robot_id)))
+        self._block_bodies: dict[int, int] = {}
+        self._block_states: dict[int, BlockState] = {}
+        self._textures: dict[int, int] = {}
+
+    def reset(self, seed: int, num_blocks: int = 12, human_model: str = "gaussian",
+              sigma: float = DEFAULT_SIGMA, resample_period: float = DEFAULT_RESAMPLE_PERIOD,
+              static_positions=None, human_motion: HumanMotionModel | None = None
+              ) -> list[Block]:
+        """Start an episode; same arguments -> bit-identical episode. Returns the blocks.
+
+        Args:
+            seed: 0 <= seed < 2**32; fixes block layout and human motion (separate streams).
+            num_blocks: blocks to scatter (ids 0..num_blocks-1 = marker ids).
+            human_model: "gaussian", "uniform" or "static" (see core/human_motion.py).
+            sigma, resample_period: gaussian std (m) and target resampling period (s).
+            static_positions: [left_x, left_y, right_x, right_y] for "static".
+            human_motion: a ready model (e.g. ReplayModel); overrides ``human_model``.
+        Raises ValueError on bad arguments; the previous episode is then left untouched.
+        """
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not (
+                0 <= seed <= MAX_SEED):
+            raise ValueError(f"seed must be an integer in [0, {MAX_SEED}], got {seed!r}")
+        if not 0 <= num_blocks <= self._marker_count:
+            raise ValueError(f"num_blocks must be in [0, {self._marker_count}] "
+                             f"({self.aruco_dictionary_name} ids), got {num_blocks}")
+        model = human_motion or make_human_model(
+            human_model, self.scene, sigma=sigma, resample_period=resample_period,
+            speed=self.human_speed, static_positions=static_positions)
+        block_seq, human_seq = np.random.SeedSequence(int(seed)).spawn(2)
+        centres, yaws = scatter_blocks(np.random.default_rng(block_seq), self.scene, num_blocks)
+
+        # Rebuilding the whole simulation makes an episode independent of what ran before.
+        self._build_static_world()
+        assets = write_block_assets(self.asset_dir, range(num_blocks), self.aruco_dictionary_name)
+        z = self.scene.block_size / 2
+        for block_id in range(num_blocks):
+            self._textures[block_id] = self.pb.loadTexture(str(assets[block_id]))
+            self._block_bodies[block_id] = bodies.make_block(
+                self.pb, self.scene, (centres[block_id, 0], centres[block_id, 1], z),
+                float(yaws[block_id]), str(assets["obj"]), self._textures[block_id])
+            self._block_states[block_id] = BlockState.ON_TABLE
+
+        self.human_model = model
+        self._hands = model.reset(np.random.default_rng(human_seq))
+        self._place_arms()
+        self.time = 0.0
+        self._follower: TrajectoryFollower | None = None
+        self._held: tuple[int, int] | None = None
+        self._finger_target = FINGER_MAX
+        self._teleport(Q_HOME, FINGER_MAX)
+        self._hold = Q_HOME.copy()
+        self._last_contacts: set = set()
+        self._step_contacts: set = set()
+        self._step_min_distance = self._min_distance_now()
+        self.safety = SafetyStats()
+        self._episode_ready = True
+        return self.blocks()
+
+    # ------------------------------------------------------------------------------- robot
+    def joint_positions(self) -> np.ndarray:
+        """(7,) arm joint positions, radians."""
+        states = self.pb.getJointStates(self.robot_id, ARM_JOINTS)
+        return np.array([s[0] for s in states])
+
+    def joint_velocities(self) -> np.ndarray:
+        """(7,) arm joint velocities, rad/s."""
+        states = self.pb.getJointStates(self.robot_id, ARM_JOINTS)
+        return np.array([s[1] for s in states])
+
+    def finger_positions(self) -> np.ndarray:
+        """(2,) finger joint positions, metres each."""
+        return np.array([s[0] for s in self.pb.getJointStates(self.robot_id, FINGER_JOINTS)])
+
+    def finger_width(self) -> float:
+        """Total gripper opening, metres."""
+        return float(np.sum(self.finger_positions()))
+
+    def grasp_target_position(self) -> np.ndarray:
+        """(3,) world position of the grasp target link (0.105 m beyond the hand flange)."""
+        return np.array(self.pb.getLinkState(self.robot_id, GRASP_TARGET_LINK,
+                                             computeForwardKinematics=1)[4])
+
+    def set_arm_targets(self, q) -> None:
+        """Hold (7,) joint positions (rad) from the next tick on; cancels a running trajectory."""
+        q = np.asarray(q, dtype=float)
+        if not within_limits(q, tolerance=1e-6):
+            raise ValueError("arm target must be 7 finite joint positions within the limits")
+        self._require_episode()
+        self._follower = None
+        self._hold = q.copy()
+
+    def follow_trajectory(self, times, positions, velocities=None) -> None:
+        """Start a trajectory now (JointTrajectoryController semantics; replaces a running one).
+
+        Args:
+            times: (N,) time_from_start, seconds, strictly increasing, >= 0.
+            positions: (N, 7) radians within the official limits.
+            velocities: optional (N, 7) rad/s; given -> cubic, absent -> linear interpolation.
+        An empty trajectory (N = 0) stops: the arm holds its current desired position.
+        """
+        self._require_episode()
+        if len(np.asarray(times)) == 0:
+            self._hold = self._desired_now()
+            self._follower = None
+            return
+        times, positions, velocities = validate_waypoints(
+            times, positions, velocities, q_min=Q_MIN, q_max=Q_MAX)
+        start = self._desired_now()
+        self._follower = TrajectoryFollower(self.time, start, times, positions, velocities,
+                                            start_velocities=self.joint_velocities())
+        self._hold = self._follower.final_positions
+
+    def trajectory_active(self) -> bool:
+        """True while the current trajectory has waypoints ahead of ``time``."""
+        return self._follower is not None and self.time < self._follower.end_time
+
+    def set_joint_positions(self, q) -> None:
+        """Teleport the arm to (7,) q (rad, zero velocity); q also becomes the hold target."""
+        q = np.asarray(q, dtype=float)
+        if q.shape != (7,) or not np.all(np.isfinite(q)):
+            raise ValueError("set_joint_positions needs 7 finite joint positions")
+        self._teleport(q, None)
+        self._follower = None
+        self._hold = q.copy()
+
+    def _desired_now(self) -> np.ndarray:
+        if self._follower is not None:
+            return self._follower.sample(self.time)[0]
+        return self._hold.copy()
+
+    def _teleport(self, q, finger: float | None) -> None:
+        for joint, value in zip(ARM_JOINTS, q, strict=True):
+            self.pb.resetJointState(self.robot_id, joint, float(value), 0.0)
+        if finger is not None:
+            for joint in FINGER_JOINTS:
+                self.pb.resetJointState(self.robot_id, joint, finger, 0.0)
+        if self._held is not None:
+            self._carry_held_block()
+
+    # ----------------------------------------------------------------------------- gripper
+    def gripper_open(self, width: float = 0.0) -> None:
+        """Open to ``width`` total metres (0 or > 0.08 = fully open); releases a held block."""
+        self._require_episode()
+        if not np.isfinite(width) or width < 0:
+            raise ValueError(f"gripper width must be finite and >= 0, got {width}")
+        self._finger_target = FINGER_MAX if width == 0 else min(width / 2, FINGER_MAX)
+        if self._held is None:
+            return
+        block_id, constraint = self._held
+        self.pb.removeConstraint(constraint)
+        body = self._block_bodies[block_id]
+        for link in self._robot_links:
+            self.pb.setCollisionFilterPair(self.robot_id, body, link, -1, 1)
+        self._held = None
+        centre = np.array(self.pb.getBasePositionAndOrientation(body)[0])
+        self._block_states[block_id] = (BlockState.IN_BIN if self._over_bin(centre)
+                                        else BlockState.ON_TABLE)
+
+    def gripper_close(self) -> int | None:
+        """Close the fingers; returns the id of the block now held, or None."""
+        self._require_episode()
+        if self._held is not None:
+            return self._held[0]
+        target = self.grasp_target_position()
+        best, best_distance = None, np.inf
+        half = self.scene.block_size / 2
+        for block_id, body in self._block_bodies.items():
+            if self._block_states[block_id] != BlockState.ON_TABLE:
+                continue
+            centre = np.array(self.pb.getBasePositionAndOrientation(body)[0])
+            horizontal = float(np.linalg.norm(target[:2] - centre[:2]))
+            top = centre[2] + half + self.grasp_tolerance_z
+            vertical_ok = centre[2] - half <= target[2] <= top
+            if horizontal <= min(self.grasp_tolerance_xy, best_distance) and vertical_ok:
+                best, best_distance = block_id, horizontal
+        if best is None:
+            self._finger_target = 0.0
+            return None
+        self._attach(best)
+        self._finger_target = half
+        return best
+
+    def held_block(self) -> int | None:
+        """Id of the block in the gripper, or None."""
+        return None if self._held is None else self._held[0]
+
+    def _attach(self, block_id: int) -> None:
+        body = self._block_bodies[block_id]
+        hand_pos, hand_orn = self.pb.getLinkState(self.robot_id, HAND_LINK,
+                                                  computeForwardKinematics=1)[4:6]
+        block_pos, block_orn = self.pb.getBasePositionAndOrientation(body)
+        inv_pos, inv_orn = self.pb.invertTransform(hand_pos, hand_orn)
+        rel_pos, rel_orn = self.pb.multiplyTransforms(inv_pos, inv_orn, block_pos, block_orn)
+        constraint = self.pb.createConstraint(
+            self.robot_id, HAND_LINK, body, -1, p.JOINT_FIXED, (0, 0, 0),
+            parentFramePosition=rel_pos, childFramePosition=(0, 0, 0),
+            parentFrameOrientation=rel_orn)
+        self.pb.changeConstraint(constraint, maxForce=200.0)
+        for link in self._robot_links:
+            self.pb.setCollisionFilterPair(self.robot_id, body, link, -1, 0)
+        self._held = (block_id, constraint)
+        self._held_offset = (rel_pos, rel_orn)
+        self._block_states[block_id] = BlockState.HELD
+
+    def _carry_held_block(self) -> None:
+        hand_pos, hand_orn = self.pb.getLinkState(self.robot_id, HAND_LINK,
+                                                  computeForwardKinematics=1)[4:6]
+        pos, orn = self.pb.multiplyTransforms(hand_pos, hand_orn, *self._held_offset)
+        self.pb.resetBasePositionAndOrientation(self._block_bodies[self._held[0]], pos, orn)
+
+    def _over_bin(self, centre: np.ndarray) -> bool:
+        offset = np.abs(centre[:2] - np.asarray(self.scene.bin_center))
+        return bool(np.all(offset <= bodies.bin_inner_half_extents(self.scene)))
+
+    # -------------------------------------------------------------------------------- time
+    def step_control_period(self) -> None:
+        """Advance one control period: physics substeps, human motion, safety truth."""
+        self._require_episode()
+        pb = self.pb
+        self._step_contacts = set()
+        # The human moves first (per tick: at 30 Hz a hand moves ~1 cm), so contacts are
+        # checked against where the arms are at the end of the tick.
+        self._hands = self.human_model.advance(self.control_period)
+        self._place_arms()
+        for _ in range(self.substeps):
+            q_des, qd_des = (self._follower.sample(self.time) if self._follower is not None
+                             else (self._hold, np.zeros(7)))
+            pb.setJointMotorControlArray(self.robot_id, ARM_JOINTS, p.POSITION_CONTROL,
+                                         targetPositions=q_des, targetVelocities=qd_des,
+                                         forces=ARM_FORCES)
+            pb.setJointMotorControlArray(self.robot_id, FINGER_JOINTS, p.POSITION_CONTROL,
+                                         targetPositions=[self._finger_target] * 2,
+                                         forces=[FINGER_FORCE] * 2)
+            pb.stepSimulation()
+            self.time += self.physics_dt
+            self._collect_contacts()
+        self._step_min_distance = self._min_distance_now()
+        if self._follower is not None and self.time >= self._follower.end_time:
+            self._follower = None  # the hold target already equals its last waypoint
+        self._update_bin_states()
+        in_contact = bool(self._step_contacts)
+        self.safety.contact_ticks += in_contact
+        self.safety.contact_events += in_contact and not self._last_contacts
+        self.safety.min_distance = min(self.safety.min_distance, self._step_min_distance)
+        self._last_contacts = self._step_contacts
+
+    def _update_bin_states(self) -> None:
+        for block_id, body in self._block_bodies.items():
+            if self._block_states[block_id] != BlockState.ON_TABLE:
+                continue
+            centre = np.array(self.pb.getBasePositionAndOrientation(body)[0])
+            if self._over_bin(centre) and centre[2] < self.scene.bin_size[2]:
+                self._block_states[block_id] = BlockState.IN_BIN
+
+    # ------------------------------------------------------------------------------ humans
+    def _place_arms(self) -> None:
+        poses = arm_poses(self._hands, self.scene, self.hand_offset)
+        for pose, (cylinder, sphere) in zip(poses, (self._arm_bodies[:2], self._arm_bodies[2:]),
+                                            strict=True):
+            position, orientation = bodies.segment_pose(pose.elbow, pose.wrist)
+            self.pb.resetBasePositionAndOrientation(cylinder, position, orientation)
+            self.pb.resetBasePositionAndOrientation(sphere, pose.hand, (0, 0, 0, 1))
+        self._poses = poses
+
+    def _safety_bodies(self) -> list[int]:
+        robot = [self.robot_id]
+        if self._held is not None:
+            robot.append(self._block_bodies[self._held[0]])
+        return robot
+
+    def _min_distance_now(self) -> float:
+        best = np.inf
+        for body in self._safety_bodies():
+            for arm in self._arm_bodies:
+                for point in self.pb.getClosestPoints(body, arm, DISTANCE_HORIZON):
+                    best = min(best, point[8])
+        return float(best)
+
+    def _collect_contacts(self) -> None:
+        for body in self._safety_bodies():
+            for index, arm in enumerate(self._arm_bodies):
+                for point in self.pb.getClosestPoints(body, arm, 0.0):
+                    self._step_contacts.add((body, point[3], index))
+
+    def human_arms(self) -> HumanArmsState:
+        """The arms' capsules (left cylinder, left sphere, right cylinder, right sphere) now."""
+        return arms_state(self._hands, self.scene, self.time, self.hand_offset)
+
+    def hand_positions(self) -> np.ndarray:
+        """(2, 2) hand-sphere centres (left, right) on the table plane, metres."""
+        return np.array(self._hands, dtype=float)
+
+    def arm_poses(self) -> tuple[ArmPose, ArmPose]:
+        """Shoulder, elbow, wrist and hand keypoints of (left, right) now."""
+        return self._poses
+
+    # ------------------------------------------------------------------------------ safety
+    def contacts_this_step(self) -> int:
+        """Distinct (robot link or held block, arm primitive) pairs touching during the tick."""
+        return len(self._step_contacts)
+
+    def min_human_distance(self) -> float:
+        """Robot-arm separation at the end of the last tick, metres (inf if > 1.5 m)."""
+        return float(self._step_min_distance)
+
+    # ------------------------------------------------------------------------------ blocks
+    def all_blocks(self) -> list[Block]:
+        """Every block of the episode with its current pose and state, by id."""
+        result = []
+        for block_id, body in self._block_bodies.items():
+            position, orientation = self.pb.getBasePositionAndOrientation(body)
+            yaw = self.pb.getEulerFromQuaternion(orientation)[2]
+            result.append(Block(block_id, np.array(position), yaw, self._block_states[block_id]))
+        return result
+
+    def blocks(self) -> list[Block]:
+        """The task list: blocks on the table or held (not in the bin, not fallen off)."""
+        return [b for b in self.all_blocks()
+                if b.state == BlockState.HELD
+                or (b.state == BlockState.ON_TABLE and b.position[2] > -0.05)]
+
+    # ------------------------------------------------------------------------------ camera
+    def render_camera(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(rgb (H, W, 3) uint8, K (3, 3), T_world_camera (4, 4)) of the overhead camera."""
+        view, projection = self.camera.pybullet_matrices(self.pb)
+        _, _, rgba, _, _ = self.pb.getCameraImage(
+            self.camera.width, self.camera.height, view, projection,
+            renderer=p.ER_TINY_RENDERER, flags=p.ER_NO_SEGMENTATION_MASK)
+        rgb = np.asarray(rgba, dtype=np.uint8).reshape(self.camera.height, self.camera.width,
+                                                        4)[:, :, :3]
+        return np.ascontiguousarray(rgb), self.camera.intrinsics(), self.camera.world_from_camera()
+
+    # ---------------------------------------------------------------------------- teardown
+    def _require_episode(self) -> None:
+        if not self._episode_ready:
+            raise RuntimeError("call World.reset(seed) before using the episode")
+
+    def close(self) -> None:
+        """Disconnect the PyBullet client and delete the private asset folder."""
+        if self.pb is not None:
+            with contextlib.suppress(p.error):
+                self.pb.disconnect()
+            self.pb = None
+        if self._own_asset_dir:
+            shutil.rmtree(self.asset_dir, ignore_errors=True)
+
+    def __enter__(self) -> World:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
