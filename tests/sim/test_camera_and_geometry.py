@@ -1,0 +1,94 @@
+"""Camera images carry detectable markers at the right pixels; pure-geometry helpers."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+from hrc_sim.core.arms import SIDES, arm_poses, body18_keypoints
+from hrc_sim.core.markers import marker_side, marker_texture
+from hrc_sim.core.scene import SceneConfig
+from hrc_sim.core.skeleton import ARM_KEYPOINTS, DEFAULT_HAND_OFFSET, hand_centre
+from hrc_sim.core.trajectory import TrajectoryFollower
+
+CORE_DIR = Path(__file__).resolve().parents[2] / "hrc_sim" / "hrc_sim" / "core"
+
+
+def test_rendered_markers_are_detected_with_their_ids_where_projected(world):
+    # Hands parked off the workspace so nothing occludes the blocks.
+    world.reset(8, num_blocks=12, human_model="static", static_positions=[0.95, -0.3, 0.95, 0.3])
+    rgb, K, T_world_camera = world.render_camera()
+    assert rgb.shape == (world.camera.height, world.camera.width, 3) and rgb.dtype == np.uint8
+    detector = cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_4X4_50),
+                                       cv2.aruco.DetectorParameters())
+    corners, ids, _ = detector.detectMarkers(np.ascontiguousarray(rgb[:, :, ::-1]))
+    assert ids is not None
+    detected = {int(i): c[0] for i, c in zip(ids.ravel(), corners, strict=True)}
+    assert set(detected) == set(range(12))
+    camera_from_world = np.linalg.inv(T_world_camera)
+    half = marker_side(world.scene.block_size) / 2
+    for block in world.all_blocks():
+        # Marker corners in the block frame: top-left, top-right, bottom-right, bottom-left
+        # (marker x = block +x, marker y = block +y).
+        local = np.array([[-half, half], [half, half], [half, -half], [-half, -half]])
+        c, s = np.cos(block.yaw), np.sin(block.yaw)
+        rotated = local @ np.array([[c, s], [-s, c]])
+        top = block.position[2] + world.scene.block_size / 2
+        points = np.column_stack([block.position[:2] + rotated, np.full(4, top), np.ones(4)])
+        in_camera = (camera_from_world @ points.T)[:3]
+        pixels = (K @ in_camera)[:2] / in_camera[2]
+        assert np.abs(pixels.T - detected[block.id]).max() < 2.0, block.id
+
+
+def test_marker_texture_decodes_to_its_id():
+    detector = cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_4X4_50),
+                                       cv2.aruco.DetectorParameters())
+    for marker_id in (0, 17, 49):
+        texture = marker_texture(marker_id)
+        face = texture[:, : texture.shape[0]]
+        _, ids, _ = detector.detectMarkers(np.ascontiguousarray(face))
+        assert ids is not None and ids.ravel().tolist() == [marker_id]
+    with pytest.raises(ValueError):
+        marker_texture(50)
+
+
+def test_skeleton_keypoints_invert_to_the_hand_sphere():
+    scene = SceneConfig()
+    hands = np.array([[0.45, -0.2], [0.6, 0.25]])
+    poses = arm_poses(hands, scene)
+    keypoints, confidences = body18_keypoints(poses)
+    for side, hand in zip(SIDES, hands, strict=True):
+        shoulder, elbow, wrist = (keypoints[i] for i in ARM_KEYPOINTS[side])
+        assert np.all(confidences[list(ARM_KEYPOINTS[side])] == 1.0)
+        centre = hand_centre(elbow, wrist, DEFAULT_HAND_OFFSET)
+        assert np.allclose(centre, [*hand, scene.arm_height])
+        assert shoulder[0] > scene.human_side_x  # the human stands beyond the table edge
+    assert np.allclose(keypoints[confidences == 0], 0.0)
+    # The human faces -x, so the left shoulder is at -y.
+    assert keypoints[ARM_KEYPOINTS[SIDES[0]][0]][1] < 0 < keypoints[ARM_KEYPOINTS[SIDES[1]][0]][1]
+
+
+def test_trajectory_follower_interpolates_like_jtc():
+    start = np.zeros(2)
+    linear = TrajectoryFollower(10.0, start, [1.0, 3.0], [[1.0, 2.0], [3.0, 2.0]])
+    assert np.allclose(linear.sample(10.5)[0], [0.5, 1.0])  # implicit segment from the start
+    assert np.allclose(linear.sample(12.0)[0], [2.0, 2.0])
+    assert np.allclose(linear.sample(99.0)[0], [3.0, 2.0])
+    assert linear.end_time == pytest.approx(13.0)
+    cubic = TrajectoryFollower(0.0, start, [1.0, 2.0], [[1.0, 1.0], [2.0, 0.0]],
+                               velocities=[[1.0, 0.0], [0.0, 0.0]])
+    q, qd = cubic.sample(1.0)
+    assert np.allclose(q, [1.0, 1.0]) and np.allclose(qd, [1.0, 0.0])
+    assert np.allclose(cubic.sample(2.0)[0], [2.0, 0.0])
+
+
+def test_core_imports_no_ros():
+    for path in CORE_DIR.glob("*.py"):
+        tree = ast.parse(path.read_text())
+        names = [alias.name for node in ast.walk(tree) if isinstance(node, ast.Import)
+                 for alias in node.names]
+        names += [node.module or "" for node in ast.walk(tree) if isinstance(node, ast.ImportFrom)]
+        assert not [n for n in names if n.split(".")[0] in ("rclpy", "hrc_interfaces")], path
