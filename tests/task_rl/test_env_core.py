@@ -1,65 +1,14 @@
-"""HrcEnv's step logic over hand-written collaborators (a static scene and a scripted executor).
-
-These pin the env's own semantics (Algorithm 2's order, info, episode end); the registered ids
-over the real hrc_sim World and hrc_motion executor are tested in test_env_ids.py.
-"""
+"""HrcEnv's step logic (Algorithm 2's order, info, episode end) over scripted collaborators."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
-from hrc_sim.core.types import Block, BlockState, Capsule, CapsuleKind, HumanArmsState, Side
+from hrc_sim.core.types import Block, BlockState
 from hrc_task_rl.core.env import HrcEnv
 from hrc_task_rl.core.grid import ActionMap
-from hrc_task_rl.core.types import TaskOutcome
-
-ARM_OVER_CENTRE = (
-    Capsule(Side.RIGHT, CapsuleKind.CYLINDER, (0.50, 0.0, 0.1), (0.78, 0.0, 0.1), 0.045),
-    Capsule(Side.RIGHT, CapsuleKind.SPHERE, (0.50, 0.0, 0.1), (0.50, 0.0, 0.1), 0.06),
-)
-
-
-class StaticWorld:
-    """Seeded block layout on a 4×3 lattice with jitter; arms fixed; blocks leave when picked."""
-
-    def __init__(self, arms=ARM_OVER_CENTRE) -> None:
-        self.arms = HumanArmsState(0.0, arms)
-        self.blocks: dict[int, Block] = {}
-        self.resets: list[int] = []
-
-    def reset(self, seed: int) -> None:
-        rng = np.random.default_rng(seed)
-        self.resets.append(seed)
-        xs, ys = np.meshgrid(np.linspace(0.34, 0.66, 4), np.linspace(-0.28, 0.28, 3))
-        jitter = rng.uniform(-0.01, 0.01, size=(12, 2))
-        self.blocks = {i: Block(i, (x + jx, y + jy, 0.025)) for i, (x, y, (jx, jy))
-                       in enumerate(zip(xs.ravel(), ys.ravel(), jitter))}
-
-    def remaining_blocks(self):
-        return tuple(self.blocks[i] for i in sorted(self.blocks))
-
-    def human_arms(self):
-        return self.arms
-
-
-class ScriptedExecutor:
-    """Achieves every task with one replan, except blocks named in ``fail``."""
-
-    def __init__(self, world: StaticWorld, fail=()) -> None:
-        self.world, self.fail = world, set(fail)
-        self.executed: list[int] = []
-        self.held = 0.0
-
-    def execute(self, block: Block) -> TaskOutcome:
-        self.executed.append(block.id)
-        if block.id in self.fail:
-            return TaskOutcome(False, goal_collision=True, replans=0, min_distance=0.05)
-        self.world.blocks.pop(block.id)
-        return TaskOutcome(True, replans=1, min_distance=0.2, contacts=0)
-
-    def hold(self, duration: float) -> None:
-        self.held += duration
+from task_rl_scripted import ScriptedExecutor, StaticWorld
 
 
 def make_env(**kwargs):

@@ -124,6 +124,13 @@ class HrcEnv(gym.Env):
         truncated = not terminated and self.task.truncated()
         return self._observe(), result.reward, terminated, truncated, self._info(result)
 
+    def close(self) -> None:
+        """Close the collaborators that own resources (a World's PyBullet client, ...)."""
+        for part in (self.executor, self.world):
+            close = getattr(part, "close", None)
+            if callable(close):
+                close()
+
     def planner_view(self) -> PlannerView:
         """What a strategy needs for the next decision (observation, blocks, arms)."""
         return PlannerView(self._observe(), tuple(self.world.remaining_blocks()),

@@ -1,0 +1,82 @@
+"""SB3 training callbacks, one concern each: the paper's learning-curve metrics (Fig. 7)."""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+from stable_baselines3.common.callbacks import BaseCallback
+
+EPISODE_FIELDS = ("timesteps", "env", "episode_seed", "steps", "picked", "failures",
+                  "goal_collisions", "replans", "contacts", "min_separation")
+
+
+def _episode_row(info: dict) -> dict:
+    return {"episode_seed": info.get("episode_seed"), "steps": info["episode_steps"],
+            "picked": info["picked"], "failures": info["failures"],
+            "goal_collisions": info["goal_collisions"], "replans": info["replans_total"],
+            "contacts": info["contacts_total"], "min_separation": info["min_separation"]}
+
+
+class EpisodeMetricsCallback(BaseCallback):
+    """Logs per-episode task failures, replanning requests, contacts and picks.
+
+    At every finished episode (any sub-env) the env's episode counters are added to the
+    logger as ``hrc/episode_failures``, ``hrc/episode_replans``, ``hrc/episode_goal_collisions``,
+    ``hrc/episode_contacts``, ``hrc/episode_picked`` and ``hrc/episode_min_separation``
+    (means over the episodes finished since the last dump, i.e. per rollout in TensorBoard);
+    ``hrc/episodes`` counts all episodes so far.
+    """
+
+    def __init__(self, verbose: int = 0) -> None:
+        super().__init__(verbose)
+        self.episodes = 0
+
+    def _on_step(self) -> bool:
+        for done, info in zip(self.locals["dones"], self.locals["infos"]):
+            if not done or "failures" not in info:
+                continue
+            self.episodes += 1
+            row = _episode_row(info)
+            for name in ("failures", "replans", "goal_collisions", "contacts", "picked"):
+                self.logger.record_mean(f"hrc/episode_{name}", float(row[name]))
+            if math.isfinite(row["min_separation"]):
+                self.logger.record_mean("hrc/episode_min_separation", row["min_separation"])
+            self.logger.record("hrc/episodes", self.episodes)
+        return True
+
+
+class EpisodeCsvCallback(BaseCallback):
+    """Appends one CSV row per finished episode (the raw data of the learning curves).
+
+    Args:
+        path: CSV file; created with a header, appended to when it exists (resume).
+    """
+
+    def __init__(self, path: str | Path, verbose: int = 0) -> None:
+        super().__init__(verbose)
+        self.path = Path(path)
+        self._file = None
+        self._writer = None
+
+    def _on_training_start(self) -> None:
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        new = not self.path.exists()
+        self._file = self.path.open("a", newline="")
+        self._writer = csv.DictWriter(self._file, fieldnames=EPISODE_FIELDS)
+        if new:
+            self._writer.writeheader()
+
+    def _on_step(self) -> bool:
+        for index, (done, info) in enumerate(zip(self.locals["dones"], self.locals["infos"])):
+            if done and "failures" in info:
+                self._writer.writerow({"timesteps": self.num_timesteps, "env": index,
+                                       **_episode_row(info)})
+                self._file.flush()
+        return True
+
+    def _on_training_end(self) -> None:
+        if self._file is not None:
+            self._file.close()
+            self._file = None

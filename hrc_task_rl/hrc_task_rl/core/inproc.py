@@ -1,0 +1,116 @@
+"""The in-process twin: HrcEnv over an hrc_sim World and the hrc_motion pick-and-drop executor.
+
+Same core objects the ROS graph runs (the sim node wraps the World, the motion server wraps the
+executor), called directly: no DDS, one process per env, for fast vectorised training.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from hrc_sim.core.scene import SceneConfig
+from hrc_sim.core.types import Block, BlockState, HumanArmsState
+
+from .env import HrcEnv
+from .task import RewardWeights
+from .types import TaskOutcome
+
+
+class WorldTaskView:
+    """:class:`~hrc_task_rl.core.types.TaskWorld` over an hrc_sim ``World``.
+
+    Args:
+        world: the hrc_sim World (this view resets it; it never closes it).
+        num_blocks: blocks per episode (paper: 12).
+        human_model: "gaussian" (paper), "uniform" or "static".
+        human_params: extra ``World.reset`` keywords (sigma, resample_period,
+            static_positions); unset ones keep the World's defaults.
+    """
+
+    def __init__(self, world, num_blocks: int = 12, human_model: str = "gaussian",
+                 human_params: dict | None = None) -> None:
+        self.world = world
+        self.num_blocks = int(num_blocks)
+        self.human_model = human_model
+        self.human_params = dict(human_params or {})
+
+    def reset(self, seed: int) -> None:
+        self.world.reset(int(seed), num_blocks=self.num_blocks, human_model=self.human_model,
+                         **self.human_params)
+
+    def remaining_blocks(self) -> tuple[Block, ...]:
+        blocks = [b for b in self.world.blocks() if b.state == BlockState.ON_TABLE]
+        return tuple(sorted(blocks, key=lambda b: b.id))
+
+    def human_arms(self) -> HumanArmsState:
+        return self.world.human_arms()
+
+    def close(self) -> None:
+        self.world.close()
+
+
+class PickAndDropTaskExecutor:
+    """:class:`~hrc_task_rl.core.types.TaskExecutor` over hrc_motion's ``PickAndDrop``.
+
+    The grasp target handed to the pick-and-drop is the block's top-face centre (what an
+    ExecuteTask goal carries), and its yaw aligns the fingers with the block.
+
+    Args:
+        pick_and_drop: an hrc_motion ``PickAndDrop`` whose executor drives the World's robot.
+        block_size: cube edge, metres (top face = centre + size / 2).
+    """
+
+    def __init__(self, pick_and_drop, block_size: float) -> None:
+        self.pick_and_drop = pick_and_drop
+        self.block_size = float(block_size)
+
+    def execute(self, block: Block) -> TaskOutcome:
+        target = np.asarray(block.position, dtype=float) + np.array([0, 0, self.block_size / 2])
+        result = self.pick_and_drop.run(block.id, target, yaw=float(block.yaw))
+        return task_outcome(result)
+
+    def hold(self, duration: float) -> None:
+        robot = self.pick_and_drop.executor.robot
+        for _ in range(max(0, math.ceil(duration / robot.control_period - 1e-9))):
+            robot.hold()
+            robot.tick()
+
+
+def task_outcome(result) -> TaskOutcome:
+    """hrc_motion ``TaskResult`` (or an ExecuteTask result with the same fields) → TaskOutcome."""
+    achieved = bool(result.success)
+    return TaskOutcome(
+        achieved=achieved, goal_collision=bool(result.goal_collision) and not achieved,
+        replans=int(result.replans), min_distance=float(result.min_distance),
+        contacts=int(result.contacts), duration=float(result.duration),
+        message=str(result.message))
+
+
+def make_inproc_env(human_model: str = "gaussian", num_blocks: int = 12, num_to_pick: int = 6,
+                    max_steps: int = 20, arm_marking: str = "footprint",
+                    weights: dict | None = None, human_params: dict | None = None,
+                    motion: dict | None = None, occupied_hold: float = 1.0,
+                    scene: SceneConfig | None = None) -> HrcEnv:
+    """Build the in-process HrcEnv (the entry point of the registered ``HrcTask*`` ids).
+
+    Args:
+        human_model, num_blocks, human_params: the episode's scene (see :class:`WorldTaskView`).
+        num_to_pick, max_steps, arm_marking, occupied_hold: see :class:`HrcEnv`.
+        weights: eq. (1) weights as a dict of :class:`RewardWeights` fields.
+        motion: keyword arguments of the motion stack (planner name, budget, executor
+            parameters), passed to ``hrc_motion``'s in-process stack builder.
+        scene: geometry (default ``SceneConfig()``).
+    """
+    from hrc_motion.core.stack import build_inprocess_stack
+    from hrc_sim.core.world import World
+
+    scene = scene or SceneConfig()
+    world = World(scene=scene)
+    stack = build_inprocess_stack(world, scene=scene, **(motion or {}))
+    return HrcEnv(
+        world=WorldTaskView(world, num_blocks, human_model, human_params),
+        executor=PickAndDropTaskExecutor(stack.pick_and_drop, scene.block_size),
+        scene=scene, num_to_pick=num_to_pick, max_steps=max_steps,
+        weights=RewardWeights(**(weights or {})), arm_marking=arm_marking,
+        occupied_hold=occupied_hold)

@@ -1,0 +1,120 @@
+"""PPO training of the task planner (SB3) with the paper's hyper-parameters.
+
+Paper Table I: MlpPolicy, learning_rate 5e-4, n_steps 200, batch_size 50. The rest are SB3's
+PPO defaults (n_epochs 10, gamma 0.99, gae_lambda 0.95, clip_range 0.2, ent_coef 0, vf_coef
+0.5, max_grad_norm 0.5, a [64, 64] tanh MLP for policy and value) — the paper names no others.
+``n_steps`` is the rollout of one policy update, as with the paper's single environment: with
+``n_envs`` vectorised environments each collects ``n_steps // n_envs`` steps per update.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from functools import partial
+from pathlib import Path
+
+import gymnasium as gym
+
+PAPER_HYPERPARAMETERS = {"learning_rate": 5e-4, "n_steps": 200, "batch_size": 50}
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """What one training run does.
+
+    Attributes:
+        out_dir: run folder: ``tb/`` (TensorBoard), ``checkpoints/``, ``episodes.csv``,
+            ``config.json`` and the final ``model.zip``.
+        env_id: a registered id (``hrc_task_rl.ENV_IDS``).
+        env_kwargs: keyword arguments of the env (variants).
+        n_envs: environments; > 1 runs them in separate processes (SubprocVecEnv).
+        seed: seeds PPO, the env sequence (env ``i`` starts from seed + i) and torch.
+        total_steps: environment steps to train for (on top of a resumed model's).
+        learning_rate, n_steps, batch_size: paper Table I (``n_steps`` per update, all envs).
+        checkpoint_every: save a checkpoint every this many env steps (0: never).
+        resume: a model ``.zip`` to continue training from (its optimiser state too).
+        progress_bar: show SB3's progress bar.
+        torch_threads: torch intra-op threads (1 is fastest for this small MLP).
+    """
+
+    out_dir: Path
+    env_id: str = "HrcTask-v0"
+    env_kwargs: dict = field(default_factory=dict)
+    n_envs: int = 1
+    seed: int = 0
+    total_steps: int = 2000
+    learning_rate: float = PAPER_HYPERPARAMETERS["learning_rate"]
+    n_steps: int = PAPER_HYPERPARAMETERS["n_steps"]
+    batch_size: int = PAPER_HYPERPARAMETERS["batch_size"]
+    checkpoint_every: int = 1000
+    resume: Path | None = None
+    progress_bar: bool = True
+    torch_threads: int = 1
+
+    def __post_init__(self) -> None:
+        if self.n_envs < 1:
+            raise ValueError(f"n_envs must be >= 1, got {self.n_envs}")
+        if self.total_steps < 1:
+            raise ValueError(f"total_steps must be >= 1, got {self.total_steps}")
+        if self.n_steps < self.n_envs or self.n_steps % self.n_envs:
+            raise ValueError(f"n_steps ({self.n_steps}) must be a multiple of n_envs "
+                             f"({self.n_envs}): it is the rollout of one update over all envs")
+        if self.batch_size < 2 or self.batch_size > self.n_steps:
+            raise ValueError(f"batch_size must be in [2, n_steps], got {self.batch_size}")
+        if self.resume is not None and not Path(self.resume).is_file():
+            raise ValueError(f"resume model {self.resume} does not exist")
+
+
+def make_registered_env(env_id: str, **kwargs) -> gym.Env:
+    """``gym.make`` after importing the package that registers the hrc ids (for subprocesses)."""
+    import hrc_task_rl  # noqa: F401  (registers the ids)
+
+    return gym.make(env_id, **kwargs)
+
+
+def train(config: TrainConfig,
+          env_factory: Callable[..., gym.Env] | None = None) -> Path:
+    """Train (or resume) PPO; returns the path of the saved model zip.
+
+    ``env_factory(**config.env_kwargs)`` builds one env; default: the registered ``env_id``.
+    """
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    from .callbacks import EpisodeCsvCallback, EpisodeMetricsCallback
+
+    torch.set_num_threads(config.torch_threads)
+    out_dir = Path(config.out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / "config.json").write_text(json.dumps(asdict(config), indent=2, default=str))
+    factory = env_factory or partial(make_registered_env, config.env_id)
+    vec_env = make_vec_env(
+        factory, n_envs=config.n_envs, seed=config.seed, env_kwargs=config.env_kwargs,
+        vec_env_cls=SubprocVecEnv if config.n_envs > 1 else DummyVecEnv)
+    try:
+        if config.resume is not None:
+            model = PPO.load(str(config.resume), env=vec_env, device="cpu",
+                             tensorboard_log=str(out_dir / "tb"))
+        else:
+            model = PPO("MlpPolicy", vec_env, learning_rate=config.learning_rate,
+                        n_steps=config.n_steps // config.n_envs, batch_size=config.batch_size,
+                        seed=config.seed, device="cpu", tensorboard_log=str(out_dir / "tb"),
+                        verbose=0)
+        callbacks = [EpisodeMetricsCallback(), EpisodeCsvCallback(out_dir / "episodes.csv")]
+        if config.checkpoint_every > 0:
+            callbacks.append(CheckpointCallback(
+                save_freq=max(1, config.checkpoint_every // config.n_envs),
+                save_path=str(out_dir / "checkpoints"), name_prefix="ppo_hrc"))
+        model.learn(total_timesteps=config.total_steps, callback=CallbackList(callbacks),
+                    progress_bar=config.progress_bar, tb_log_name="ppo",
+                    reset_num_timesteps=config.resume is None)
+        path = out_dir / "model.zip"
+        model.save(str(path))
+        return path
+    finally:
+        vec_env.close()

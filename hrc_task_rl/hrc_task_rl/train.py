@@ -1,0 +1,68 @@
+"""`train`: PPO training of the task planner (console script and ``python -m``).
+
+Examples::
+
+    python -m hrc_task_rl.train --out runs/ppo --total-steps 2000 --n-envs 2 --seed 0
+    python -m hrc_task_rl.train --out runs/ppo2 --resume runs/ppo/model.zip --total-steps 1000
+    tensorboard --logdir runs/ppo/tb     # hrc/episode_failures, hrc/episode_replans, ...
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from .core.training import PAPER_HYPERPARAMETERS, TrainConfig, train
+
+BACKENDS = ("inproc", "ros")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="train", description=__doc__.split("\n")[0],
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument("--out", type=Path, required=True, help="run folder")
+    parser.add_argument("--backend", choices=BACKENDS, default="inproc",
+                        help="inproc: hrc_sim World + hrc_motion executor in this process "
+                             "(or n_envs processes); ros: HrcRosEnv against a running graph")
+    parser.add_argument("--env-id", default=None,
+                        help="registered env id (default HrcTask-v0 / HrcTaskRos-v0)")
+    parser.add_argument("--env-kwargs", type=json.loads, default={},
+                        help='env keyword arguments as JSON, e.g. \'{"human_model": "uniform"}\'')
+    parser.add_argument("--n-envs", type=int, default=1)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--total-steps", type=int, default=2000)
+    parser.add_argument("--learning-rate", type=float,
+                        default=PAPER_HYPERPARAMETERS["learning_rate"])
+    parser.add_argument("--n-steps", type=int, default=PAPER_HYPERPARAMETERS["n_steps"],
+                        help="env steps per policy update, over all envs")
+    parser.add_argument("--batch-size", type=int, default=PAPER_HYPERPARAMETERS["batch_size"])
+    parser.add_argument("--checkpoint-every", type=int, default=1000,
+                        help="env steps between checkpoints (0: none)")
+    parser.add_argument("--resume", type=Path, default=None, help="model zip to continue")
+    parser.add_argument("--no-progress-bar", action="store_true")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    env_id = args.env_id or ("HrcTask-v0" if args.backend == "inproc" else "HrcTaskRos-v0")
+    config = TrainConfig(
+        out_dir=args.out, env_id=env_id, env_kwargs=args.env_kwargs, n_envs=args.n_envs,
+        seed=args.seed, total_steps=args.total_steps, learning_rate=args.learning_rate,
+        n_steps=args.n_steps, batch_size=args.batch_size,
+        checkpoint_every=args.checkpoint_every, resume=args.resume,
+        progress_bar=not args.no_progress_bar)
+    if args.backend == "ros":
+        from .ros.ros_training import train_over_ros
+
+        path = train_over_ros(config)
+    else:
+        path = train(config)
+    print(f"saved {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,51 @@
+"""The PPO training pipeline over a scripted env: completes, logs, checkpoints, saves, resumes."""
+
+from __future__ import annotations
+
+import csv
+
+import numpy as np
+import pytest
+from hrc_task_rl.core.strategies import PpoStrategy
+from hrc_task_rl.core.training import TrainConfig, train
+from hrc_task_rl.train import build_parser
+from task_rl_scripted import make_scripted_env
+
+
+def test_short_run_saves_reloads_acts_and_resumes(tmp_path):
+    config = TrainConfig(out_dir=tmp_path / "run", total_steps=120, n_steps=40, batch_size=20,
+                         checkpoint_every=60, progress_bar=False, seed=3)
+    path = train(config, env_factory=make_scripted_env)
+    assert path.is_file()
+    assert sorted(p.name for p in (tmp_path / "run" / "checkpoints").iterdir())
+    assert any((tmp_path / "run" / "tb").rglob("events.out.tfevents.*"))
+    with (tmp_path / "run" / "episodes.csv").open() as handle:
+        rows = list(csv.DictReader(handle))
+    assert rows and all(int(r["steps"]) >= 1 for r in rows)
+
+    env = make_scripted_env()
+    obs, _ = env.reset(seed=0)
+    strategy = PpoStrategy(path)
+    action = strategy.act(env.planner_view())
+    assert action.shape == (2,) and np.all(np.abs(action) <= 1)
+    assert env.step(action)[4]["episode_steps"] == 1
+
+    resumed = train(TrainConfig(out_dir=tmp_path / "resumed", total_steps=40, n_steps=40,
+                                batch_size=20, checkpoint_every=0, progress_bar=False,
+                                resume=path), env_factory=make_scripted_env)
+    from stable_baselines3 import PPO
+
+    assert PPO.load(str(resumed)).num_timesteps == 160
+
+
+@pytest.mark.parametrize("kwargs", [dict(n_envs=0), dict(n_steps=201, n_envs=2),
+                                    dict(batch_size=500), dict(total_steps=0)])
+def test_bad_config_is_rejected(tmp_path, kwargs):
+    with pytest.raises(ValueError):
+        TrainConfig(out_dir=tmp_path, **kwargs)
+
+
+def test_cli_defaults_are_the_paper_hyperparameters():
+    args = build_parser().parse_args(["--out", "x"])
+    assert (args.learning_rate, args.n_steps, args.batch_size) == (5e-4, 200, 50)
+    assert args.backend == "inproc" and args.n_envs == 1
