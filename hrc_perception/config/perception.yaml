@@ -1,0 +1,42 @@
+# perception_node parameters (defaults mirrored in ros/perception_node.py PARAMETERS).
+# Transforms are [x, y, z, qx, qy, qz, qw] (metres, unit quaternion) or 16 values (row-major 4x4).
+perception_node:
+  ros__parameters:
+    frame_id: world                 # robot base frame of the published tasks and arms
+    warn_period: 2.0                # s, throttle of each kind of warning
+    camera:
+      # T_robot_camera of the optical frame (x right, y down, z forward): the sim's overhead
+      # camera, 1 m above (0.5, 0, 0), image top towards +x.
+      extrinsic: [0.5, 0.0, 1.0, -0.7071067811865476, 0.7071067811865476, 0.0, 0.0]
+      max_info_age: 5.0             # s; images are dropped when CameraInfo stopped arriving
+    markers:
+      dictionary: DICT_4X4_50
+      marker_length: 0.0375         # m, black square side (the sim: 6/8 of the 5 cm top face)
+      block_size: 0.05              # m, cube edge
+      corner_refinement: subpix     # none | subpix | contour | apriltag
+      snap_to_table: true           # corners' rays onto the block-top plane (mm accuracy)
+      max_tilt_deg: 25.0
+      max_height_error: 0.06        # m; PnP top-face height this far off: not on the table
+    table:
+      pose: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]   # T_robot_table, z = 0 the table top
+    tasks:
+      region_low: [0.25, -0.40]     # m, robot-frame xy where blocks count as tasks
+      region_high: [0.75, 0.40]
+      gone_after: 1.0               # s of unexplained misses before a block is gone (picked)
+      gone_after_frames: 3
+      hidden_max_age: 0.0           # s a block hidden under an arm is kept; 0 = forever
+      occlusion_margin: 0.01        # m added to arm radii when explaining a miss
+    skeleton:
+      extrinsic: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]   # T_robot_skeleton (ZED camera frame)
+      frame_id: ""                  # expected Skeleton header frame ("" accepts any)
+    arms:
+      forearm_radius: 0.045         # m
+      hand_radius: 0.06             # m
+      hand_offset: 0.08             # m, wrist -> hand-sphere centre along the forearm
+      inflation: 0.0                # m added to both radii (keypoint error, not safety margin)
+      min_confidence: 0.5           # 0..1
+      forearm_length_min: 0.05      # m
+      forearm_length_max: 0.60      # m
+      stale_after: 0.5              # s
+    debug_image:
+      enabled: false

@@ -1,0 +1,241 @@
+"""perception_node: camera images -> /perception/tasks, body skeleton -> /perception/human_arms.
+
+Subscribes ``/camera/image_raw`` + ``/camera/camera_info`` (the latest valid CameraInfo is used
+for each image) and ``/human/skeleton`` (hrc_interfaces/Skeleton, ZED_BODY_18). Publishes
+``/perception/tasks`` (stamp = the image's), ``/perception/human_arms`` (source PERCEPTION,
+stamp = the skeleton's, or the oldest reused arm's) and, if ``debug_image.enabled``,
+``/perception/debug_image``. Bad input is dropped with a throttled warning; nothing is
+published for it, so consumers see their data age instead of stale data stamped as new.
+Parameters: see config/perception.yaml (every one declared here with the same default).
+"""
+
+from __future__ import annotations
+
+import time
+
+import cv2
+import numpy as np
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import CameraInfo, Image
+from std_msgs.msg import Header
+
+from hrc_interfaces.msg import HumanArms, Skeleton, TaskObjectArray
+
+from ..core.arms import ArmModelConfig, ArmTracker
+from ..core.frames import parse_transform
+from ..core.markers import MarkerConfig
+from ..core.pipeline import BlockPerception
+from ..core.tasks import TaskListConfig, TrackStatus
+from . import conversions
+
+# The sim's overhead camera (hrc_sim CameraConfig): 1 m above (0.5, 0), image top towards +x.
+SIM_CAMERA_POSE = [0.5, 0.0, 1.0, -0.7071067811865476, 0.7071067811865476, 0.0, 0.0]
+IDENTITY_POSE = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
+
+PARAMETERS = {
+    "frame_id": "world",
+    "warn_period": 2.0,
+    "camera.extrinsic": SIM_CAMERA_POSE,
+    "camera.max_info_age": 5.0,
+    "markers.dictionary": "DICT_4X4_50",
+    "markers.marker_length": 0.0375,
+    "markers.block_size": 0.05,
+    "markers.corner_refinement": "subpix",
+    "markers.snap_to_table": True,
+    "markers.max_tilt_deg": 25.0,
+    "markers.max_height_error": 0.06,
+    "table.pose": IDENTITY_POSE,
+    "tasks.region_low": [0.25, -0.40],
+    "tasks.region_high": [0.75, 0.40],
+    "tasks.gone_after": 1.0,
+    "tasks.gone_after_frames": 3,
+    "tasks.hidden_max_age": 0.0,
+    "tasks.occlusion_margin": 0.01,
+    "skeleton.extrinsic": IDENTITY_POSE,
+    "skeleton.frame_id": "",
+    "arms.forearm_radius": 0.045,
+    "arms.hand_radius": 0.06,
+    "arms.hand_offset": 0.08,
+    "arms.inflation": 0.0,
+    "arms.min_confidence": 0.5,
+    "arms.forearm_length_min": 0.05,
+    "arms.forearm_length_max": 0.60,
+    "arms.stale_after": 0.5,
+    "debug_image.enabled": False,
+}
+
+
+class PerceptionNode(Node):
+    """Block task list from ArUco markers and arm capsules from a body skeleton."""
+
+    def __init__(self) -> None:
+        super().__init__("perception_node")
+        for name, default in PARAMETERS.items():
+            self.declare_parameter(name, default)
+        p = {name: self.get_parameter(name).value for name in PARAMETERS}
+        self.frame_id: str = p["frame_id"]
+        self.warn_period = float(p["warn_period"])
+        self.max_info_age = float(p["camera.max_info_age"])
+        self.skeleton_frame: str = p["skeleton.frame_id"]
+        self.robot_from_camera = parse_transform(p["camera.extrinsic"], "camera.extrinsic")
+        hidden_max_age = float(p["tasks.hidden_max_age"])
+        self.blocks = BlockPerception(
+            MarkerConfig(dictionary=p["markers.dictionary"],
+                         marker_length=p["markers.marker_length"],
+                         block_size=p["markers.block_size"],
+                         corner_refinement=p["markers.corner_refinement"],
+                         snap_to_table=p["markers.snap_to_table"],
+                         max_tilt=np.deg2rad(p["markers.max_tilt_deg"]),
+                         max_height_error=p["markers.max_height_error"],
+                         robot_from_table=parse_transform(p["table.pose"], "table.pose")),
+            TaskListConfig(gone_after=p["tasks.gone_after"],
+                           gone_after_frames=p["tasks.gone_after_frames"],
+                           hidden_max_age=hidden_max_age if hidden_max_age > 0 else np.inf),
+            region=(p["tasks.region_low"], p["tasks.region_high"]),
+            occlusion_margin=p["tasks.occlusion_margin"])
+        self.arms = ArmTracker(
+            ArmModelConfig(forearm_radius=p["arms.forearm_radius"],
+                           hand_radius=p["arms.hand_radius"], hand_offset=p["arms.hand_offset"],
+                           inflation=p["arms.inflation"], min_confidence=p["arms.min_confidence"],
+                           forearm_length_range=(p["arms.forearm_length_min"],
+                                                 p["arms.forearm_length_max"]),
+                           stale_after=p["arms.stale_after"]),
+            parse_transform(p["skeleton.extrinsic"], "skeleton.extrinsic"))
+        self._camera = None
+        self._last_warning: dict[str, float] = {}
+        self._camera_info_stamp: float | None = None
+        self._camera_info_received = self.get_clock().now()
+
+        self.tasks_pub = self.create_publisher(TaskObjectArray, "/perception/tasks", 10)
+        self.arms_pub = self.create_publisher(HumanArms, "/perception/human_arms", 10)
+        self.debug_pub = (self.create_publisher(Image, "/perception/debug_image", 1)
+                          if p["debug_image.enabled"] else None)
+        # Best effort accepts both reliable and best-effort publishers; depth 1 drops backlog.
+        sensor_qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+        self.create_subscription(Image, "/camera/image_raw", self._on_image, sensor_qos)
+        self.create_subscription(CameraInfo, "/camera/camera_info", self._on_camera_info,
+                                 sensor_qos)
+        self.create_subscription(Skeleton, "/human/skeleton", self._on_skeleton, 10)
+        self.get_logger().info(f"perception_node up: frame '{self.frame_id}', markers "
+                               f"{p['markers.dictionary']} {p['markers.marker_length']} m")
+
+    def _warn(self, kind: str, message: str) -> None:
+        """Log a warning at most once per ``warn_period`` seconds (wall time) per kind."""
+        now = time.monotonic()
+        if now - self._last_warning.get(kind, -np.inf) >= self.warn_period:
+            self._last_warning[kind] = now
+            self.get_logger().warning(message)
+
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    # --------------------------------------------------------------------------- camera
+    def _on_camera_info(self, msg: CameraInfo) -> None:
+        try:
+            self._camera = conversions.camera_from_info(msg, self.robot_from_camera)
+        except ValueError as exc:
+            self._camera = None  # never localise with intrinsics we know to be wrong
+            self._warn("camera_info",
+                       f"invalid CameraInfo dropped, images ignored until a valid one: {exc}")
+            return
+        self._camera_info_stamp = conversions.stamp_seconds(msg.header.stamp)
+        self._camera_info_received = self.get_clock().now()
+
+    def _on_image(self, msg: Image) -> None:
+        camera = self._camera
+        if camera is None:
+            self._warn("no_camera_info",
+                       "image dropped: no valid CameraInfo on /camera/camera_info yet")
+            return
+        info_age = (self.get_clock().now() - self._camera_info_received).nanoseconds * 1e-9
+        if info_age > self.max_info_age:
+            self._warn("camera_info_age",
+                       f"image dropped: last CameraInfo is {info_age:.1f} s old")
+            return
+        if (msg.width, msg.height) != (camera.width, camera.height):
+            self._warn("image_size", f"image dropped: {msg.width}x{msg.height} does not match "
+                                     f"CameraInfo {camera.width}x{camera.height}")
+            return
+        try:
+            image = conversions.image_from_msg(msg)
+        except ValueError as exc:
+            self._warn("image", f"image dropped: {exc}")
+            return
+        stamp = conversions.stamp_seconds(msg.header.stamp)
+        arms = self.arms.current(stamp)
+        frame = self.blocks.process(image, camera, stamp,
+                                    arms.capsules if arms is not None else None)
+        if frame.markers.duplicate_ids:
+            self._warn("duplicates", f"marker ids seen more than once, ignored this frame: "
+                       f"{list(frame.markers.duplicate_ids)}")
+        for block_id, reason in frame.markers.rejected:
+            self._warn("marker_rejected", f"marker {block_id} rejected: {reason}")
+        remaining = [b for b in frame.tracked if b.status != TrackStatus.GONE]
+        self.tasks_pub.publish(conversions.task_objects_msg(remaining, msg.header.stamp,
+                                                            self.frame_id))
+        if self.debug_pub is not None:
+            self.debug_pub.publish(conversions.image_msg(
+                self._debug_image(image, camera, frame), Header(stamp=msg.header.stamp,
+                                                                frame_id=msg.header.frame_id)))
+
+    def _debug_image(self, image: np.ndarray, camera, frame) -> np.ndarray:
+        canvas = cv2.cvtColor(image, cv2.COLOR_GRAY2BGR) if image.ndim == 2 else image.copy()
+        for block in frame.markers.blocks:
+            cv2.polylines(canvas, [np.round(block.corners).astype(np.int32)], True,
+                          (0, 255, 0), 2)
+        colours = {TrackStatus.SEEN: (0, 255, 0), TrackStatus.HIDDEN: (0, 200, 255)}
+        for block in frame.tracked:
+            if block.status not in colours:
+                continue
+            pixel, depth = camera.project(block.position)
+            if depth[0] <= 0:
+                continue
+            u, v = (int(round(c)) for c in pixel[0])
+            cv2.circle(canvas, (u, v), 4, colours[block.status], -1)
+            cv2.putText(canvas, str(block.id), (u + 6, v - 6), cv2.FONT_HERSHEY_SIMPLEX, 0.5,
+                        colours[block.status], 1, cv2.LINE_AA)
+        return canvas
+
+    # ------------------------------------------------------------------------- skeleton
+    def _on_skeleton(self, msg: Skeleton) -> None:
+        if self.skeleton_frame and msg.header.frame_id != self.skeleton_frame:
+            self._warn("skeleton_frame",
+                       f"skeleton dropped: frame '{msg.header.frame_id}', expected "
+                       f"'{self.skeleton_frame}' (skeleton.extrinsic maps that frame)")
+            return
+        try:
+            observation = conversions.skeleton_from_msg(msg)
+        except ValueError as exc:
+            self._warn("skeleton", f"skeleton dropped: {exc}")
+            return
+        update = self.arms.update(observation, now=self._now())
+        if update.error:
+            self._warn("skeleton", f"skeleton dropped: {update.error}")
+        for side, reason in update.rejected.items():
+            self._warn(f"keypoints_{side.name}",
+                       f"{side.name.lower()} arm keypoints rejected: {reason}")
+        if update.state is None:
+            if not update.error:
+                self._warn("arms_stale",
+                           "human arms not published: no up-to-date estimate of both arms")
+            return
+        self.arms_pub.publish(conversions.human_arms_msg(update.state, self.frame_id))
+
+
+def main(args=None) -> None:
+    rclpy.init(args=args)
+    node = PerceptionNode()
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()
