@@ -3,16 +3,19 @@
 One `Executor.move_to(q_goal)` drives the robot to a joint-space goal, one control tick at a
 time, through a `RobotInterface` (in-process World or ROS: identical logic). Each tick:
 
-1. Observe the human arms. No observation, or one older than ``max_obstacle_age`` seconds of
-   robot time -> **hold** this tick (stale data never moves the robot).
+1. Observe the human arms. No observation, or one whose stamp is more than
+   ``max_obstacle_age`` seconds of robot time away -> **hold** this tick (stale data never
+   moves the robot).
 2. ``Collision_Check(q_M)``: the goal configuration is occupied -> stop and fail
    (``goal_collision``).
 3. Strategy ``re-rrt``: ``Collision_Check`` the next ``lookahead`` (m) waypoints. Any occupied ->
    replan from the current state and count one replanning request. Otherwise follow: send the
    first waypoint and delete it.
-   Strategy ``fixed-k``: replan every ``replan_period`` (k) ticks regardless; between replans,
-   follow — but the next waypoint is still checked and the robot holds instead of sending one
-   the checker rejects (the safety rule holds for every strategy).
+   Strategy ``fixed-k``: replan after every ``replan_period`` (k) ticks of following,
+   regardless of the arms (ticks spent holding for the planning latency do not count, or a
+   k shorter than the latency would never move); between replans follow — but the next
+   waypoint is still checked and the robot holds instead of sending one the checker rejects
+   (the safety rule holds for every strategy).
 4. The move succeeds when the path is used up and the robot is within ``goal_tolerance`` of the
    goal; it fails on timeout (``max_duration`` seconds of robot time).
 
@@ -124,8 +127,9 @@ class ExecutorConfig:
         if self.strategy not in STRATEGIES:
             raise ValueError(f"strategy must be one of {STRATEGIES}, got {self.strategy!r}")
         if self.latency_charge not in LATENCY_CHARGES:
-            raise ValueError(f"latency_charge must be one of {LATENCY_CHARGES}, "
-                             f"got {self.latency_charge!r}")
+            raise ValueError(
+                f"latency_charge must be one of {LATENCY_CHARGES}, got {self.latency_charge!r}"
+            )
         for name in ("lookahead", "replan_period", "settle_ticks"):
             if int(getattr(self, name)) != getattr(self, name) or getattr(self, name) < 1:
                 raise ValueError(f"{name} must be an integer >= 1, got {getattr(self, name)}")
@@ -173,20 +177,30 @@ class MoveResult:
     message: str
 
 
-def densify(path: np.ndarray, max_step: np.ndarray) -> np.ndarray:
-    """Resample a (N, 7) joint path so that consecutive waypoints differ by <= max_step.
+def per_tick_waypoints(path: np.ndarray, max_step: np.ndarray) -> np.ndarray:
+    """Time-parametrise a (N, 7) joint path into one waypoint per control tick.
 
-    Returns the (K, 7) waypoints *after* path[0] (path[0] is the current state), ending exactly
-    at path[-1]; one waypoint is sent per control tick, so `max_step` (7,) (rad) is the joint
-    speed limit times the control period.
+    The path is followed at the largest constant speed for which no joint moves more than
+    `max_step` (7,) radians per tick (its velocity limit times the control period); the
+    waypoints keep every corner of the path within that step. Returns the (K, 7) waypoints
+    *after* path[0] (the current state), ending exactly at path[-1]; K = 0 for a path that
+    does not move.
     """
     path = np.asarray(path, dtype=float)
-    pieces = []
-    for a, b in zip(path[:-1], path[1:]):
-        steps = max(1, int(np.ceil(np.max(np.abs(b - a) / max_step) - 1e-9)))
-        fractions = np.arange(1, steps + 1)[:, None] / steps
-        pieces.append(a + fractions * (b - a))
-    return np.concatenate(pieces) if pieces else np.empty((0, path.shape[1]))
+    if len(path) < 2:
+        return np.empty((0, path.shape[-1]))
+    # Ticks each segment needs at full speed, then uniform sampling of that "tick time".
+    segment_ticks = np.max(np.abs(np.diff(path, axis=0)) / max_step, axis=1)
+    elapsed = np.concatenate([[0.0], np.cumsum(segment_ticks)])
+    total = int(np.ceil(elapsed[-1] - 1e-9))
+    if total == 0:
+        return np.empty((0, path.shape[1]))
+    samples = np.linspace(0.0, elapsed[-1], total + 1)[1:]
+    waypoints = np.empty((total, path.shape[1]))
+    for joint in range(path.shape[1]):
+        waypoints[:, joint] = np.interp(samples, elapsed, path[:, joint])
+    waypoints[-1] = path[-1]
+    return waypoints
 
 
 class _MoveState:
@@ -247,14 +261,19 @@ class Executor:
         q_goal = np.asarray(q_goal, dtype=float).reshape(7)
         cfg = self.config
         state = _MoveState(self.robot, self.ee_position)
+        # Without human arms an invalid goal is the table's or the bin's fault, not a human's.
+        self.checker.set_obstacles(HumanArmsState(self.robot.now(), ()))
+        if not self.checker.config_valid(q_goal):
+            return self._finish(state, False, False,
+                                "goal configuration collides with the table or the bin")
         while True:
             if self.should_stop():
                 return self._finish(state, False, False, "cancelled")
             if self.robot.now() - state.t_start > cfg.max_duration:
-                return self._finish(state, False, False,
-                                    f"timeout after {cfg.max_duration:.1f} s")
+                return self._finish(state, False, False, f"timeout after {cfg.max_duration:.1f} s")
             arms = self.robot.human_arms()
-            if arms is None or self.robot.now() - arms.stamp > cfg.max_obstacle_age:
+            # abs(): an observation "from the future" (a clock that restarted) is no better.
+            if arms is None or abs(self.robot.now() - arms.stamp) > cfg.max_obstacle_age:
                 state.stale_ticks += 1
                 self._hold_tick(state)
                 continue
@@ -275,8 +294,9 @@ class Executor:
                 if self._converged(q_goal):
                     return self._finish(state, True, False, "reached")
                 if state.settle_ticks >= cfg.settle_ticks:
-                    return self._finish(state, False, False,
-                                        "did not converge to the goal configuration")
+                    return self._finish(
+                        state, False, False, "did not converge to the goal configuration"
+                    )
                 # The goal was checked free this tick: keep sending it until the robot settles.
                 state.settle_ticks += 1
                 self.robot.send(q_goal)
@@ -300,6 +320,7 @@ class Executor:
     def _follow_tick(self, state: _MoveState) -> None:
         self.robot.send(state.path[0])
         state.path = state.path[1:]
+        state.ticks_since_plan += 1
         self._tick(state)
 
     def _hold_tick(self, state: _MoveState) -> None:
@@ -310,7 +331,6 @@ class Executor:
     def _tick(self, state: _MoveState) -> None:
         self.robot.tick()
         state.ticks += 1
-        state.ticks_since_plan += 1
         q = self.robot.joint_positions()
         ee = np.asarray(self.ee_position(q), dtype=float)
         state.ee_length += float(np.linalg.norm(ee - state.ee_last))
@@ -346,7 +366,7 @@ class Executor:
         if outcome.success and len(outcome.path) >= 2:
             path = np.asarray(outcome.path, dtype=float)
             # The planner starts at q_now; waypoint 0 is the current state, not a target.
-            state.path = densify(np.vstack([q_now, path[1:]]), self.max_step)
+            state.path = per_tick_waypoints(np.vstack([q_now, path[1:]]), self.max_step)
         else:
             state.planning_failures += 1
             logger.debug("planning failed: %s", outcome.message)
@@ -356,8 +376,9 @@ class Executor:
         while self.robot.now() < t_request + latency - 1e-9:
             self._hold_tick(state)
 
-    def _finish(self, state: _MoveState, success: bool, goal_collision: bool,
-                message: str) -> MoveResult:
+    def _finish(
+        self, state: _MoveState, success: bool, goal_collision: bool, message: str
+    ) -> MoveResult:
         return MoveResult(
             success=success,
             goal_collision=goal_collision,

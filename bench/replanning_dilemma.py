@@ -1,0 +1,195 @@
+"""The replanning dilemma (paper Fig. 3): re-RRT* against fixed-frequency replanning.
+
+Every strategy runs the same reaches: per seed, an hrc_sim World with moving Gaussian human
+arms (bit-identical for a seed, whatever the robot does) and a reach from a start to a goal
+on opposite sides of the table, both free at t = 0. Strategies: ``re-rrt`` (replan only when
+one of the next m waypoints is occupied) and ``fixed-k`` for k in {1, 5, 20, 50} (replan after
+every k ticks of following). The robot holds while planning; the latency is charged in sim
+time (measured planner wall time by default, ``--deterministic``: an iteration budget and a
+fixed charge).
+
+Prints a table (replans per reach, success, planning-failure ratio, end-effector path length,
+contacts, reach time) and writes a PNG.
+
+    python bench/replanning_dilemma.py                 # quick: 8 seeds
+    python bench/replanning_dilemma.py --full          # 30 seeds
+    python bench/replanning_dilemma.py --out out/replanning_dilemma.png
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from hrc_motion.core.kinematics import solve_grasp_ik
+from hrc_motion.core.stack import build_inprocess_stack, make_checker, stack_config
+from hrc_sim.core.scene import SceneConfig
+from hrc_sim.core.world import World
+
+STRATEGIES: tuple[tuple[str, int], ...] = (("fixed-k", 1), ("fixed-k", 5), ("fixed-k", 20),
+                                           ("fixed-k", 50), ("re-rrt", 0))
+
+
+@dataclass
+class Reach:
+    """One start/goal pair of a seed (joint configurations, radians)."""
+
+    seed: int
+    q_start: np.ndarray
+    q_goal: np.ndarray
+
+
+def label(strategy: str, k: int) -> str:
+    return "re-RRT*" if strategy == "re-rrt" else f"fixed k={k}"
+
+
+def make_reaches(seeds, scene: SceneConfig, sigma: float, inflation: float) -> list[Reach]:
+    """Per seed a reach across the table whose start and goal are free of the arms at t = 0."""
+    checker = make_checker(stack_config(inflation=inflation), scene)
+    reaches = []
+    world = World(scene)
+    try:
+        for seed in seeds:
+            world.reset(seed, num_blocks=0, human_model="gaussian", sigma=sigma)
+            checker.set_obstacles(world.human_arms())
+            rng = np.random.default_rng(10_000 + seed)
+            for _ in range(50):
+                x0, x1 = rng.uniform(0.35, 0.65, 2)
+                z0, z1 = rng.uniform(0.12, 0.30, 2)
+                start = solve_grasp_ik((x0, -0.30, z0), yaw=0.0)
+                goal = solve_grasp_ik((x1, 0.30, z1), yaw=0.0)
+                if (start.success and goal.success and checker.config_valid(start.q)
+                        and checker.config_valid(goal.q)):
+                    reaches.append(Reach(seed, start.q, goal.q))
+                    break
+    finally:
+        world.close()
+    return reaches
+
+
+def run_strategy(reaches, strategy: str, k: int, args, scene: SceneConfig) -> dict:
+    """All reaches with one strategy; returns the aggregated figures."""
+    world = World(scene)
+    rows = []
+    try:
+        for reach in reaches:
+            world.reset(reach.seed, num_blocks=0, human_model="gaussian", sigma=args.sigma)
+            world.set_joint_positions(reach.q_start)
+            motion = dict(strategy=strategy, replan_period=max(k, 1), lookahead=args.lookahead,
+                          planner=args.planner, planning_time=args.planning_time,
+                          inflation=args.inflation, seed=reach.seed,
+                          max_duration=args.max_duration)
+            if args.deterministic:
+                motion.update(planning_iterations=args.iterations, latency_charge="fixed",
+                              fixed_latency=args.fixed_latency)
+            stack = build_inprocess_stack(world, scene=scene, **motion)
+            rows.append(stack.executor.move_to(reach.q_goal))
+    finally:
+        world.close()
+    n = len(rows)
+    succeeded = [r for r in rows if r.success]
+    requests = sum(r.plan_requests for r in rows)
+    return {
+        "strategy": label(strategy, k),
+        "reaches": n,
+        "replans_per_reach": sum(r.replans for r in rows) / n,
+        "success": len(succeeded) / n,
+        "goal_collision": sum(r.goal_collision for r in rows) / n,
+        "planning_failure_ratio": sum(r.planning_failures for r in rows) / max(requests, 1),
+        "ee_path_length": (float(np.mean([r.ee_path_length for r in succeeded]))
+                           if succeeded else math.nan),
+        "reach_time": float(np.mean([r.duration for r in succeeded])) if succeeded else math.nan,
+        "contacts": sum(r.contacts for r in rows),
+        "min_distance": min(r.min_distance for r in rows),
+    }
+
+
+COLUMNS = (("strategy", "{:<11}"), ("reaches", "{:>7d}"), ("replans_per_reach", "{:>8.2f}"),
+           ("success", "{:>7.2f}"), ("goal_collision", "{:>8.2f}"),
+           ("planning_failure_ratio", "{:>8.3f}"), ("ee_path_length", "{:>8.3f}"),
+           ("reach_time", "{:>7.2f}"), ("contacts", "{:>8d}"), ("min_distance", "{:>8.3f}"))
+HEADERS = ("strategy", "reaches", "replans", "success", "goal_col", "plan_fail", "ee_len_m",
+           "time_s", "contacts", "min_d_m")
+
+
+def print_table(results: list[dict]) -> None:
+    widths = [max(len(h), len(fmt.format(results[0][key])))
+              for h, (key, fmt) in zip(HEADERS, COLUMNS)]
+    print("  ".join(h.rjust(w) if i else h.ljust(w)
+                    for i, (h, w) in enumerate(zip(HEADERS, widths))))
+    for result in results:
+        print("  ".join(fmt.format(result[key]).rjust(w) if i else fmt.format(result[key]).ljust(w)
+                        for i, ((key, fmt), w) in enumerate(zip(COLUMNS, widths))))
+
+
+def plot(results: list[dict], path: Path, title: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = [r["strategy"] for r in results]
+    colors = ["tab:gray"] * (len(results) - 1) + ["tab:green"]
+    panels = (("replans_per_reach", "replanning requests per reach"),
+              ("success", "success rate"),
+              ("planning_failure_ratio", "planning-failure ratio"),
+              ("ee_path_length", "end-effector path length (m)"))
+    fig, axes = plt.subplots(1, len(panels), figsize=(4 * len(panels), 3.6))
+    for ax, (key, ylabel) in zip(axes, panels):
+        ax.bar(names, [r[key] for r in results], color=colors)
+        ax.set_ylabel(ylabel)
+        ax.tick_params(axis="x", labelrotation=45)
+    axes[1].set_ylim(0, 1.05)
+    for i, result in enumerate(results):
+        axes[1].annotate(f"{result['contacts']} contacts", (i, 0.02), ha="center",
+                         rotation=90, fontsize=8, color="white")
+    fig.suptitle(title)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=Path("out/replanning_dilemma.png"),
+                        help="PNG to write (default out/replanning_dilemma.png)")
+    parser.add_argument("--full", action="store_true", help="30 seeds instead of 8")
+    parser.add_argument("--seeds", type=int, default=None, help="number of seeds")
+    parser.add_argument("--planner", default="RRTstar")
+    parser.add_argument("--planning-time", type=float, default=0.25, help="s per request")
+    parser.add_argument("--deterministic", action="store_true",
+                        help="iteration budget + fixed latency charge (reproducible)")
+    parser.add_argument("--iterations", type=int, default=2000)
+    parser.add_argument("--fixed-latency", type=float, default=0.25)
+    parser.add_argument("--lookahead", type=int, default=10, help="m of re-RRT*")
+    parser.add_argument("--inflation", type=float, default=0.02)
+    parser.add_argument("--sigma", type=float, default=0.10, help="gaussian arm spread, m")
+    parser.add_argument("--max-duration", type=float, default=15.0, help="s per reach")
+    args = parser.parse_args(argv)
+
+    count = args.seeds or (30 if args.full else 8)
+    scene = SceneConfig()
+    reaches = make_reaches(range(count), scene, args.sigma, args.inflation)
+    print(f"{len(reaches)} reaches, planner {args.planner}, "
+          + (f"{args.iterations} iterations, {args.fixed_latency} s charged per request"
+             if args.deterministic else f"{args.planning_time} s budget, measured latency"))
+    results = []
+    for strategy, k in STRATEGIES:
+        start = time.perf_counter()
+        results.append(run_strategy(reaches, strategy, k, args, scene))
+        print(f"  {label(strategy, k)}: {time.perf_counter() - start:.0f} s wall",
+              file=sys.stderr)
+    print_table(results)
+    plot(results, args.out, f"Replanning dilemma: {len(reaches)} reaches, moving Gaussian arms")
+    print(f"figure written to {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,20 @@
+# Parameters of the motion_server node (defaults mirror hrc_motion/ros/motion_server.py).
+motion_server:
+  ros__parameters:
+    strategy: re-rrt          # re-rrt (Algorithm 1) | fixed-k (replan every replan_period ticks)
+    lookahead: 10             # m: waypoints checked ahead every control tick
+    replan_period: 5          # k: ticks between replans of the fixed-k strategy
+    planner: RRTstar          # OMPL planner name (see hrc_motion/core/planner.py)
+    planning_time: 0.5        # s, planning budget per request
+    planning_iterations: 0    # > 0: iteration budget instead of time (deterministic runs)
+    inflation: 0.02           # m, safety margin added to the human-arm primitives
+    max_obstacle_age: 0.5     # s, older human-arm data means hold
+    control_rate: 30.0        # Hz, must equal the sim's (or driver's) control rate
+    latency_charge: measured  # measured (planner wall time) | fixed (fixed_latency per request)
+    fixed_latency: 0.1        # s charged per planning request when latency_charge is fixed
+    max_duration: 20.0        # s of robot time per move before it fails
+    speed_scale: 0.5          # fraction of the Panda's joint velocity limits
+    seed: 0                   # planner random seed
+    frame_id: world           # frame of the path markers
+    state_timeout: 5.0        # wall s without a new /joint_states before a task fails
+    marker_every: 5           # publish the path marker every this many control ticks

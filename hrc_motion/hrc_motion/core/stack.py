@@ -1,0 +1,184 @@
+"""Wiring of the motion stack: collision model + planner + kinematics -> Executor -> PickAndDrop.
+
+One place builds the executor the same way for the motion_server node (over `RosRobot`), the
+in-process Gym env and the benches (over `InProcessRobot`):
+
+    stack = build_inprocess_stack(world, planning_iterations=3000, latency_charge="fixed")
+    result = stack.pick_and_drop.run(block.id, block_top_xyz, yaw=block.yaw)
+
+The thin `CheckerAdapter` maps the collision model onto the executor's `CollisionChecker`
+protocol; `plan_function` maps the OMPL planner onto its `PlanFunction`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields
+from typing import Any
+
+import numpy as np
+from hrc_sim.core.scene import SceneConfig
+from hrc_sim.core.types import HumanArmsState
+
+from .collision import CollisionModel
+from .executor import Executor, ExecutorConfig, PlanOutcome
+from .kinematics import GRASP_FRAME, forward_kinematics_batch
+from .pick_and_drop import PickAndDrop, PickAndDropConfig
+from .planner import Planner, PlannerConfig
+from .robot_interface import InProcessRobot, RobotInterface
+
+
+@dataclass(frozen=True)
+class MotionStackConfig:
+    """Everything that parametrises the motion stack.
+
+    Attributes:
+        planner: OMPL planner name (see planner.py's table; the paper's default RRT*).
+        planning_time: seconds of planning budget per request (when no iteration budget).
+        planning_iterations: > 0 -> an iteration budget instead of time (deterministic runs).
+        inflation: metres added to the human-arm primitives (safety margin).
+        seed: planner random seed.
+        executor: the executor's parameters (strategy, m, k, staleness, latency charge...).
+        pick_and_drop: heights of the pick-and-drop waypoints.
+    """
+
+    planner: str = "RRTstar"
+    planning_time: float = 0.5
+    planning_iterations: int = 0
+    inflation: float = 0.02
+    seed: int = 0
+    executor: ExecutorConfig = field(default_factory=ExecutorConfig)
+    pick_and_drop: PickAndDropConfig = field(default_factory=PickAndDropConfig)
+
+    def __post_init__(self) -> None:
+        if self.planning_iterations < 0:
+            raise ValueError(f"planning_iterations must be >= 0, got {self.planning_iterations}")
+        if not (np.isfinite(self.planning_time) and self.planning_time > 0):
+            raise ValueError(f"planning_time must be finite and > 0 s, got {self.planning_time}")
+
+
+_EXECUTOR_FIELDS = {f.name for f in fields(ExecutorConfig)}
+_STACK_FIELDS = {f.name for f in fields(MotionStackConfig)} - {"executor", "pick_and_drop"}
+
+
+def stack_config(**kwargs: Any) -> MotionStackConfig:
+    """MotionStackConfig from flat keyword arguments (stack and executor field names mixed).
+
+    ``stack_config(planner="RRTstar", lookahead=10, strategy="fixed-k", replan_period=5)``;
+    unknown names raise ValueError listing the accepted ones.
+    """
+    unknown = set(kwargs) - _EXECUTOR_FIELDS - _STACK_FIELDS
+    if unknown:
+        raise ValueError(
+            f"unknown motion parameters {sorted(unknown)}; accepted: "
+            f"{sorted(_EXECUTOR_FIELDS | _STACK_FIELDS)}"
+        )
+    executor = ExecutorConfig(**{k: v for k, v in kwargs.items() if k in _EXECUTOR_FIELDS})
+    return MotionStackConfig(
+        executor=executor, **{k: v for k, v in kwargs.items() if k in _STACK_FIELDS}
+    )
+
+
+class CheckerAdapter:
+    """The collision model seen through the executor's `CollisionChecker` protocol."""
+
+    def __init__(self, model: CollisionModel) -> None:
+        self.model = model
+
+    def set_obstacles(self, arms: HumanArmsState) -> None:
+        self.model.set_human_arms(arms)
+
+    def config_valid(self, q: np.ndarray) -> bool:
+        return not self.model.in_collision(q)
+
+    def configs_valid(self, qs: np.ndarray) -> np.ndarray:
+        return ~self.model.path_in_collision(qs)
+
+    def distance(self, q: np.ndarray) -> float:
+        return self.model.min_distance(q)
+
+
+def make_checker(
+    config: MotionStackConfig | None = None, scene: SceneConfig | None = None
+) -> CheckerAdapter:
+    """A fresh collision checker with the stack's inflation."""
+    config = config or MotionStackConfig()
+    return CheckerAdapter(CollisionModel(scene or SceneConfig(), inflation=config.inflation))
+
+
+def plan_function(planner: Planner, config: MotionStackConfig):
+    """`PlanFunction` over the OMPL planner (time or iteration budget from the config)."""
+
+    def plan(start: np.ndarray, goal: np.ndarray) -> PlanOutcome:
+        result = planner.plan(start, goal)
+        return PlanOutcome(
+            bool(result.success),
+            np.asarray(result.path, dtype=float),
+            float(result.planning_time),
+            str(result.message),
+        )
+
+    return plan
+
+
+def ee_position(q: np.ndarray) -> np.ndarray:
+    """(3,) grasp-target position of a (7,) configuration, metres, base frame."""
+    return forward_kinematics_batch(q)[0, GRASP_FRAME, :3, 3]
+
+
+@dataclass
+class MotionStack:
+    """The built stack (every part exposed for tests and benches)."""
+
+    robot: RobotInterface
+    checker: CheckerAdapter
+    planner: Planner
+    executor: Executor
+    pick_and_drop: PickAndDrop
+    config: MotionStackConfig
+
+
+def build_executor(
+    robot: RobotInterface,
+    config: MotionStackConfig | None = None,
+    scene: SceneConfig | None = None,
+    should_stop=None,
+) -> Executor:
+    """An Executor on ``robot`` with its own collision model and planner."""
+    return build_stack(robot, config, scene, should_stop).executor
+
+
+def build_stack(
+    robot: RobotInterface,
+    config: MotionStackConfig | None = None,
+    scene: SceneConfig | None = None,
+    should_stop=None,
+) -> MotionStack:
+    """Collision model, planner, executor and pick-and-drop on ``robot``."""
+    config = config or MotionStackConfig()
+    scene = scene or SceneConfig()
+    checker = make_checker(config, scene)
+    planner = Planner(
+        checker.model,
+        PlannerConfig(
+            planner=config.planner,
+            time_limit=config.planning_time,
+            iterations=config.planning_iterations or None,
+            seed=config.seed,
+        ),
+    )
+    executor = Executor(
+        robot,
+        checker,
+        plan_function(planner, config),
+        ee_position,
+        config.executor,
+        distance=checker.distance,
+        should_stop=should_stop,
+    )
+    pick = PickAndDrop(executor, scene, config.pick_and_drop)
+    return MotionStack(robot, checker, planner, executor, pick, config)
+
+
+def build_inprocess_stack(world, scene: SceneConfig | None = None, **kwargs: Any) -> MotionStack:
+    """The stack over an hrc_sim World in this process (flat kwargs: see `stack_config`)."""
+    return build_stack(InProcessRobot(world), stack_config(**kwargs), scene or world.scene)

@@ -1,0 +1,221 @@
+"""motion_server: the ExecuteTask action over the re-RRT* executor (pick-and-drop of one block).
+
+Action ``/motion/execute_task`` (hrc_interfaces/ExecuteTask). One goal at a time: a goal that
+arrives while another runs is **rejected** (the running task is never interrupted half-way
+through a grasp). Feedback carries the phase (approach | descend | grasp | lift | transfer |
+release | done) and the replans so far. Cancel is honoured at the next control tick: the
+robot holds, a held block is released, the goal ends CANCELED.
+
+Bad goals — NaN/inf targets, a target outside the table workspace, an unknown task id (not in
+the latest ``/perception/tasks``), an IK failure — are accepted and immediately ABORTED with a
+result whose ``message`` says why; the robot does not move. An executed task ends SUCCEEDED
+when the block was dropped in the bin, ABORTED otherwise (``goal_collision`` and ``message``
+say why); the result fields are filled in either case.
+
+Topics: subscribes ``/joint_states``, ``/perception/human_arms`` (remap to ``/sim/human_arms``
+for ground truth) and ``/perception/tasks`` (remap to ``/sim/tasks``); publishes
+``/arm_controller/joint_trajectory`` and the current end-effector path on
+``/motion/path_markers`` (visualization_msgs/MarkerArray); calls ``/gripper/command``.
+The same code runs with the sim in ``realtime`` and ``sync`` clock mode (see ros_robot.py).
+"""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+import rclpy
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+from visualization_msgs.msg import MarkerArray
+
+from hrc_interfaces.action import ExecuteTask
+from hrc_interfaces.msg import TaskObjectArray
+
+from ..core.executor import ExecutorConfig
+from ..core.kinematics import GRASP_FRAME, forward_kinematics_batch
+from ..core.pick_and_drop import PickAndDrop
+from ..core.stack import MotionStackConfig, build_executor
+from . import conversions
+from .ros_robot import RobotTimeout, RosRobot
+
+# Parameter name -> default (mirrored in config/motion.yaml).
+PARAMETERS: dict[str, object] = {
+    "strategy": "re-rrt",
+    "lookahead": 10,
+    "replan_period": 5,
+    "planner": "RRTstar",
+    "planning_time": 0.5,
+    "planning_iterations": 0,
+    "inflation": 0.02,
+    "max_obstacle_age": 0.5,
+    "control_rate": 30.0,
+    "latency_charge": "measured",
+    "fixed_latency": 0.1,
+    "max_duration": 20.0,
+    "speed_scale": 0.5,
+    "seed": 0,
+    "frame_id": "world",
+    "state_timeout": 5.0,
+    "marker_every": 5,
+}
+
+
+class MotionServer(Node):
+    """Serves ExecuteTask with the re-RRT* (or fixed-k) pick-and-drop."""
+
+    def __init__(self) -> None:
+        super().__init__("motion_server")
+        for name, default in PARAMETERS.items():
+            self.declare_parameter(name, default)
+        value = {name: self.get_parameter(name).value for name in PARAMETERS}
+        executor_config = ExecutorConfig(
+            strategy=value["strategy"], lookahead=int(value["lookahead"]),
+            replan_period=int(value["replan_period"]),
+            max_obstacle_age=float(value["max_obstacle_age"]),
+            max_duration=float(value["max_duration"]), speed_scale=float(value["speed_scale"]),
+            latency_charge=value["latency_charge"],
+            fixed_latency=float(value["fixed_latency"]))
+        self.stack_config = MotionStackConfig(
+            planner=value["planner"], planning_time=float(value["planning_time"]),
+            planning_iterations=int(value["planning_iterations"]),
+            inflation=float(value["inflation"]), seed=int(value["seed"]),
+            executor=executor_config)
+        if not float(value["control_rate"]) > 0:
+            raise ValueError("control_rate must be > 0 Hz")
+        self.frame_id = str(value["frame_id"])
+        self.marker_every = max(1, int(value["marker_every"]))
+
+        self.group = ReentrantCallbackGroup()
+        self.robot = RosRobot(self, 1.0 / float(value["control_rate"]), self.group,
+                              state_timeout=float(value["state_timeout"]))
+        self._goal_lock = threading.Lock()
+        self._busy = False
+        self._cancel_requested = False
+        self._blocks: dict = {}
+        self._path_calls = 0
+        self.executor_core = build_executor(self.robot, self.stack_config,
+                                            should_stop=lambda: self._cancel_requested)
+        self.executor_core.on_path = self._publish_path
+        self.pick_and_drop = PickAndDrop(self.executor_core)
+
+        self.marker_pub = self.create_publisher(MarkerArray, "/motion/path_markers", 10)
+        self.create_subscription(TaskObjectArray, "/perception/tasks", self._on_tasks, 10,
+                                 callback_group=self.group)
+        self.action_server = ActionServer(
+            self, ExecuteTask, "/motion/execute_task", execute_callback=self._execute,
+            goal_callback=self._on_goal, cancel_callback=self._on_cancel,
+            callback_group=self.group)
+        self.get_logger().info(
+            f"motion_server ready: strategy {executor_config.strategy}, planner "
+            f"{self.stack_config.planner}, m={executor_config.lookahead}, "
+            f"{value['control_rate']} Hz")
+
+    # ------------------------------------------------------------------ subscriptions
+    def _on_tasks(self, msg: TaskObjectArray) -> None:
+        try:
+            blocks = conversions.blocks_from_msg(msg)
+        except ValueError as exc:
+            self.get_logger().warning(f"dropping task list: {exc}", throttle_duration_sec=5.0)
+            return
+        self._blocks = blocks
+
+    def _publish_path(self, path: np.ndarray) -> None:
+        self._path_calls += 1
+        if self._path_calls % self.marker_every:
+            return
+        points = (forward_kinematics_batch(path[::3])[:, GRASP_FRAME, :3, 3] if len(path)
+                  else np.empty((0, 3)))
+        self.marker_pub.publish(conversions.path_markers(
+            points, self.frame_id, self.get_clock().now().to_msg(), replanned=False))
+
+    # ------------------------------------------------------------------ action
+    def _on_goal(self, goal_request) -> GoalResponse:
+        with self._goal_lock:
+            if self._busy:
+                self.get_logger().warning(
+                    f"rejecting task {goal_request.task_id}: another task is running")
+                return GoalResponse.REJECT
+            self._busy = True
+            self._cancel_requested = False
+        return GoalResponse.ACCEPT
+
+    def _on_cancel(self, goal_handle) -> CancelResponse:
+        self._cancel_requested = True
+        return CancelResponse.ACCEPT
+
+    def _goal_error(self, goal) -> tuple[str, float | None]:
+        """Why the goal cannot be executed ("" if it can) and the block's yaw if known."""
+        target = conversions.target_from_goal(goal)
+        error = self.pick_and_drop.target_error(target)
+        if error:
+            return error, None
+        block = self._blocks.get(int(goal.task_id))
+        if block is None:
+            if not self._blocks:
+                return (f"unknown task id {goal.task_id}: no task list received on "
+                        "/perception/tasks yet"), None
+            return f"unknown task id {goal.task_id} (known ids: {sorted(self._blocks)})", None
+        return "", float(block.yaw)
+
+    def _execute(self, goal_handle):
+        try:
+            return self._run_goal(goal_handle)
+        finally:
+            with self._goal_lock:
+                self._busy = False
+
+    def _run_goal(self, goal_handle):
+        goal = goal_handle.request
+        error, yaw = self._goal_error(goal)
+        if not error and not self.robot.wait_for_state(timeout=5.0):
+            error = "no /joint_states received: is the robot (or sim) running?"
+        if error:
+            self.get_logger().warning(f"task {goal.task_id} rejected: {error}")
+            goal_handle.abort()
+            return conversions.rejection_msg(error)
+
+        def feedback(phase: str, replans: int) -> None:
+            goal_handle.publish_feedback(ExecuteTask.Feedback(phase=phase, replans=replans))
+
+        try:
+            result = self.pick_and_drop.run(int(goal.task_id),
+                                            conversions.target_from_goal(goal), yaw, feedback)
+        except RobotTimeout as exc:
+            self.get_logger().error(f"task {goal.task_id}: {exc}")
+            goal_handle.abort()
+            return conversions.rejection_msg(f"robot not responding: {exc}")
+        self.marker_pub.publish(conversions.path_markers(
+            np.empty((0, 3)), self.frame_id, self.get_clock().now().to_msg(), False))
+        message = conversions.result_msg(result)
+        if self._cancel_requested:
+            goal_handle.canceled()
+        elif result.success:
+            goal_handle.succeed()
+        else:
+            goal_handle.abort()
+        self.get_logger().info(
+            f"task {goal.task_id}: {result.message} (replans {result.replans}, "
+            f"{result.duration:.2f} s)")
+        return message
+
+
+def main(args=None) -> None:
+    rclpy.init(args=args)
+    node = MotionServer()
+    executor = MultiThreadedExecutor(num_threads=4)
+    executor.add_node(node)
+    try:
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()
