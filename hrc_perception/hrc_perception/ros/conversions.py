@@ -91,9 +91,15 @@ def _point(values) -> Point:
     return Point(x=float(values[0]), y=float(values[1]), z=float(values[2]))
 
 
-def human_arms_msg(state: HumanArmsState, frame_id: str) -> HumanArms:
-    """HumanArmsState -> HumanArms (source PERCEPTION, header stamp = the state's stamp)."""
-    header = Header(stamp=seconds_stamp(state.stamp), frame_id=frame_id)
+def human_arms_msg(state: HumanArmsState, frame_id: str, stamp: Time | None = None
+                   ) -> HumanArms:
+    """HumanArmsState -> HumanArms (source PERCEPTION).
+
+    The header stamp is ``stamp`` if given (pass the source message's own stamp: a float
+    round trip of epoch seconds loses ~0.2 us), else the state's stamp.
+    """
+    header = Header(stamp=stamp if stamp is not None else seconds_stamp(state.stamp),
+                    frame_id=frame_id)
     capsules = [ArmCapsule(side=int(c.side), kind=int(c.kind), start=_point(c.start),
                            end=_point(c.end), radius=float(c.radius)) for c in state.capsules]
     return HumanArms(header=header, source=HumanArms.SOURCE_PERCEPTION, capsules=capsules)

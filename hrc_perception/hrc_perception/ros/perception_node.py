@@ -155,14 +155,14 @@ class PerceptionNode(Node):
             self._warn("camera_info_age",
                        f"image dropped: last CameraInfo is {info_age:.1f} s old")
             return
-        if (msg.width, msg.height) != (camera.width, camera.height):
-            self._warn("image_size", f"image dropped: {msg.width}x{msg.height} does not match "
-                                     f"CameraInfo {camera.width}x{camera.height}")
-            return
         try:
             image = conversions.image_from_msg(msg)
         except ValueError as exc:
             self._warn("image", f"image dropped: {exc}")
+            return
+        if (msg.width, msg.height) != (camera.width, camera.height):
+            self._warn("image_size", f"image dropped: {msg.width}x{msg.height} does not match "
+                                     f"CameraInfo {camera.width}x{camera.height}")
             return
         stamp = conversions.stamp_seconds(msg.header.stamp)
         arms = self.arms.current(stamp)
@@ -222,7 +222,9 @@ class PerceptionNode(Node):
                 self._warn("arms_stale",
                            "human arms not published: no up-to-date estimate of both arms")
             return
-        self.arms_pub.publish(conversions.human_arms_msg(update.state, self.frame_id))
+        # The usual case (no arm carried over) keeps the skeleton's exact stamp.
+        stamp = msg.header.stamp if update.state.stamp == observation.stamp else None
+        self.arms_pub.publish(conversions.human_arms_msg(update.state, self.frame_id, stamp))
 
 
 def main(args=None) -> None:
