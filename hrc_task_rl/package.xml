@@ -11,7 +11,9 @@
   <exec_depend>hrc_interfaces</exec_depend>
   <exec_depend>hrc_sim</exec_depend>
   <exec_depend>hrc_motion</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <!-- pip-only (requirements.txt): gymnasium, stable-baselines3, torch (CPU), tqdm, rich -->
 
   <test_depend>python3-pytest</test_depend>
 

@@ -8,7 +8,7 @@ setup(
     name=package_name,
     version="0.1.0",
     packages=find_packages(exclude=["test"]),
-    package_data={package_name: ["assets/*"]},
+    package_data={package_name: ["assets/*", "policies/*.zip", "policies/*.md"]},
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
@@ -22,6 +22,9 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
+            "task_planner = hrc_task_rl.ros.task_planner_node:main",
+            "train = hrc_task_rl.train:main",
+            "compare = hrc_task_rl.compare:main",
         ],
     },
 )

@@ -1,0 +1,250 @@
+"""HrcRosEnv: the task-planning env over the live ROS graph (speaks only ROS).
+
+- reset: the ``/sim/reset_episode`` service (ResetEpisode);
+- step: one ``/motion/execute_task`` action goal (ExecuteTask) per assigned task;
+- observation: the task list and human arms topics — ground truth (``/sim/tasks``,
+  ``/sim/human_arms``) or perception (``/perception/tasks``, ``/perception/human_arms``),
+  by ``source``.
+
+The env is handed a Node and never inits, spins or shuts the context down: the caller spins the
+node in another thread (an executor), and the env's calls block the calling thread on events
+that the node's callbacks set, each with a timeout and a message that says what is missing. The
+task/reward core is :class:`~hrc_task_rl.core.env.HrcEnv`'s; only the collaborators differ.
+"""
+
+from __future__ import annotations
+
+import threading
+
+from hrc_sim.core.scene import SceneConfig
+from hrc_sim.core.types import Block, HumanArmsState
+from rclpy.action import ActionClient
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.node import Node
+
+from hrc_interfaces.action import ExecuteTask
+from hrc_interfaces.msg import HumanArms, TaskObjectArray
+from hrc_interfaces.srv import ResetEpisode
+
+from ..core.env import HrcEnv
+from ..core.task import RewardWeights
+from ..core.types import TaskOutcome
+from . import conversions
+
+SOURCES = {
+    "sim": ("/sim/tasks", "/sim/human_arms"),
+    "perception": ("/perception/tasks", "/perception/human_arms"),
+}
+
+
+def _wait_future(future, timeout: float, what: str):
+    """Block this (non-executor) thread until ``future`` is done; its result."""
+    done = threading.Event()
+    future.add_done_callback(lambda _: done.set())
+    if not done.wait(timeout):
+        raise TimeoutError(f"no answer from {what} within {timeout:.1f} s")
+    return future.result()
+
+
+class _Latest:
+    """The latest message of a topic, with a counter to wait for a newer one."""
+
+    def __init__(self) -> None:
+        self.condition = threading.Condition()
+        self.value = None
+        self.count = 0
+
+    def put(self, value) -> None:
+        with self.condition:
+            self.value, self.count = value, self.count + 1
+            self.condition.notify_all()
+
+    def wait_newer(self, count: int, timeout: float) -> bool:
+        with self.condition:
+            return self.condition.wait_for(lambda: self.count > count, timeout)
+
+
+class RosTaskWorld:
+    """:class:`~hrc_task_rl.core.types.TaskWorld` over the sim's reset service and topics.
+
+    Remaining blocks are the latest task list's on-table blocks, minus those this episode
+    already dropped (a task list may lag behind the action result by one message).
+    """
+
+    def __init__(self, node: Node, tasks_topic: str, arms_topic: str,
+                 reset_service: str = "/sim/reset_episode", num_blocks: int = 12,
+                 num_to_pick: int = 6, human_model: str = "gaussian",
+                 human_params: dict | None = None, timeout: float = 30.0,
+                 callback_group=None) -> None:
+        self.node = node
+        self.num_blocks, self.num_to_pick = int(num_blocks), int(num_to_pick)
+        self.human_model, self.human_params = human_model, dict(human_params or {})
+        self.timeout = float(timeout)
+        self.picked: set[int] = set()
+        self._tasks, self._arms = _Latest(), _Latest()
+        self._reset_blocks: tuple[Block, ...] = ()
+        self._tasks_at_reset = 0
+        self._reset_client = node.create_client(ResetEpisode, reset_service,
+                                                callback_group=callback_group)
+        node.create_subscription(TaskObjectArray, tasks_topic, self._on_tasks, 10,
+                                 callback_group=callback_group)
+        node.create_subscription(HumanArms, arms_topic, self._on_arms, 10,
+                                 callback_group=callback_group)
+        self._arms_topic = arms_topic
+
+    def _on_tasks(self, msg: TaskObjectArray) -> None:
+        try:
+            self._tasks.put(conversions.remaining_from_msg(msg))
+        except ValueError as exc:
+            self.node.get_logger().warn(f"dropping task list: {exc}", throttle_duration_sec=5.0)
+
+    def _on_arms(self, msg: HumanArms) -> None:
+        try:
+            self._arms.put(conversions.human_arms_from_msg(msg))
+        except ValueError as exc:
+            self.node.get_logger().warn(f"dropping human arms: {exc}", throttle_duration_sec=5.0)
+
+    def missing(self) -> str | None:
+        """What this view still waits for (None when the reset service is up)."""
+        if self._reset_client.service_is_ready():
+            return None
+        return f"service {self._reset_client.srv_name} (sim_node)"
+
+    def reset(self, seed: int) -> None:
+        name = self._reset_client.srv_name
+        if not self._reset_client.wait_for_service(timeout_sec=self.timeout):
+            raise TimeoutError(f"service {name} is not available after {self.timeout:.0f} s: "
+                               "is sim_node running on this ROS_DOMAIN_ID?")
+        request = conversions.reset_request(seed, self.num_blocks, self.num_to_pick,
+                                            self.human_model, self.human_params)
+        arms_before = self._arms.count
+        response = _wait_future(self._reset_client.call_async(request), self.timeout, name)
+        if not response.success:
+            raise RuntimeError(f"{name} refused the episode: {response.message}")
+        self._reset_blocks = conversions.blocks_from_reset(response)
+        self._tasks_at_reset = self._tasks.count
+        self.picked = set()
+        if not self._arms.wait_newer(arms_before, self.timeout):
+            raise TimeoutError(f"no human arms on {self._arms_topic} within "
+                               f"{self.timeout:.0f} s after the reset")
+
+    def remaining_blocks(self) -> tuple[Block, ...]:
+        with self._tasks.condition:
+            fresh = self._tasks.count > self._tasks_at_reset
+            blocks = self._tasks.value if fresh else self._reset_blocks
+        return tuple(b for b in blocks if b.id not in self.picked)
+
+    def human_arms(self) -> HumanArmsState:
+        with self._arms.condition:
+            if self._arms.value is None:
+                raise RuntimeError(f"no human arms received on {self._arms_topic} yet")
+            return self._arms.value
+
+
+class RosTaskExecutor:
+    """:class:`~hrc_task_rl.core.types.TaskExecutor` over the ExecuteTask action.
+
+    Args:
+        node: the node (spun elsewhere).
+        world: told which blocks went into the bin.
+        action_name: the motion server's action.
+        block_size: cube edge (the goal target is the block's top face), metres.
+        timeout: wall seconds to wait for the server and for a goal's acceptance.
+        task_timeout: wall seconds one pick-and-drop may take before it is cancelled.
+    """
+
+    def __init__(self, node: Node, world: RosTaskWorld, action_name: str = "/motion/execute_task",
+                 block_size: float = 0.05, timeout: float = 30.0, task_timeout: float = 300.0,
+                 callback_group=None) -> None:
+        self.node, self.world = node, world
+        self.block_size = float(block_size)
+        self.timeout, self.task_timeout = float(timeout), float(task_timeout)
+        self.action_name = action_name
+        self._client = ActionClient(node, ExecuteTask, action_name,
+                                    callback_group=callback_group)
+        self._callback_group = callback_group
+
+    def missing(self) -> str | None:
+        """What this executor still waits for (None when the action server is up)."""
+        return None if self._client.server_is_ready() else f"action {self.action_name} " \
+            "(motion_server)"
+
+    def execute(self, block: Block) -> TaskOutcome:
+        if not self._client.wait_for_server(timeout_sec=self.timeout):
+            raise TimeoutError(f"action server {self.action_name} is not available after "
+                               f"{self.timeout:.0f} s: is motion_server running?")
+        goal = conversions.goal_msg(block, self.block_size)
+        handle = _wait_future(self._client.send_goal_async(goal), self.timeout,
+                              f"{self.action_name} (goal acceptance)")
+        if not handle.accepted:
+            return TaskOutcome(achieved=False, message=f"{self.action_name} rejected the goal")
+        try:
+            response = _wait_future(handle.get_result_async(), self.task_timeout,
+                                    f"{self.action_name} (result of task {block.id})")
+        except TimeoutError:
+            handle.cancel_goal_async()
+            raise
+        outcome = conversions.outcome_from_result(response.result)
+        if outcome.achieved:
+            self.world.picked.add(block.id)
+        return outcome
+
+    def hold(self, duration: float) -> None:
+        """Wait ``duration`` seconds of the node's clock (sim time with use_sim_time).
+
+        In the sim's ``sync`` mode time only advances while the motion server commands the
+        robot, so there this returns after ``timeout`` wall seconds with a warning; use
+        ``occupied_hold=0`` for sync runs.
+        """
+        if duration <= 0:
+            return
+        elapsed = threading.Event()
+        timer = self.node.create_timer(duration, elapsed.set, callback_group=self._callback_group,
+                                       clock=self.node.get_clock())
+        try:
+            if not elapsed.wait(self.timeout):
+                self.node.get_logger().warn(
+                    f"hold of {duration:.2f} s: the clock did not advance within "
+                    f"{self.timeout:.0f} s (sim in sync mode?)")
+        finally:
+            timer.cancel()
+            self.node.destroy_timer(timer)
+
+
+class HrcRosEnv(HrcEnv):
+    """:class:`~hrc_task_rl.core.env.HrcEnv` (same spaces, rewards and episode end) over ROS.
+
+    Args:
+        node: an rclpy Node spun by the caller in another thread.
+        source: ``"sim"`` (ground-truth topics) or ``"perception"``.
+        tasks_topic, arms_topic: override the source's topics.
+        reset_service, action_name: the sim's reset service and the motion server's action.
+        num_blocks, human_model, human_params: the ResetEpisode request.
+        timeout: wall seconds to wait for services, servers and first messages.
+        task_timeout: wall seconds one pick-and-drop may take.
+        num_to_pick, max_steps, arm_marking, weights (dict), occupied_hold, scene: as HrcEnv.
+    """
+
+    def __init__(self, node: Node, source: str = "sim", tasks_topic: str | None = None,
+                 arms_topic: str | None = None, reset_service: str = "/sim/reset_episode",
+                 action_name: str = "/motion/execute_task", num_blocks: int = 12,
+                 human_model: str = "gaussian", human_params: dict | None = None,
+                 num_to_pick: int = 6, max_steps: int = 20, arm_marking: str = "footprint",
+                 weights: dict | None = None, occupied_hold: float = 1.0,
+                 timeout: float = 30.0, task_timeout: float = 300.0,
+                 scene: SceneConfig | None = None) -> None:
+        if source not in SOURCES:
+            raise ValueError(f"source must be one of {sorted(SOURCES)}, got {source!r}")
+        scene = scene or SceneConfig()
+        group = ReentrantCallbackGroup()
+        default_tasks, default_arms = SOURCES[source]
+        world = RosTaskWorld(node, tasks_topic or default_tasks, arms_topic or default_arms,
+                             reset_service, num_blocks, num_to_pick, human_model, human_params,
+                             timeout, group)
+        executor = RosTaskExecutor(node, world, action_name, scene.block_size, timeout,
+                                   task_timeout, group)
+        super().__init__(world, executor, scene=scene, num_to_pick=num_to_pick,
+                         max_steps=max_steps, weights=RewardWeights(**(weights or {})),
+                         arm_marking=arm_marking, occupied_hold=occupied_hold)
+        self.node = node
+        self.human_model = human_model
