@@ -95,3 +95,23 @@ def body18_keypoints(poses) -> tuple[np.ndarray, np.ndarray]:
     keypoints[BODY_18_INDEX["nose"]] = neck + np.array([-0.08, 0.0, 0.20])
     confidences[BODY_18_INDEX["neck"]] = confidences[BODY_18_INDEX["nose"]] = 1.0
     return keypoints, confidences
+
+
+def segment_pose(start, end) -> tuple[list, list]:
+    """Midpoint (3,) and quaternion (x, y, z, w) turning local +z onto start -> end.
+
+    The pose of a cylinder primitive (PyBullet bodies, RViz markers) along a segment.
+    """
+    start, end = np.asarray(start, float), np.asarray(end, float)
+    axis = end - start
+    axis = axis / np.linalg.norm(axis)
+    z = np.array([0.0, 0.0, 1.0])
+    cross = np.cross(z, axis)
+    sin, cos = np.linalg.norm(cross), float(np.dot(z, axis))
+    if sin < 1e-9:
+        quat = [0.0, 0.0, 0.0, 1.0] if cos > 0 else [1.0, 0.0, 0.0, 0.0]
+    else:
+        angle = np.arctan2(sin, cos)
+        k = cross / sin * np.sin(angle / 2)
+        quat = [k[0], k[1], k[2], np.cos(angle / 2)]
+    return list((start + end) / 2), quat

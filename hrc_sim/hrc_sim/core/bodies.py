@@ -86,20 +86,3 @@ def make_arm_bodies(pb, scene: SceneConfig) -> tuple[int, int, int, int]:
             pb.setCollisionFilterGroupMask(body, -1, 0, 0)
             bodies.append(body)
     return tuple(bodies)
-
-
-def segment_pose(start, end) -> tuple[list, list]:
-    """Position (midpoint) and quaternion turning local +z onto start -> end."""
-    start, end = np.asarray(start, float), np.asarray(end, float)
-    axis = end - start
-    axis = axis / np.linalg.norm(axis)
-    z = np.array([0.0, 0.0, 1.0])
-    cross = np.cross(z, axis)
-    sin, cos = np.linalg.norm(cross), float(np.dot(z, axis))
-    if sin < 1e-9:
-        quat = [0.0, 0.0, 0.0, 1.0] if cos > 0 else [1.0, 0.0, 0.0, 0.0]
-    else:
-        angle = np.arctan2(sin, cos)
-        k = cross / sin * np.sin(angle / 2)
-        quat = [k[0], k[1], k[2], np.cos(angle / 2)]
-    return list((start + end) / 2), quat

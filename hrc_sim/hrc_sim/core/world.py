@@ -59,7 +59,7 @@ import pybullet_data
 from pybullet_utils.bullet_client import BulletClient
 
 from . import bodies
-from .arms import ArmPose, arm_poses, arms_state
+from .arms import ArmPose, arm_poses, arms_state, segment_pose
 from .camera import CameraConfig
 from .human_motion import (
     DEFAULT_HUMAN_SPEED,
@@ -258,13 +258,16 @@ class World:
         self._follower = None
         self._hold = q.copy()
 
-    def follow_trajectory(self, times, positions, velocities=None) -> None:
-        """Start a trajectory now (JointTrajectoryController semantics; replaces a running one).
+    def follow_trajectory(self, times, positions, velocities=None,
+                          start_time: float | None = None) -> None:
+        """Start a trajectory (JointTrajectoryController semantics; replaces a running one).
 
         Args:
             times: (N,) time_from_start, seconds, strictly increasing, >= 0.
             positions: (N, 7) radians within the official limits.
             velocities: optional (N, 7) rad/s; given -> cubic, absent -> linear interpolation.
+            start_time: sim seconds at which time_from_start = 0 (None = now); before it the
+                arm holds, after it (a start in the past) the trajectory is joined mid-way.
         An empty trajectory (N = 0) stops: the arm holds its current desired position.
         """
         self._require_episode()
@@ -275,7 +278,10 @@ class World:
         times, positions, velocities = validate_waypoints(
             times, positions, velocities, q_min=Q_MIN, q_max=Q_MAX)
         start = self._desired_now()
-        self._follower = TrajectoryFollower(self.time, start, times, positions, velocities,
+        begin = self.time if start_time is None else float(start_time)
+        if not np.isfinite(begin):
+            raise ValueError("trajectory start_time must be finite")
+        self._follower = TrajectoryFollower(begin, start, times, positions, velocities,
                                             start_velocities=self.joint_velocities())
         self._hold = self._follower.final_positions
 
@@ -426,7 +432,7 @@ class World:
         poses = arm_poses(self._hands, self.scene, self.hand_offset)
         for pose, (cylinder, sphere) in zip(poses, (self._arm_bodies[:2], self._arm_bodies[2:]),
                                             strict=True):
-            position, orientation = bodies.segment_pose(pose.elbow, pose.wrist)
+            position, orientation = segment_pose(pose.elbow, pose.wrist)
             self.pb.resetBasePositionAndOrientation(cylinder, position, orientation)
             self.pb.resetBasePositionAndOrientation(sphere, pose.hand, (0, 0, 0, 1))
         self._poses = poses

@@ -1,0 +1,1 @@
+"""ROS adapters of hrc_sim: the sim node and its message conversions."""

@@ -1,0 +1,327 @@
+"""sim_node: the PyBullet HRC World behind the interfaces of a real Panda stack.
+
+Publishes (all stamped with sim time, the time it publishes on /clock):
+  /joint_states (sensor_msgs/JointState, panda_joint1..7 + 2 fingers) and /clock every tick,
+  /sim/human_arms (HumanArms, ground truth), /human/skeleton (Skeleton, ZED_BODY_18),
+  /sim/tasks (TaskObjectArray, every block with its state) every tick,
+  /sim/markers (MarkerArray) at ``markers_rate`` and /camera/image_raw (rgb8) +
+  /camera/camera_info at ``camera_rate`` (Hz of sim time, 0 = off), /camera/pose (PoseStamped,
+  the optical frame in ``frame_id``; transient local).
+Subscribes /arm_controller/joint_trajectory (JointTrajectoryController semantics) and, in
+sync mode, /sim/tick_ack (std_msgs/Header). Serves /gripper/command and /sim/reset_episode.
+
+Clock modes (parameter ``clock_mode``):
+  realtime: a steady wall timer steps the World every control_period / real_time_factor.
+  sync: after publishing the state of tick k (stamp t_k) the sim waits for the controller's
+    acknowledgement, then applies the commands received and advances one control period.
+    An acknowledgement is either a JointTrajectory (the command for t_k; a one-point "hold"
+    counts) or a /sim/tick_ack Header whose stamp equals t_k (a tick with no new command).
+    Gripper calls are served immediately between ticks and do not acknowledge, so a
+    controller calls the gripper, waits for the response, then acknowledges. While waiting
+    the state is re-published (same stamp) every ``sync.republish_period`` wall seconds so a
+    late controller sees it; ``sync.timeout`` > 0 advances anyway after that long (non-
+    deterministic; 0 = wait forever).
+Sim time is monotonic across episodes: a reset starts the new episode one tick later.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import rclpy
+from geometry_msgs.msg import PoseStamped
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile
+from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import CameraInfo, Image, JointState
+from std_msgs.msg import Header
+from trajectory_msgs.msg import JointTrajectory
+from visualization_msgs.msg import MarkerArray
+
+from hrc_interfaces.msg import HumanArms, Skeleton, TaskObjectArray
+from hrc_interfaces.srv import GripperCommand, ResetEpisode
+
+from ..core.arms import body18_keypoints
+from ..core.human_motion import HUMAN_MODELS
+from ..core.world import MAX_SEED, World
+from . import conversions as cv
+
+PARAMETERS = {  # name: default (mirrored in config/sim.yaml)
+    "clock_mode": "realtime", "real_time_factor": 1.0, "control_period": 1.0 / 30.0,
+    "frame_id": "world", "camera_frame_id": "camera_optical", "gui": False,
+    "seed": 0, "num_blocks": 12, "num_to_pick": 6,
+    "human.model": "gaussian", "human.sigma": 0.08, "human.resample_period": 2.0,
+    "human.speed": 0.3, "human.static_positions": [0.9, -0.2, 0.9, 0.2],
+    "camera_rate": 1.0, "markers_rate": 5.0,
+    "sync.republish_period": 0.5, "sync.timeout": 0.0,
+}
+
+
+@dataclass(frozen=True)
+class SimNodeConfig:
+    """The node's parameters, read once at start (see PARAMETERS and config/sim.yaml)."""
+
+    clock_mode: str
+    real_time_factor: float
+    control_period: float
+    frame_id: str
+    camera_frame_id: str
+    gui: bool
+    seed: int
+    num_blocks: int
+    num_to_pick: int
+    human_model: str
+    sigma: float
+    resample_period: float
+    human_speed: float
+    static_positions: tuple[float, ...]
+    camera_rate: float
+    markers_rate: float
+    republish_period: float
+    sync_timeout: float
+
+    @classmethod
+    def from_node(cls, node: Node) -> SimNodeConfig:
+        v = {name: node.get_parameter(name).value for name in PARAMETERS}
+        config = cls(
+            v["clock_mode"], float(v["real_time_factor"]), float(v["control_period"]),
+            v["frame_id"], v["camera_frame_id"], bool(v["gui"]), int(v["seed"]),
+            int(v["num_blocks"]), int(v["num_to_pick"]), v["human.model"],
+            float(v["human.sigma"]), float(v["human.resample_period"]), float(v["human.speed"]),
+            tuple(float(x) for x in v["human.static_positions"]), float(v["camera_rate"]),
+            float(v["markers_rate"]), float(v["sync.republish_period"]),
+            float(v["sync.timeout"]))
+        if config.clock_mode not in ("realtime", "sync"):
+            raise ValueError(f"clock_mode must be 'realtime' or 'sync', got {config.clock_mode}")
+        for name in ("real_time_factor", "republish_period"):
+            if not getattr(config, name) > 0:
+                raise ValueError(f"{name} must be > 0")
+        for name in ("camera_rate", "markers_rate", "sync_timeout"):
+            if not getattr(config, name) >= 0:
+                raise ValueError(f"{name} must be >= 0 (0 = off)")
+        return config
+
+
+class SimNode(Node):
+    """Wraps one World; see the module docstring for the ROS contract."""
+
+    def __init__(self) -> None:
+        super().__init__("sim_node")
+        for name, default in PARAMETERS.items():
+            self.declare_parameter(name, default)
+        self.config = SimNodeConfig.from_node(self)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+
+        cfg = self.config
+        self.world = World(control_period=cfg.control_period, gui=cfg.gui,
+                           human_speed=cfg.human_speed)
+        self._period_ns = int(round(self.world.control_period * cv.NANO))
+        self._ticks = 0  # ticks since node start: stamps are ticks * period
+        self._episode_start_tick = 0
+        self._awaiting_ack = False
+        self._ack_wait_started = 0.0
+        self._next_camera = self._next_markers = 0.0
+        self._clear_markers = True
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+
+        latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.joint_pub = self.create_publisher(JointState, "/joint_states", 10)
+        self.clock_pub = self.create_publisher(ClockMsg, "/clock", 10)
+        self.arms_pub = self.create_publisher(HumanArms, "/sim/human_arms", 10)
+        self.skeleton_pub = self.create_publisher(Skeleton, "/human/skeleton", 10)
+        self.tasks_pub = self.create_publisher(TaskObjectArray, "/sim/tasks", 10)
+        self.markers_pub = self.create_publisher(MarkerArray, "/sim/markers", 1)
+        self.image_pub = self.create_publisher(Image, "/camera/image_raw", 2)
+        self.info_pub = self.create_publisher(CameraInfo, "/camera/camera_info", 2)
+        self.camera_pose_pub = self.create_publisher(PoseStamped, "/camera/pose", latched)
+        self.create_subscription(JointTrajectory, "/arm_controller/joint_trajectory",
+                                 self._on_trajectory, 10)
+        self.create_subscription(Header, "/sim/tick_ack", self._on_tick_ack, 10)
+        self.create_service(GripperCommand, "/gripper/command", self._on_gripper)
+        self.create_service(ResetEpisode, "/sim/reset_episode", self._on_reset)
+
+        self.world.reset(cfg.seed, cfg.num_blocks, cfg.human_model, sigma=cfg.sigma,
+                         resample_period=cfg.resample_period,
+                         static_positions=list(cfg.static_positions))
+        self.camera_pose_pub.publish(cv.camera_pose_msg(self.world.camera.world_from_camera(),
+                                                        0, cfg.frame_id))
+        if cfg.clock_mode == "realtime":
+            self.create_timer(self.world.control_period / cfg.real_time_factor, self._advance,
+                              clock=self._steady)
+        else:
+            self.create_timer(cfg.republish_period, self._on_sync_timer, clock=self._steady)
+        self._publish_state()
+        self.get_logger().info(
+            f"sim ready: {cfg.clock_mode} mode, control period {self.world.control_period:.4f}"
+            f" s, seed {cfg.seed}, {cfg.num_blocks} blocks, human model {cfg.human_model}")
+
+    # ---------------------------------------------------------------------------- time
+    @property
+    def stamp_ns(self) -> int:
+        """Sim time of the current state, nanoseconds."""
+        return self._ticks * self._period_ns
+
+    def _advance(self) -> None:
+        self.world.step_control_period()
+        self._ticks += 1
+        self._publish_state()
+
+    def _acknowledged(self) -> None:
+        if self.config.clock_mode == "sync" and self._awaiting_ack:
+            self._advance()
+
+    def _on_tick_ack(self, msg: Header) -> None:
+        if self.config.clock_mode != "sync":
+            return
+        if cv.time_ns(msg.stamp) != self.stamp_ns:
+            self.get_logger().debug("ignoring a tick ack for another state")
+            return
+        self._acknowledged()
+
+    def _on_sync_timer(self) -> None:
+        if not self._awaiting_ack:
+            return
+        waited = (self._steady.now().nanoseconds - self._ack_wait_started) / cv.NANO
+        if self.config.sync_timeout > 0 and waited >= self.config.sync_timeout:
+            self.get_logger().warning("no tick acknowledgement: advancing (sync.timeout)",
+                                      throttle_duration_sec=5.0)
+            self._advance()
+        else:
+            self._publish_state(republish=True)
+
+    # -------------------------------------------------------------------------- publish
+    def _publish_state(self, republish: bool = False) -> None:
+        world, cfg, stamp = self.world, self.config, self.stamp_ns
+        self.clock_pub.publish(cv.clock_msg(stamp))
+        fingers = world.finger_positions()
+        self.joint_pub.publish(cv.joint_state_msg(stamp, world.joint_positions(),
+                                                  world.joint_velocities(), fingers,
+                                                  np.zeros(2)))
+        arms = world.human_arms()
+        self.arms_pub.publish(cv.human_arms_msg(arms, stamp, cfg.frame_id))
+        keypoints, confidences = body18_keypoints(world.arm_poses())
+        self.skeleton_pub.publish(cv.skeleton_msg(keypoints, confidences, stamp, cfg.frame_id))
+        blocks = world.all_blocks()
+        self.tasks_pub.publish(cv.tasks_msg(blocks, stamp, cfg.frame_id))
+        if not republish:
+            if cfg.markers_rate > 0 and world.time >= self._next_markers - 1e-9:
+                self._next_markers = world.time + 1.0 / cfg.markers_rate
+                self.markers_pub.publish(cv.scene_markers(world.scene, blocks, arms, stamp,
+                                                          cfg.frame_id, self._clear_markers))
+                self._clear_markers = False
+            if cfg.camera_rate > 0 and world.time >= self._next_camera - 1e-9:
+                self._next_camera = world.time + 1.0 / cfg.camera_rate
+                rgb, K, _ = world.render_camera()
+                self.image_pub.publish(cv.image_msg(rgb, stamp, cfg.camera_frame_id))
+                self.info_pub.publish(cv.camera_info_msg(K, rgb.shape[1], rgb.shape[0], stamp,
+                                                         cfg.camera_frame_id))
+        if cfg.clock_mode == "sync" and not republish:
+            self._awaiting_ack = True
+            self._ack_wait_started = self._steady.now().nanoseconds
+
+    # ------------------------------------------------------------------------- commands
+    def _on_trajectory(self, msg: JointTrajectory) -> None:
+        try:
+            start_ns, times, positions, velocities = cv.trajectory_from_msg(msg)
+            start_time = None
+            if start_ns is not None:
+                if start_ns < self._episode_start_tick * self._period_ns:
+                    raise ValueError("stamped before the current episode began")
+                start_time = (start_ns - self._episode_start_tick * self._period_ns) / cv.NANO
+            self.world.follow_trajectory(times, positions, velocities, start_time=start_time)
+        except ValueError as exc:
+            self.get_logger().warning(f"dropping joint trajectory: {exc}",
+                                      throttle_duration_sec=1.0)
+            return
+        self._acknowledged()
+
+    def _on_gripper(self, request, response):
+        response.success = False
+        if request.command == GripperCommand.Request.CLOSE:
+            held = self.world.gripper_close()
+            response.success = True
+            response.message = "closed" if held is None else f"holding block {held}"
+        elif request.command == GripperCommand.Request.OPEN:
+            if not (np.isfinite(request.width) and 0.0 <= request.width <= 0.08):
+                response.message = f"width {request.width} must be in [0, 0.08] m"
+            else:
+                self.world.gripper_open(request.width)
+                response.success, response.message = True, "opened"
+        else:
+            response.message = f"unknown command {request.command} (OPEN=0, CLOSE=1)"
+        held = self.world.held_block()
+        response.holding = held is not None
+        response.held_id = -1 if held is None else held
+        if not response.success:
+            self.get_logger().warning(f"gripper command rejected: {response.message}")
+        return response
+
+    def _on_reset(self, request, response):
+        cfg = self.config
+        num_blocks = request.num_blocks or cfg.num_blocks
+        static = list(request.static_positions) or list(cfg.static_positions)
+        problem = None
+        if not 0 <= request.seed <= MAX_SEED:
+            problem = f"seed {request.seed} out of range [0, {MAX_SEED}]"
+        elif request.num_to_pick > num_blocks:
+            problem = f"num_to_pick {request.num_to_pick} exceeds num_blocks {num_blocks}"
+        elif request.human_model and request.human_model not in HUMAN_MODELS[:3]:
+            problem = (f"unknown human model '{request.human_model}' "
+                       f"(gaussian, uniform or static)")
+        elif not all(np.isfinite(v) and v >= 0 for v in (request.sigma,
+                                                          request.resample_period)):
+            problem = "sigma and resample_period must be finite and >= 0 (0 = default)"
+        if problem is None:
+            try:
+                self.world.reset(
+                    int(request.seed), num_blocks, request.human_model or cfg.human_model,
+                    sigma=request.sigma or cfg.sigma,
+                    resample_period=request.resample_period or cfg.resample_period,
+                    static_positions=static)
+            except ValueError as exc:
+                problem = str(exc)
+        if problem is not None:
+            self.get_logger().warning(f"reset rejected: {problem}")
+            response.success, response.message = False, problem
+            return response
+        self._ticks += 1  # the new episode starts one tick later: time stays monotonic
+        self._episode_start_tick = self._ticks
+        self._next_camera = self._next_markers = 0.0
+        self._clear_markers = True
+        self._publish_state()
+        response.success = True
+        response.message = f"episode seed {request.seed}: {num_blocks} blocks"
+        response.tasks = [cv.task_object(b) for b in self.world.blocks()]
+        return response
+
+    def _on_set_parameters(self, params) -> SetParametersResult:
+        names = ", ".join(p.name for p in params)
+        return SetParametersResult(
+            successful=False, reason=f"sim_node parameters are read at start ({names}): "
+                                     "restart the node to change them")
+
+    def destroy_node(self) -> None:
+        self.world.close()
+        super().destroy_node()
+
+
+def main(args=None) -> None:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = SimNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()

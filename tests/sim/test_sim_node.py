@@ -1,0 +1,219 @@
+"""sim_node through ROS: a real node process over DDS, driven by a test peer."""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from builtin_interfaces.msg import Duration
+from hrc_sim.core.panda import ARM_JOINT_NAMES, Q_HOME
+from hrc_sim.ros import conversions as cv
+from hrc_sim.ros.sim_node import PARAMETERS
+from rclpy.qos import DurabilityPolicy, QoSProfile
+from sensor_msgs.msg import CameraInfo, Image, JointState
+from std_msgs.msg import Header
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+from visualization_msgs.msg import MarkerArray
+
+from hrc_interfaces.msg import HumanArms, Skeleton, TaskObjectArray
+from hrc_interfaces.srv import GripperCommand, ResetEpisode
+
+pytestmark = pytest.mark.graph
+CONFIG = Path(__file__).resolve().parents[2] / "hrc_sim" / "config" / "sim.yaml"
+PERIOD = 1.0 / 30.0
+
+
+def trajectory(q, seconds: float, names=ARM_JOINT_NAMES) -> JointTrajectory:
+    point = JointTrajectoryPoint(
+        positions=[float(v) for v in q],
+        time_from_start=Duration(sec=int(seconds), nanosec=int(seconds % 1 * 1e9)))
+    return JointTrajectory(joint_names=list(names), points=[point])
+
+
+def arm(msg: JointState) -> np.ndarray:
+    return np.array([msg.position[msg.name.index(n)] for n in ARM_JOINT_NAMES])
+
+
+def stamp(msg) -> int:
+    return cv.time_ns(msg.header.stamp)
+
+
+def publish_until(peer, publisher, msg, predicate, timeout: float, what: str) -> None:
+    """Publish msg every second until predicate() holds.
+
+    A publisher that already sees the subscription may still be unknown to the subscriber for
+    a moment (DDS discovery is not symmetric), so a first message can be lost.
+    """
+    deadline = [0.0]
+
+    def done() -> bool:
+        if predicate():
+            return True
+        if time.monotonic() > deadline[0]:
+            publisher.publish(msg)
+            deadline[0] = time.monotonic() + 1.0
+        return False
+
+    peer.wait_for(done, timeout, what)
+
+
+def test_yaml_mirrors_the_declared_defaults():
+    params = yaml.safe_load(CONFIG.read_text())["sim_node"]["ros__parameters"]
+
+    def flat(tree, prefix=""):
+        for key, value in tree.items():
+            if isinstance(value, dict):
+                yield from flat(value, f"{prefix}{key}.")
+            else:
+                yield f"{prefix}{key}", value
+
+    from_yaml = dict(flat(params))
+    assert set(from_yaml) == set(PARAMETERS)
+    for name, default in PARAMETERS.items():
+        assert from_yaml[name] == pytest.approx(default), name
+
+
+def test_realtime_node_publishes_everything_and_follows_a_trajectory(ros_graph, ros_peer):
+    ros_graph.start("hrc_sim", "sim_node", param_files=[str(CONFIG)],
+                    params={"real_time_factor": 3.0, "camera_rate": 2.0, "human.model": "static"})
+    node = ros_peer.node
+    joints = ros_peer.collect(JointState, "/joint_states")
+    arms = ros_peer.collect(HumanArms, "/sim/human_arms")
+    skeletons = ros_peer.collect(Skeleton, "/human/skeleton")
+    tasks = ros_peer.collect(TaskObjectArray, "/sim/tasks")
+    markers = ros_peer.collect(MarkerArray, "/sim/markers")
+    images = ros_peer.collect(Image, "/camera/image_raw")
+    infos = ros_peer.collect(CameraInfo, "/camera/camera_info")
+    ros_peer.wait_for(lambda: images and infos and markers and tasks and skeletons and arms,
+                      30, "every sim topic")
+    assert (images[-1].width, images[-1].height, images[-1].encoding) == (640, 480, "rgb8")
+    assert len(images[-1].data) == 640 * 480 * 3
+    assert infos[-1].k[0] > 0 and infos[-1].header.stamp == images[-1].header.stamp
+    assert len(tasks[-1].objects) == 12 and len(arms[-1].capsules) == 4
+    assert skeletons[-1].layout == "ZED_BODY_18" and len(skeletons[-1].keypoints) == 18
+    assert {m.ns for m in markers[-1].markers} >= {"table", "bin", "blocks", "arms"}
+    stamps = [stamp(m) for m in list(joints)]
+    assert all(b > a for a, b in zip(stamps, stamps[1:], strict=False))
+
+    target = Q_HOME + np.array([0.3, 0.2, -0.2, 0.2, 0.1, -0.1, 0.3])
+    shuffled = list(reversed(ARM_JOINT_NAMES))  # any joint order is accepted
+    publisher = node.create_publisher(JointTrajectory, "/arm_controller/joint_trajectory", 10)
+    ros_peer.wait_for(lambda: publisher.get_subscription_count() > 0, 10, "trajectory sub")
+    publish_until(ros_peer, publisher, trajectory(target[::-1], 1.0, shuffled),
+                  lambda: np.abs(arm(joints[-1]) - target).max() < 5e-3, 30,
+                  "joint_states reaching the trajectory target")
+
+
+def test_sync_mode_advances_only_when_acknowledged_and_is_reproducible(ros_graph, ros_peer):
+    ros_graph.start("hrc_sim", "sim_node", param_files=[str(CONFIG)],
+                    params={"clock_mode": "sync", "camera_rate": 0.0,
+                            "sync.republish_period": 0.1})
+    node = ros_peer.node
+    joints = ros_peer.collect(JointState, "/joint_states")
+    arms = ros_peer.collect(HumanArms, "/sim/human_arms")
+    acks = node.create_publisher(Header, "/sim/tick_ack", 10)
+    commands = node.create_publisher(JointTrajectory, "/arm_controller/joint_trajectory", 10)
+    reset = node.create_client(ResetEpisode, "/sim/reset_episode")
+    ros_peer.wait_for(lambda: len(joints) >= 3, 20, "re-published initial state")
+    # Without an acknowledgement the state is only re-published, never advanced.
+    assert len({stamp(m) for m in joints}) == 1
+    # Handshake: each kind of acknowledgement advances the clock once the sim knows the peer.
+    for publisher, kind in ((acks, "ack"), (commands, "trajectory")):
+        ros_peer.wait_for(lambda p=publisher: p.get_subscription_count() > 0, 10, "ack sub")
+        before = stamp(joints[-1])
+        msg = (Header(stamp=joints[-1].header.stamp) if kind == "ack"
+               else trajectory(Q_HOME, 0.5))
+        publish_until(ros_peer, publisher, msg, lambda b=before: stamp(joints[-1]) > b, 20,
+                      f"the first tick acknowledged by a {kind}")
+
+    def run_episode(seed: int, ticks: int) -> tuple[np.ndarray, np.ndarray]:
+        response = ros_peer.call(reset, ResetEpisode.Request(seed=seed, human_model="gaussian"))
+        assert response.success, response.message
+        ros_peer.wait_for(lambda: joints and stamp(joints[-1]) > 0, 10, "post-reset state")
+        trace_q, trace_hands = [], []
+        target = Q_HOME + 0.2
+        for k in range(ticks):
+            current = stamp(joints[-1])
+            ros_peer.wait_for(lambda c=current: arms and stamp(arms[-1]) == c, 10, "arms")
+            trace_q.append(arm(joints[-1]))
+            trace_hands.append([c.start.x for c in arms[-1].capsules])
+            if k % 2 == 0:  # alternate the two kinds of acknowledgement
+                commands.publish(trajectory(target, 0.5))
+            else:
+                acks.publish(Header(stamp=joints[-1].header.stamp))
+            ros_peer.wait_for(lambda c=current: stamp(joints[-1]) > c, 10, "next tick")
+            assert stamp(joints[-1]) - current == round(PERIOD * 1e9)
+        return np.array(trace_q), np.array(trace_hands)
+
+    first_q, first_hands = run_episode(seed=11, ticks=20)
+    second_q, second_hands = run_episode(seed=11, ticks=20)
+    assert np.abs(first_q[-1] - first_q[0]).max() > 0.05  # the arm moved
+    assert np.array_equal(first_q, second_q)
+    assert np.array_equal(first_hands, second_hands)
+
+
+def test_bad_input_is_rejected_and_the_node_keeps_working(ros_graph, ros_peer):
+    ros_graph.start("hrc_sim", "sim_node", param_files=[str(CONFIG)],
+                    params={"real_time_factor": 2.0, "camera_rate": 0.0})
+    node = ros_peer.node
+    joints = ros_peer.collect(JointState, "/joint_states")
+    tasks = ros_peer.collect(TaskObjectArray, "/sim/tasks")
+    reset = node.create_client(ResetEpisode, "/sim/reset_episode")
+    gripper = node.create_client(GripperCommand, "/gripper/command")
+    commands = node.create_publisher(JointTrajectory, "/arm_controller/joint_trajectory", 10)
+
+    good = ros_peer.call(reset, ResetEpisode.Request(seed=4, num_blocks=8, num_to_pick=4))
+    assert good.success and len(good.tasks) == 8
+    layout = [(t.id, t.pose.position.x, t.pose.position.y) for t in good.tasks]
+    bad_resets = [
+        (ResetEpisode.Request(seed=-1), "seed"),
+        (ResetEpisode.Request(seed=2**40), "seed"),
+        (ResetEpisode.Request(seed=1, num_blocks=4, num_to_pick=5), "num_to_pick"),
+        (ResetEpisode.Request(seed=1, num_blocks=60), "num_blocks"),
+        (ResetEpisode.Request(seed=1, human_model="dancing"), "human model"),
+        (ResetEpisode.Request(seed=1, sigma=math.nan), "sigma"),
+        (ResetEpisode.Request(seed=1, human_model="static", static_positions=[0.5, 0.0]),
+         "static"),
+    ]
+    for request, word in bad_resets:
+        response = ros_peer.call(reset, request)
+        assert not response.success and word in response.message, (word, response.message)
+    ros_peer.wait_for(lambda: tasks and stamp(tasks[-1]) > 0, 10, "tasks")
+    now = [(o.id, o.pose.position.x, o.pose.position.y) for o in tasks[-1].objects]
+    assert [n[0] for n in now] == [lay[0] for lay in layout]  # same episode, settled blocks
+    assert np.allclose([n[1:] for n in now], [lay[1:] for lay in layout], atol=1e-3)
+
+    for request, word in [(GripperCommand.Request(command=7), "unknown command"),
+                          (GripperCommand.Request(command=0, width=math.nan), "width"),
+                          (GripperCommand.Request(command=0, width=0.5), "width")]:
+        response = ros_peer.call(gripper, request)
+        assert not response.success and word in response.message
+
+    ros_peer.wait_for(lambda: commands.get_subscription_count() > 0, 10, "trajectory sub")
+    before = arm(joints[-1])
+    nan = Q_HOME.copy()
+    nan[2] = math.nan
+    beyond = Q_HOME.copy()
+    beyond[3] = 0.5  # joint 4 must stay below -0.0698
+    wrong_names = list(ARM_JOINT_NAMES[:6]) + ["panda_joint9"]
+    for msg in (trajectory(nan, 1.0), trajectory(beyond, 1.0), trajectory(Q_HOME[:6], 1.0),
+                trajectory(Q_HOME + 0.1, 1.0, wrong_names)):
+        commands.publish(msg)
+    # Still holding home a while later, and still answering.
+    count = len(joints)
+    ros_peer.wait_for(lambda: len(joints) > count + 30, 20, "a second of joint states")
+    assert np.abs(arm(joints[-1]) - before).max() < 1e-3
+    response = ros_peer.call(gripper, GripperCommand.Request(command=GripperCommand.Request.CLOSE))
+    assert response.success and not response.holding and response.held_id == -1
+    again = ros_peer.call(reset, ResetEpisode.Request(seed=5))
+    assert again.success and len(again.tasks) == 12
+    latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    from geometry_msgs.msg import PoseStamped
+
+    poses = ros_peer.collect(PoseStamped, "/camera/pose", latched)
+    ros_peer.wait_for(lambda: poses, 10, "latched camera pose")
+    assert poses[-1].pose.position.z == pytest.approx(1.0)
