@@ -9,6 +9,7 @@ perception_node:
       # camera, 1 m above (0.5, 0, 0), image top towards +x.
       extrinsic: [0.5, 0.0, 1.0, -0.7071067811865476, 0.7071067811865476, 0.0, 0.0]
       max_info_age: 5.0             # s; images are dropped when CameraInfo stopped arriving
+      pose_topic: ""                # PoseStamped overriding extrinsic (the sim: /camera/pose)
     markers:
       dictionary: DICT_4X4_50
       marker_length: 0.0375         # m, black square side (the sim: 6/8 of the 5 cm top face)

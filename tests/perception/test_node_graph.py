@@ -13,6 +13,7 @@ from hrc_sim.core.skeleton import ARM_KEYPOINTS, BODY_18_NAMES, LAYOUT_BODY_18
 from hrc_sim.core.types import Side
 from perception_synthetic import render
 from sensor_msgs.msg import CameraInfo, Image
+from std_srvs.srv import Trigger
 
 from hrc_interfaces.msg import HumanArms, Skeleton, TaskObjectArray
 
@@ -132,6 +133,20 @@ def test_tasks_and_arms_from_images_and_skeleton(node_under_test, ros_peer):
     assert capsules[(Side.LEFT, 1)].start.x == pytest.approx(0.59)
     assert proc.is_running()
     assert ros_peer.node.count_publishers("/perception/debug_image") == 0  # off by default
+
+    # A reset empties the task list: the next frame without blocks publishes none.
+    reply = ros_peer.call(ros_peer.node.create_client(Trigger, "/perception/reset"),
+                          Trigger.Request())
+    assert reply.success
+    count = len(tasks)
+
+    def send_empty_frame():
+        stamp = clock.now().to_msg()
+        pubs["info"].publish(camera_info(stamp))
+        pubs["image"].publish(mono_image(stamp, blocks=[]))
+
+    publish_until(ros_peer, send_empty_frame, lambda: len(tasks) > count, 15, "tasks after reset")
+    assert tasks[-1].objects == []
 
 
 def test_debug_image_when_enabled(ros_graph, ros_peer):

@@ -19,7 +19,7 @@ from hrc_interfaces.msg import ArmCapsule, HumanArms, Skeleton, TaskObject, Task
 
 from ..core.arms import SkeletonObservation
 from ..core.camera import CameraModel
-from ..core.frames import yaw_quaternion
+from ..core.frames import parse_transform, yaw_quaternion
 from ..core.tasks import TrackedBlock
 
 # Supported sensor_msgs/Image encodings -> channels (8-bit only).
@@ -85,6 +85,13 @@ def skeleton_from_msg(msg: Skeleton) -> SkeletonObservation:
     keypoints = np.array([[p.x, p.y, p.z] for p in msg.keypoints], dtype=float).reshape(-1, 3)
     return SkeletonObservation(stamp_seconds(msg.header.stamp), msg.layout, keypoints,
                                np.asarray(msg.confidences, dtype=float))
+
+
+def transform_from_pose(pose: Pose, name: str = "pose") -> np.ndarray:
+    """geometry_msgs/Pose -> (4, 4) transform. Raises ValueError (non-finite, non-unit q)."""
+    q = pose.orientation
+    return parse_transform([pose.position.x, pose.position.y, pose.position.z,
+                            q.x, q.y, q.z, q.w], name)
 
 
 def _point(values) -> Point:

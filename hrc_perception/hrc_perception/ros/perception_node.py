@@ -11,16 +11,19 @@ Parameters: see config/perception.yaml (every one declared here with the same de
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import cv2
 import numpy as np
 import rclpy
+from geometry_msgs.msg import PoseStamped
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
+from std_srvs.srv import Trigger
 
 from hrc_interfaces.msg import HumanArms, Skeleton, TaskObjectArray
 
@@ -40,6 +43,7 @@ PARAMETERS = {
     "warn_period": 2.0,
     "camera.extrinsic": SIM_CAMERA_POSE,
     "camera.max_info_age": 5.0,
+    "camera.pose_topic": "",
     "markers.dictionary": "DICT_4X4_50",
     "markers.marker_length": 0.0375,
     "markers.block_size": 0.05,
@@ -113,6 +117,11 @@ class PerceptionNode(Node):
         self.arms_pub = self.create_publisher(HumanArms, "/perception/human_arms", 10)
         self.debug_pub = (self.create_publisher(Image, "/perception/debug_image", 1)
                           if p["debug_image.enabled"] else None)
+        self.create_service(Trigger, "/perception/reset", self._on_reset)
+        if p["camera.pose_topic"]:
+            latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+            self.create_subscription(PoseStamped, p["camera.pose_topic"], self._on_camera_pose,
+                                     latched)
         # Best effort accepts both reliable and best-effort publishers; depth 1 drops backlog.
         sensor_qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
         self.create_subscription(Image, "/camera/image_raw", self._on_image, sensor_qos)
@@ -132,7 +141,29 @@ class PerceptionNode(Node):
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 
+    def _on_reset(self, request: Trigger.Request, response: Trigger.Response
+                  ) -> Trigger.Response:
+        """Forget every block and arm (call at an episode reset: the layout changed)."""
+        self.blocks.reset()
+        self.arms.reset()
+        response.success, response.message = True, "task list and arms cleared"
+        return response
+
     # --------------------------------------------------------------------------- camera
+    def _on_camera_pose(self, msg: PoseStamped) -> None:
+        if msg.header.frame_id != self.frame_id:
+            self._warn("camera_pose", f"camera pose dropped: frame '{msg.header.frame_id}', "
+                                      f"expected '{self.frame_id}'")
+            return
+        try:
+            self.robot_from_camera = conversions.transform_from_pose(msg.pose, "camera pose")
+        except ValueError as exc:
+            self._warn("camera_pose", f"camera pose dropped: {exc}")
+            return
+        if self._camera is not None:
+            self._camera = dataclasses.replace(self._camera,
+                                               robot_from_camera=self.robot_from_camera)
+
     def _on_camera_info(self, msg: CameraInfo) -> None:
         try:
             self._camera = conversions.camera_from_info(msg, self.robot_from_camera)
