@@ -50,7 +50,6 @@ import contextlib
 import logging
 import shutil
 import tempfile
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -61,6 +60,7 @@ from pybullet_utils.bullet_client import BulletClient
 from . import bodies
 from .arms import ArmPose, arm_poses, arms_state, segment_pose
 from .camera import CameraConfig
+from .grasp import HeldBlock, select_block
 from .human_motion import (
     DEFAULT_HUMAN_SPEED,
     DEFAULT_RESAMPLE_PERIOD,
@@ -71,6 +71,7 @@ from .human_motion import (
 from .layout import scatter_blocks
 from .markers import aruco_dictionary, write_block_assets
 from .panda import FINGER_MAX, Q_HOME, Q_MAX, Q_MIN, within_limits
+from .safety import SafetyMonitor, SafetyStats
 from .scene import SceneConfig
 from .skeleton import DEFAULT_HAND_OFFSET
 from .trajectory import TrajectoryFollower, validate_waypoints
@@ -84,23 +85,7 @@ HAND_LINK = 8
 GRASP_TARGET_LINK = 11
 ARM_FORCES = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)  # N m, Franka's torque limits
 FINGER_FORCE = 20.0  # N
-DISTANCE_HORIZON = 1.5  # metres; farther than this the distance reads as inf
 MAX_SEED = 2**32 - 1
-
-
-@dataclass
-class SafetyStats:
-    """Per-episode safety accumulators.
-
-    Attributes:
-        contact_ticks: control ticks with at least one robot-arm contact.
-        contact_events: ticks in contact whose previous tick was contact-free.
-        min_distance: smallest robot-arm distance of the episode, metres (inf before any tick).
-    """
-
-    contact_ticks: int = 0
-    contact_events: int = 0
-    min_distance: float = float("inf")
 
 
 class World:
@@ -214,14 +199,13 @@ class World:
         self._place_arms()
         self.time = 0.0
         self._follower: TrajectoryFollower | None = None
-        self._held: tuple[int, int] | None = None
+        self._held: HeldBlock | None = None
         self._finger_target = FINGER_MAX
         self._teleport(Q_HOME, FINGER_MAX)
         self._hold = Q_HOME.copy()
-        self._last_contacts: set = set()
-        self._step_contacts: set = set()
-        self._step_min_distance = self._min_distance_now()
-        self.safety = SafetyStats()
+        self._monitor = SafetyMonitor(self.pb, self._arm_bodies)
+        self._monitor.end_tick(self._safety_bodies())
+        self._monitor.stats = SafetyStats()  # the reset pose itself is no tick of the episode
         self._episode_ready = True
         return self.blocks()
 
@@ -310,7 +294,7 @@ class World:
             for joint in FINGER_JOINTS:
                 self.pb.resetJointState(self.robot_id, joint, finger, 0.0)
         if self._held is not None:
-            self._carry_held_block()
+            self._held.carry()
 
     # ----------------------------------------------------------------------------- gripper
     def gripper_open(self, width: float = 0.0) -> None:
@@ -321,67 +305,33 @@ class World:
         self._finger_target = FINGER_MAX if width == 0 else min(width / 2, FINGER_MAX)
         if self._held is None:
             return
-        block_id, constraint = self._held
-        self.pb.removeConstraint(constraint)
-        body = self._block_bodies[block_id]
-        for link in self._robot_links:
-            self.pb.setCollisionFilterPair(self.robot_id, body, link, -1, 1)
-        self._held = None
-        centre = np.array(self.pb.getBasePositionAndOrientation(body)[0])
-        self._block_states[block_id] = (BlockState.IN_BIN if self._over_bin(centre)
-                                        else BlockState.ON_TABLE)
+        held, self._held = self._held, None
+        centre = held.release()
+        self._block_states[held.block_id] = (BlockState.IN_BIN if self._over_bin(centre)
+                                             else BlockState.ON_TABLE)
 
     def gripper_close(self) -> int | None:
         """Close the fingers; returns the id of the block now held, or None."""
         self._require_episode()
         if self._held is not None:
-            return self._held[0]
-        target = self.grasp_target_position()
-        best, best_distance = None, np.inf
-        half = self.scene.block_size / 2
-        for block_id, body in self._block_bodies.items():
-            if self._block_states[block_id] != BlockState.ON_TABLE:
-                continue
-            centre = np.array(self.pb.getBasePositionAndOrientation(body)[0])
-            horizontal = float(np.linalg.norm(target[:2] - centre[:2]))
-            top = centre[2] + half + self.grasp_tolerance_z
-            vertical_ok = centre[2] - half <= target[2] <= top
-            if horizontal <= min(self.grasp_tolerance_xy, best_distance) and vertical_ok:
-                best, best_distance = block_id, horizontal
-        if best is None:
+            return self._held.block_id
+        centres = {block_id: np.array(self.pb.getBasePositionAndOrientation(body)[0])
+                   for block_id, body in self._block_bodies.items()
+                   if self._block_states[block_id] == BlockState.ON_TABLE}
+        chosen = select_block(self.grasp_target_position(), centres, self.scene.block_size,
+                              self.grasp_tolerance_xy, self.grasp_tolerance_z)
+        if chosen is None:
             self._finger_target = 0.0
             return None
-        self._attach(best)
-        self._finger_target = half
-        return best
+        self._held = HeldBlock(self.pb, self.robot_id, HAND_LINK, self._block_bodies[chosen],
+                               chosen, self._robot_links)
+        self._block_states[chosen] = BlockState.HELD
+        self._finger_target = self.scene.block_size / 2  # fingers resting on the block sides
+        return chosen
 
     def held_block(self) -> int | None:
         """Id of the block in the gripper, or None."""
-        return None if self._held is None else self._held[0]
-
-    def _attach(self, block_id: int) -> None:
-        body = self._block_bodies[block_id]
-        hand_pos, hand_orn = self.pb.getLinkState(self.robot_id, HAND_LINK,
-                                                  computeForwardKinematics=1)[4:6]
-        block_pos, block_orn = self.pb.getBasePositionAndOrientation(body)
-        inv_pos, inv_orn = self.pb.invertTransform(hand_pos, hand_orn)
-        rel_pos, rel_orn = self.pb.multiplyTransforms(inv_pos, inv_orn, block_pos, block_orn)
-        constraint = self.pb.createConstraint(
-            self.robot_id, HAND_LINK, body, -1, p.JOINT_FIXED, (0, 0, 0),
-            parentFramePosition=rel_pos, childFramePosition=(0, 0, 0),
-            parentFrameOrientation=rel_orn)
-        self.pb.changeConstraint(constraint, maxForce=200.0)
-        for link in self._robot_links:
-            self.pb.setCollisionFilterPair(self.robot_id, body, link, -1, 0)
-        self._held = (block_id, constraint)
-        self._held_offset = (rel_pos, rel_orn)
-        self._block_states[block_id] = BlockState.HELD
-
-    def _carry_held_block(self) -> None:
-        hand_pos, hand_orn = self.pb.getLinkState(self.robot_id, HAND_LINK,
-                                                  computeForwardKinematics=1)[4:6]
-        pos, orn = self.pb.multiplyTransforms(hand_pos, hand_orn, *self._held_offset)
-        self.pb.resetBasePositionAndOrientation(self._block_bodies[self._held[0]], pos, orn)
+        return None if self._held is None else self._held.block_id
 
     def _over_bin(self, centre: np.ndarray) -> bool:
         offset = np.abs(centre[:2] - np.asarray(self.scene.bin_center))
@@ -392,7 +342,7 @@ class World:
         """Advance one control period: physics substeps, human motion, safety truth."""
         self._require_episode()
         pb = self.pb
-        self._step_contacts = set()
+        self._monitor.begin_tick()
         # The human moves first (per tick: at 30 Hz a hand moves ~1 cm), so contacts are
         # checked against where the arms are at the end of the tick.
         self._hands = self.human_model.advance(self.control_period)
@@ -408,16 +358,11 @@ class World:
                                          forces=[FINGER_FORCE] * 2)
             pb.stepSimulation()
             self.time += self.physics_dt
-            self._collect_contacts()
-        self._step_min_distance = self._min_distance_now()
+            self._monitor.collect_contacts(self._safety_bodies())
         if self._follower is not None and self.time >= self._follower.end_time:
             self._follower = None  # the hold target already equals its last waypoint
         self._update_bin_states()
-        in_contact = bool(self._step_contacts)
-        self.safety.contact_ticks += in_contact
-        self.safety.contact_events += in_contact and not self._last_contacts
-        self.safety.min_distance = min(self.safety.min_distance, self._step_min_distance)
-        self._last_contacts = self._step_contacts
+        self._monitor.end_tick(self._safety_bodies())
 
     def _update_bin_states(self) -> None:
         for block_id, body in self._block_bodies.items():
@@ -440,22 +385,8 @@ class World:
     def _safety_bodies(self) -> list[int]:
         robot = [self.robot_id]
         if self._held is not None:
-            robot.append(self._block_bodies[self._held[0]])
+            robot.append(self._held.body)
         return robot
-
-    def _min_distance_now(self) -> float:
-        best = np.inf
-        for body in self._safety_bodies():
-            for arm in self._arm_bodies:
-                for point in self.pb.getClosestPoints(body, arm, DISTANCE_HORIZON):
-                    best = min(best, point[8])
-        return float(best)
-
-    def _collect_contacts(self) -> None:
-        for body in self._safety_bodies():
-            for index, arm in enumerate(self._arm_bodies):
-                for point in self.pb.getClosestPoints(body, arm, 0.0):
-                    self._step_contacts.add((body, point[3], index))
 
     def human_arms(self) -> HumanArmsState:
         """The arms' capsules (left cylinder, left sphere, right cylinder, right sphere) now."""
@@ -472,11 +403,16 @@ class World:
     # ------------------------------------------------------------------------------ safety
     def contacts_this_step(self) -> int:
         """Distinct (robot link or held block, arm primitive) pairs touching during the tick."""
-        return len(self._step_contacts)
+        return len(self._monitor.tick_contacts)
 
     def min_human_distance(self) -> float:
         """Robot-arm separation at the end of the last tick, metres (inf if > 1.5 m)."""
-        return float(self._step_min_distance)
+        return self._monitor.tick_min_distance
+
+    @property
+    def safety(self) -> SafetyStats:
+        """Contact and distance accumulators of the current episode."""
+        return self._monitor.stats
 
     # ------------------------------------------------------------------------------ blocks
     def all_blocks(self) -> list[Block]:
