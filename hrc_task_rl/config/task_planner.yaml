@@ -14,6 +14,8 @@ task_planner:
     resample_period: 0.0     # seconds; 0 = the sim's default
     occupied_hold: 1.0       # seconds the robot holds after an occupied goal (0 in sync mode)
     arm_marking: footprint   # footprint | hand (observation grid)
+    goal_check: motion       # motion (hrc_motion model on the grasp goals) | column
+    inflation: 0.02          # metres on the arms for the goal check (= motion_server's)
     startup_timeout: 60.0    # seconds to wait for sim_node and motion_server
     timeout: 30.0            # seconds per service call / goal acceptance / first message
     task_timeout: 300.0      # seconds one pick-and-drop may take

@@ -214,11 +214,11 @@ def test_goal_check_column_against_arms():
     check = GripperColumnCheck(SCENE, gripper_radius=0.06, inflation=0.02)
     arm = forearm(Side.LEFT, (0.5, 0.0), (0.9, 0.0), 0.045)
     arms = HumanArmsState(0.0, (arm, hand(Side.LEFT, 0.5, 0.0, 0.06)))
-    assert check(np.array([0.55, 0.0]), arms)            # under the forearm
-    assert check(np.array([0.5, 0.10]), arms)            # within hand + gripper + margin
-    assert not check(np.array([0.5, 0.15]), arms)        # 0.15 > 0.06 + 0.06 + 0.02
-    assert not check(np.array([0.35, 0.0]), arms)
-    assert not check(np.array([0.5, 0.0]), NO_ARMS)
+    assert check(block(0, 0.55, 0.0), arms)            # under the forearm
+    assert check(block(0, 0.5, 0.10), arms)            # within hand + gripper + margin
+    assert not check(block(0, 0.5, 0.15), arms)        # 0.15 > 0.06 + 0.06 + 0.02
+    assert not check(block(0, 0.35, 0.0), arms)
+    assert not check(block(0, 0.5, 0.0), NO_ARMS)
 
 
 def test_segment_segment_distance_known_cases():

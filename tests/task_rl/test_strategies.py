@@ -60,14 +60,14 @@ def test_random_covers_every_remaining_block_and_is_seeded():
 
 def test_logical_never_picks_an_occupied_block_when_another_is_free():
     check = GripperColumnCheck(SCENE)
-    assert check(BLOCKS[1].position[:2], ARMS)  # the fixture really occupies block 4
+    assert check(BLOCKS[1], ARMS)  # the fixture really occupies block 4
     picks = {chosen_id(LogicalStrategy(ACTIONS, check, seed).act(view()))
              for seed in range(60)}
     assert picks == {1, 6, 9}
 
 
 def test_logical_falls_back_to_any_block_when_all_are_occupied():
-    strategy = LogicalStrategy(ACTIONS, lambda xy, arms: True, seed=0)
+    strategy = LogicalStrategy(ACTIONS, lambda block, arms: True, seed=0)
     assert chosen_id(strategy.act(view())) in {1, 4, 6, 9}
 
 

@@ -21,9 +21,11 @@ class HrcEnv(gym.Env):
 
     Description:
         The RL task planner of the paper (Algorithm 2). Each step the agent names a point on
-        the table; the remaining block nearest to it becomes the task unless the point's grasp
-        goal is occupied by a human arm; the task is then picked and dropped in the bin by the
-        re-RRT* executor, which counts its replanning requests. The env holds no robot or
+        the table; the remaining block nearest to it becomes the task unless that block's grasp
+        goal is occupied by a human arm (``goal_check``: then nothing is executed and the robot
+        holds ``occupied_hold`` seconds); the task is then picked and dropped in the bin by the
+        re-RRT* executor, which counts its replanning requests and may still fail on a goal
+        that an arm moves into during the task. The env holds no robot or
         scene itself: it is handed a ``world`` (blocks, arms, reset by seed), an ``executor``
         (one pick-and-drop → outcome) and a ``goal_check``, so the same class runs in-process
         (hrc_sim World + hrc_motion executor, see :mod:`hrc_task_rl.core.inproc`) and over ROS
@@ -63,8 +65,9 @@ class HrcEnv(gym.Env):
     Args:
         world: the :class:`~hrc_task_rl.core.types.TaskWorld`.
         executor: the :class:`~hrc_task_rl.core.types.TaskExecutor`.
-        goal_check: ``(xy, arms) -> occupied``; default a
-            :class:`~hrc_task_rl.core.goal_check.GripperColumnCheck`.
+        goal_check: ``(block, arms) -> occupied``; default a
+            :class:`~hrc_task_rl.core.goal_check.GripperColumnCheck` (the in-process and ROS
+            factories pass hrc_motion's collision model, see ``goal_check.MotionGoalCheck``).
         scene: workspace geometry (default ``SceneConfig()``).
         num_to_pick: blocks to pick per episode.
         max_steps: step limit per episode.
@@ -112,7 +115,8 @@ class HrcEnv(gym.Env):
         if self.episode_seed is None:
             raise RuntimeError("call reset() before step()")
         decision = self.task.decide(action, self.world.remaining_blocks())
-        occupied = bool(self.goal_check(decision.action_xy, self.world.human_arms()))
+        occupied = (decision.nearest is not None
+                    and bool(self.goal_check(decision.nearest, self.world.human_arms())))
         if occupied or decision.nearest is None:
             self.executor.hold(self.occupied_hold)
             outcome = None

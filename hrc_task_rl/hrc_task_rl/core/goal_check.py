@@ -1,20 +1,22 @@
-"""A geometric goal-collision check: is a grasp at a table point occupied by a human arm?
+"""Goal-collision checks (Algorithm 2's ``Collision_Check``): is a block's grasp goal occupied?
 
-This is the default :class:`~hrc_task_rl.core.types.GoalCheck` (Algorithm 2's
-``Collision_Check(a_k)``): the gripper at a top-down grasp over ``xy`` is modelled as a vertical
-capsule (``gripper_radius`` around the axis from the block's top face up ``column_height``
-metres: fingers, hand and wrist), tested against every human-arm capsule inflated by
-``inflation``. It needs only the arm primitives, so the in-process and the ROS environments
-evaluate it identically from the same ``HumanArmsState``. The motion planner's joint-space check
-of the goal configuration remains the authority during execution (its verdict arrives as
-``TaskOutcome.goal_collision``).
+Two :class:`~hrc_task_rl.core.types.GoalCheck` implementations, both functions of the block and
+a ``HumanArmsState`` only, so the in-process and the ROS environments evaluate them identically:
+
+- :class:`MotionGoalCheck` (used by the in-process and ROS envs): the pick-and-drop's own goal
+  configurations for the block (hrc_motion's IK: above the block and at the grasp) tested with
+  hrc_motion's collision model — the same test the re-RRT* executor applies at every tick.
+- :class:`GripperColumnCheck` (dependency-free default of ``HrcEnv``): the gripper as a vertical
+  capsule over the block against the inflated arm capsules.
+
+The executor's check during execution remains the authority (``TaskOutcome.goal_collision``).
 """
 
 from __future__ import annotations
 
 import numpy as np
 from hrc_sim.core.scene import SceneConfig
-from hrc_sim.core.types import HumanArmsState
+from hrc_sim.core.types import Block, HumanArmsState
 
 
 class GripperColumnCheck:
@@ -37,9 +39,9 @@ class GripperColumnCheck:
         self.column_height = float(column_height)
         self.inflation = float(inflation)
 
-    def __call__(self, xy: np.ndarray, arms: HumanArmsState) -> bool:
-        """True when the grasp column at ``xy`` ((2,), metres) touches an inflated arm."""
-        xy = np.asarray(xy, dtype=np.float64).reshape(2)
+    def __call__(self, block: Block, arms: HumanArmsState) -> bool:
+        """True when the grasp column over ``block`` touches an inflated arm."""
+        xy = np.asarray(block.position[:2], dtype=np.float64)
         bottom = np.array([xy[0], xy[1], self.scene.block_size])
         top = bottom + np.array([0.0, 0.0, self.column_height])
         for capsule in arms.capsules:
@@ -47,6 +49,57 @@ class GripperColumnCheck:
             if gap <= self.gripper_radius + capsule.radius + self.inflation:
                 return True
         return False
+
+
+class MotionGoalCheck:
+    """The pick-and-drop's goal configurations of a block, checked by hrc_motion's model.
+
+    The goal configurations (IK, arm-independent) are cached per block pose, so after the first
+    query of a block only the collision test runs (≈50 µs).
+
+    Args:
+        scene: geometry (table, bin, block size).
+        inflation: safety margin on the arm primitives, metres (the motion stack's default).
+        phases: which pick-and-drop goals must be free (default: above the block and grasp).
+        cache_size: block poses whose goals are kept.
+    """
+
+    def __init__(self, scene: SceneConfig | None = None, inflation: float = 0.02,
+                 phases: tuple[str, ...] = ("approach", "descend"),
+                 cache_size: int = 256) -> None:
+        from hrc_motion.core.collision import CollisionModel
+        from hrc_motion.core.pick_and_drop import PickAndDrop
+        from hrc_sim.core.panda import Q_HOME
+
+        self.scene = scene or SceneConfig()
+        self.model = CollisionModel(self.scene, inflation=inflation)
+        self._goals_of = PickAndDrop(executor=None, scene=self.scene).joint_goals
+        self._seed = np.asarray(Q_HOME, dtype=float)
+        self.phases = tuple(phases)
+        self.cache_size = int(cache_size)
+        self._cache: dict[tuple, np.ndarray | None] = {}
+
+    def goal_configurations(self, block: Block) -> np.ndarray | None:
+        """(len(phases), 7) goal configurations of ``block`` (radians), None if unreachable."""
+        key = (block.id, *np.round(block.position, 4), round(float(block.yaw), 4))
+        if key not in self._cache:
+            if len(self._cache) >= self.cache_size:
+                self._cache.pop(next(iter(self._cache)))
+            top = np.asarray(block.position, dtype=float) + [0.0, 0.0, self.scene.block_size / 2]
+            goals, _ = self._goals_of(top, float(block.yaw), self._seed)
+            self._cache[key] = (np.array([goals[p] for p in self.phases]) if goals else None)
+        return self._cache[key]
+
+    def __call__(self, block: Block, arms: HumanArmsState) -> bool:
+        """True when a goal configuration of ``block`` touches an (inflated) human arm.
+
+        An unreachable block is not "occupied": the executor reports it as a failed task.
+        """
+        configurations = self.goal_configurations(block)
+        if configurations is None:
+            return False
+        self.model.set_human_arms(arms)
+        return bool(np.any(self.model.path_in_collision(configurations)))
 
 
 def segment_segment_distance(p0, p1, q0, q1) -> float:
@@ -74,3 +127,15 @@ def segment_segment_distance(p0, p1, q0, q1) -> float:
             elif t > 1.0:
                 t, s = 1.0, float(np.clip((b - c) / a, 0.0, 1.0))
     return float(np.linalg.norm((p0 + s * d1) - (q0 + t * d2)))
+
+
+GOAL_CHECKS = ("motion", "column")
+
+
+def make_goal_check(name: str, scene: SceneConfig | None = None, inflation: float = 0.02):
+    """A goal check by name: ``"motion"`` (:class:`MotionGoalCheck`) or ``"column"``."""
+    if name == "motion":
+        return MotionGoalCheck(scene, inflation=inflation)
+    if name == "column":
+        return GripperColumnCheck(scene, inflation=inflation)
+    raise ValueError(f"goal_check must be one of {GOAL_CHECKS}, got {name!r}")

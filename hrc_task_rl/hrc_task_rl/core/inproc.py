@@ -13,6 +13,7 @@ from hrc_sim.core.scene import SceneConfig
 from hrc_sim.core.types import Block, BlockState, HumanArmsState
 
 from .env import HrcEnv
+from .goal_check import make_goal_check
 from .task import RewardWeights
 from .types import TaskOutcome
 
@@ -91,7 +92,7 @@ def make_inproc_env(human_model: str = "gaussian", num_blocks: int = 12, num_to_
                     max_steps: int = 20, arm_marking: str = "footprint",
                     weights: dict | None = None, human_params: dict | None = None,
                     motion: dict | None = None, occupied_hold: float = 1.0,
-                    scene: SceneConfig | None = None) -> HrcEnv:
+                    goal_check: str = "motion", scene: SceneConfig | None = None) -> HrcEnv:
     """Build the in-process HrcEnv (the entry point of the registered ``HrcTask*`` ids).
 
     Args:
@@ -100,6 +101,8 @@ def make_inproc_env(human_model: str = "gaussian", num_blocks: int = 12, num_to_
         weights: eq. (1) weights as a dict of :class:`RewardWeights` fields.
         motion: keyword arguments of the motion stack (planner name, budget, executor
             parameters), passed to ``hrc_motion``'s in-process stack builder.
+        goal_check: ``"motion"`` (hrc_motion's model on the pick-and-drop goals, with the
+            stack's inflation) or ``"column"`` (see :mod:`hrc_task_rl.core.goal_check`).
         scene: geometry (default ``SceneConfig()``).
     """
     from hrc_motion.core.stack import build_inprocess_stack
@@ -109,6 +112,7 @@ def make_inproc_env(human_model: str = "gaussian", num_blocks: int = 12, num_to_
     world = World(scene=scene)
     stack = build_inprocess_stack(world, scene=scene, **(motion or {}))
     return HrcEnv(
+        goal_check=make_goal_check(goal_check, scene, stack.config.inflation),
         world=WorldTaskView(world, num_blocks, human_model, human_params),
         executor=PickAndDropTaskExecutor(stack.pick_and_drop, scene.block_size),
         scene=scene, num_to_pick=num_to_pick, max_steps=max_steps,

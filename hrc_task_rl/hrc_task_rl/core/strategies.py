@@ -87,7 +87,7 @@ class LogicalStrategy(RandomStrategy):
 
     def act(self, view: PlannerView) -> np.ndarray:
         accessible = tuple(block for block in view.blocks
-                           if not self.goal_check(block.position[:2], view.arms))
+                           if not self.goal_check(block, view.arms))
         return super().act(PlannerView(view.observation, accessible or view.blocks, view.arms))
 
 

@@ -5,7 +5,7 @@ core drives the in-process twin (hrc_sim World + hrc_motion executor called dire
 ROS environment (services, actions and topics):
 
 - a :class:`TaskExecutor` that picks one block and drops it in the bin (re-RRT*),
-- a :class:`GoalCheck` that says whether a table point is occupied by a human arm,
+- a :class:`GoalCheck` that says whether a block's grasp goal is occupied by a human arm,
 - a :class:`TaskWorld` view of the scene: remaining blocks, human arms, reset by seed.
 
 Frames: robot base frame (z up, table top at z = 0), metres.
@@ -68,10 +68,14 @@ class TaskExecutor(Protocol):
 
 
 class GoalCheck(Protocol):
-    """``goal_check(xy, arms) -> True`` when a grasp at table point ``xy`` ((2,), metres)
-    would touch one of the human ``arms`` (Algorithm 2's Collision_Check of the action)."""
+    """``goal_check(block, arms) -> True`` when the grasp goal of ``block`` is occupied by one
+    of the human ``arms`` (Algorithm 2's Collision_Check of the action's goal).
 
-    def __call__(self, xy: np.ndarray, arms: HumanArmsState) -> bool: ...
+    The action's goal is the grasp of the block the action snaps to: the robot never goes to
+    the raw action point, so that is the pose whose accessibility matters.
+    """
+
+    def __call__(self, block: Block, arms: HumanArmsState) -> bool: ...
 
 
 @runtime_checkable

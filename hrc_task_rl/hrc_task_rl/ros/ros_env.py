@@ -27,6 +27,7 @@ from hrc_interfaces.msg import HumanArms, TaskObjectArray
 from hrc_interfaces.srv import ResetEpisode
 
 from ..core.env import HrcEnv
+from ..core.goal_check import make_goal_check
 from ..core.task import RewardWeights
 from ..core.types import TaskOutcome
 from . import conversions
@@ -222,6 +223,8 @@ class HrcRosEnv(HrcEnv):
         num_blocks, human_model, human_params: the ResetEpisode request.
         timeout: wall seconds to wait for services, servers and first messages.
         task_timeout: wall seconds one pick-and-drop may take.
+        goal_check, inflation: the goal check by name (``"motion"`` or ``"column"``) and its
+            arm inflation, metres (keep it equal to the motion server's ``inflation``).
         num_to_pick, max_steps, arm_marking, weights (dict), occupied_hold, scene: as HrcEnv.
     """
 
@@ -232,6 +235,7 @@ class HrcRosEnv(HrcEnv):
                  num_to_pick: int = 6, max_steps: int = 20, arm_marking: str = "footprint",
                  weights: dict | None = None, occupied_hold: float = 1.0,
                  timeout: float = 30.0, task_timeout: float = 300.0,
+                 goal_check: str = "motion", inflation: float = 0.02,
                  scene: SceneConfig | None = None) -> None:
         if source not in SOURCES:
             raise ValueError(f"source must be one of {sorted(SOURCES)}, got {source!r}")
@@ -243,7 +247,8 @@ class HrcRosEnv(HrcEnv):
                              timeout, group)
         executor = RosTaskExecutor(node, world, action_name, scene.block_size, timeout,
                                    task_timeout, group)
-        super().__init__(world, executor, scene=scene, num_to_pick=num_to_pick,
+        super().__init__(world, executor, make_goal_check(goal_check, scene, inflation),
+                         scene=scene, num_to_pick=num_to_pick,
                          max_steps=max_steps, weights=RewardWeights(**(weights or {})),
                          arm_marking=arm_marking, occupied_hold=occupied_hold)
         self.node = node

@@ -45,13 +45,16 @@ class TaskPlannerNode(Node):
         self.declare_parameter("resample_period", 0.0)
         self.declare_parameter("occupied_hold", 1.0)
         self.declare_parameter("arm_marking", "footprint")
+        self.declare_parameter("goal_check", "motion")
+        self.declare_parameter("inflation", 0.02)
         self.declare_parameter("startup_timeout", 60.0)
         self.declare_parameter("timeout", 30.0)
         self.declare_parameter("task_timeout", 300.0)
         params = {name: self.get_parameter(name).value for name in (
             "strategy", "model_path", "episodes", "seed", "source", "num_blocks", "num_to_pick",
             "max_steps", "human_model", "sigma", "resample_period", "occupied_hold",
-            "arm_marking", "startup_timeout", "timeout", "task_timeout")}
+            "arm_marking", "goal_check", "inflation", "startup_timeout", "timeout",
+            "task_timeout")}
         if params["strategy"] not in STRATEGY_NAMES:
             raise ValueError(f"strategy must be one of {STRATEGY_NAMES}, got "
                              f"{params['strategy']!r}")
@@ -67,7 +70,8 @@ class TaskPlannerNode(Node):
             human_model=params["human_model"], human_params=human_params,
             num_to_pick=params["num_to_pick"], max_steps=params["max_steps"],
             arm_marking=params["arm_marking"], occupied_hold=params["occupied_hold"],
-            timeout=params["timeout"], task_timeout=params["task_timeout"])
+            timeout=params["timeout"], task_timeout=params["task_timeout"],
+            goal_check=params["goal_check"], inflation=params["inflation"])
         model = None
         if params["strategy"] == "ppo":
             model = params["model_path"] or str(default_policy_path())
