@@ -261,6 +261,7 @@ class Executor:
         q_goal = np.asarray(q_goal, dtype=float).reshape(7)
         cfg = self.config
         state = _MoveState(self.robot, self.ee_position)
+        self.robot.forget_command()
         # Without human arms an invalid goal is the table's or the bin's fault, not a human's.
         self.checker.set_obstacles(HumanArmsState(self.robot.now(), ()))
         if not self.checker.config_valid(q_goal):

@@ -81,6 +81,11 @@ class RobotInterface(Protocol):
         """Command the robot to stay where it is during the next control tick."""
         ...
 
+    def forget_command(self) -> None:
+        """Forget the last waypoint, so the next `hold` holds the measured configuration
+        (called at the start of every move: the world may have been reset since)."""
+        ...
+
     def tick(self) -> None:
         """Advance (in-process) or wait for (ROS) one control period."""
         ...
@@ -117,6 +122,7 @@ class InProcessRobot:
         self._gripper_ticks = int(gripper_ticks)
         self._last_safety: SafetySample | None = None
         self._last_command: np.ndarray | None = None
+        self._command_time = 0.0
 
     @property
     def world(self):
@@ -138,19 +144,22 @@ class InProcessRobot:
 
     def send(self, q_target: np.ndarray) -> None:
         self._last_command = np.asarray(q_target, dtype=float).reshape(7).copy()
+        self._command_time = self.now()
         self._world.follow_trajectory([self.control_period], self._last_command[None, :])
 
     def hold(self) -> None:
+        if self._last_command is not None and self.now() < self._command_time:
+            self._last_command = None  # the world was reset since: hold where the arm is
         self.send(self.joint_positions() if self._last_command is None else self._last_command)
 
     def forget_command(self) -> None:
-        """Drop the remembered waypoint (after the world was reset or teleported)."""
         self._last_command = None
 
     def tick(self) -> None:
         self._world.step_control_period()
-        self._last_safety = SafetySample(float(self._world.min_human_distance()),
-                                         self._world.contacts_this_step() > 0)
+        self._last_safety = SafetySample(
+            float(self._world.min_human_distance()), self._world.contacts_this_step() > 0
+        )
 
     def tick_safety(self) -> SafetySample | None:
         return self._last_safety

@@ -10,11 +10,17 @@
 
 Robot time (`now()`) is the stamp of the latest JointState: sim time with the sim, ROS time
 on a real robot — the clock the HumanArms stamps use too, so the staleness test compares like
-with like. `tick()` blocks until a JointState at least one control period newer than the one
-the tick started from arrives. That works unchanged in both sim clock modes: in ``realtime``
-the sim publishes every control period; in ``sync`` it advances one control period once the
-controller has acknowledged the latest state, and the command (or hold) the executor sends
-every tick is that acknowledgement (see hrc_sim's sim_node).
+with like.
+
+One control tick = `tick()`: publish the command chosen for this tick (`send` / `hold` only
+record it), then block until a JointState at least half a period newer arrives, then wait up
+to ``arms_wait`` wall seconds for the human arms of that same instant (the sim publishes
+them right after the joint state). This works unchanged in both sim clock modes: in
+``realtime`` the sim steps every control period and applies the latest command; in ``sync``
+the sim waits after each state for an acknowledgement, and the JointTrajectory published each
+tick is that acknowledgement (a tick without a command publishes ``/sim/tick_ack`` with the
+state's stamp instead). Gripper calls do not advance a sync sim. Because commands only leave
+in `tick()`, robot time passes exactly as in-process (`InProcessRobot`): same seed, same ticks.
 
 Callbacks run in the given callback group; the executor's loop must run in another thread of
 a MultiThreadedExecutor (the motion server's action callback) — `tick()` and `gripper()` wait on
@@ -28,6 +34,7 @@ import threading
 import numpy as np
 from hrc_sim.core.types import HumanArmsState
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory
 
 from hrc_interfaces.msg import HumanArms
@@ -50,24 +57,30 @@ class RosRobot:
         callback_group: group of the subscriptions and the gripper client.
         state_timeout: wall seconds `tick()` waits for a newer JointState before raising.
         gripper_timeout: wall seconds a gripper call may take before raising.
+        arms_wait: wall seconds `tick()` waits for human arms as new as the joint state.
     """
 
     def __init__(self, node, control_period: float, callback_group=None,
-                 state_timeout: float = 5.0, gripper_timeout: float = 15.0) -> None:
+                 state_timeout: float = 5.0, gripper_timeout: float = 15.0,
+                 arms_wait: float = 0.1) -> None:
         if not control_period > 0.0:
             raise ValueError(f"control_period must be > 0 s, got {control_period}")
         self._node = node
         self._period = float(control_period)
         self._state_timeout = float(state_timeout)
         self._gripper_timeout = float(gripper_timeout)
+        self._arms_wait = float(arms_wait)
         self._condition = threading.Condition()
         self._q: np.ndarray | None = None
         self._stamp = -np.inf
+        self._stamp_msg = None
         self._arms: HumanArmsState | None = None
         self._last_command: np.ndarray | None = None
+        self._pending: np.ndarray | None = None
         self.dropped_messages = 0
         self._trajectory_pub = node.create_publisher(
             JointTrajectory, "/arm_controller/joint_trajectory", 10)
+        self._ack_pub = node.create_publisher(Header, "/sim/tick_ack", 10)
         node.create_subscription(JointState, "/joint_states", self._on_joint_state, 10,
                                  callback_group=callback_group)
         node.create_subscription(HumanArms, "/perception/human_arms", self._on_human_arms, 10,
@@ -86,9 +99,8 @@ class RosRobot:
             return
         stamp = conversions.stamp_seconds(msg.header.stamp)
         with self._condition:
-            if stamp < self._stamp:
-                return  # out of order (or a sim reset going back in time: see has_state)
-            self._q, self._stamp = q, stamp
+            # The latest message wins, even going back in time (a restarted driver clock).
+            self._q, self._stamp, self._stamp_msg = q, stamp, msg.header.stamp
             self._condition.notify_all()
 
     def _on_human_arms(self, msg: HumanArms) -> None:
@@ -101,6 +113,7 @@ class RosRobot:
             return
         with self._condition:
             self._arms = arms
+            self._condition.notify_all()
 
     # ------------------------------------------------------------------ RobotInterface
     @property
@@ -117,12 +130,6 @@ class RosRobot:
         with self._condition:
             return self._condition.wait_for(lambda: self._q is not None, timeout)
 
-    def restart_clock(self) -> None:
-        """Forget the latest stamp (after a sim reset the clock may restart from zero)."""
-        with self._condition:
-            self._stamp = -np.inf
-            self._q = None
-
     def now(self) -> float:
         with self._condition:
             return float(self._stamp)
@@ -138,20 +145,33 @@ class RosRobot:
             return self._arms
 
     def send(self, q_target: np.ndarray) -> None:
-        self._last_command = np.asarray(q_target, dtype=float).copy()
-        self._trajectory_pub.publish(conversions.trajectory_msg(self._last_command, self._period))
+        self._pending = np.asarray(q_target, dtype=float).reshape(7).copy()
 
     def hold(self) -> None:
-        self.send(self.joint_positions())
+        self.send(self.joint_positions() if self._last_command is None else self._last_command)
+
+    def forget_command(self) -> None:
+        self._last_command = None
+        self._pending = None
 
     def tick(self) -> None:
         with self._condition:
-            start = self._stamp
+            start, start_msg = self._stamp, self._stamp_msg
+        if self._pending is not None:
+            self._last_command, self._pending = self._pending, None
+            self._trajectory_pub.publish(
+                conversions.trajectory_msg(self._last_command, self._period))
+        elif start_msg is not None:
+            self._ack_pub.publish(Header(stamp=start_msg))
+        with self._condition:
             # Half a period of slack: stamps are rounded to the sim's physics step.
             newer = self._condition.wait_for(
                 lambda: self._stamp >= start + 0.5 * self._period, self._state_timeout)
-        if not newer:
-            raise RobotTimeout(f"no new /joint_states for {self._state_timeout:.1f} s")
+            if not newer:
+                raise RobotTimeout(f"no new /joint_states for {self._state_timeout:.1f} s")
+            target = self._stamp - 0.5 * self._period
+            self._condition.wait_for(
+                lambda: self._arms is not None and self._arms.stamp >= target, self._arms_wait)
 
     def tick_safety(self) -> SafetySample | None:
         return None  # no contact truth over ROS: the executor uses its distance function

@@ -1,0 +1,145 @@
+"""motion_server through ROS, in separate processes with sim_node over real DDS: an ExecuteTask
+goal completes with feedback in both sim clock modes, bad goals are refused with a clear
+message, a second goal is rejected while one runs, cancel works, the server keeps answering."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from action_msgs.msg import GoalStatus
+from hrc_motion.ros.motion_server import PARAMETERS
+from visualization_msgs.msg import MarkerArray
+
+from hrc_interfaces.action import ExecuteTask
+from hrc_interfaces.msg import TaskObject, TaskObjectArray
+
+pytestmark = pytest.mark.graph
+ROOT = Path(__file__).resolve().parents[2]
+MOTION_CONFIG = ROOT / "hrc_motion" / "config" / "motion.yaml"
+HANDS = [0.70, -0.34, 0.70, 0.34]  # static hands at the far corners of the table
+BLOCK = 0.05
+
+
+def test_yaml_mirrors_the_declared_defaults():
+    params = yaml.safe_load(MOTION_CONFIG.read_text())["motion_server"]["ros__parameters"]
+    assert set(params) == set(PARAMETERS)
+    for name, default in PARAMETERS.items():
+        assert params[name] == default, name
+
+
+def start_graph(ros_graph, clock_mode: str) -> None:
+    ros_graph.start("hrc_sim", "sim_node", params={
+        "clock_mode": clock_mode, "real_time_factor": 1.0, "camera_rate": 0.0,
+        "markers_rate": 0.0, "seed": 4, "num_blocks": 4, "human.model": "static",
+        "human.static_positions": HANDS})
+    ros_graph.start("hrc_motion", "motion_server", param_files=[str(MOTION_CONFIG)], params={
+        "planning_iterations": 3000, "latency_charge": "fixed"},
+        remaps={"/perception/human_arms": "/sim/human_arms", "/perception/tasks": "/sim/tasks"})
+
+
+class Client:
+    """ExecuteTask client on the test peer, plus the task list and path markers seen."""
+
+    def __init__(self, peer) -> None:
+        from rclpy.action import ActionClient
+
+        self.peer = peer
+        self.tasks = peer.collect(TaskObjectArray, "/sim/tasks")
+        self.markers = peer.collect(MarkerArray, "/motion/path_markers")
+        self.action = ActionClient(peer.node, ExecuteTask, "/motion/execute_task")
+        assert self.action.wait_for_server(timeout_sec=60), "motion_server did not come up"
+        peer.wait_for(lambda: self.tasks, 30, "/sim/tasks")
+
+    def clear_block(self) -> TaskObject:
+        """The block on the table farthest from both hands."""
+        hands = np.reshape(HANDS, (2, 2))
+        on_table = [o for o in self.tasks[-1].objects if o.state == TaskObject.STATE_ON_TABLE]
+        return max(on_table, key=lambda o: np.min(np.linalg.norm(
+            hands - [o.pose.position.x, o.pose.position.y], axis=1)))
+
+    def send(self, task_id: int, target, feedback: list | None = None):
+        goal = ExecuteTask.Goal(task_id=int(task_id))
+        goal.target.x, goal.target.y, goal.target.z = (float(v) for v in target)
+        callback = None if feedback is None else (lambda f: feedback.append(f.feedback))
+        future = self.action.send_goal_async(goal, feedback_callback=callback)
+        self.peer.wait_for(future.done, 30, "goal response")
+        return future.result()
+
+    def result(self, handle, timeout: float = 120.0):
+        future = handle.get_result_async()
+        self.peer.wait_for(future.done, timeout, "action result")
+        return future.result().status, future.result().result
+
+    def run(self, task_id: int, target, feedback: list | None = None):
+        handle = self.send(task_id, target, feedback)
+        assert handle.accepted
+        return self.result(handle)
+
+
+def top(obj: TaskObject):
+    p = obj.pose.position
+    return (p.x, p.y, p.z + BLOCK / 2)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("clock_mode", ["realtime", "sync"])
+def test_task_completes_with_feedback(ros_graph, ros_peer, clock_mode):
+    start_graph(ros_graph, clock_mode)
+    client = Client(ros_peer)
+    block = client.clear_block()
+    feedback = []
+    status, result = client.run(block.id, top(block), feedback)
+    assert status == GoalStatus.STATUS_SUCCEEDED, result.message
+    assert result.success and not result.goal_collision
+    assert result.replans == 0 and result.ee_path_length > 0.3 and result.duration > 1.0
+    ros_peer.wait_for(lambda: feedback and feedback[-1].phase == "done", 10, "done feedback")
+    phases = [f.phase for f in feedback]
+    assert phases == ["approach", "descend", "grasp", "lift", "transfer", "release", "done"]
+    ros_peer.wait_for(lambda: any(
+        o.id == block.id and o.state == TaskObject.STATE_IN_BIN
+        for o in client.tasks[-1].objects), 10, "block in the bin on /sim/tasks")
+    assert client.markers, "no path markers published"
+
+
+@pytest.mark.slow
+def test_bad_goals_are_refused_and_the_server_still_serves(ros_graph, ros_peer):
+    start_graph(ros_graph, "sync")
+    client = Client(ros_peer)
+    block = client.clear_block()
+    bad = [(block.id, (math.nan, 0.0, 0.05), "NaN"),
+           (block.id, (0.5, math.inf, 0.05), "NaN or inf"),
+           (block.id, (1.4, 0.0, 0.05), "outside the table workspace"),
+           (97, top(block), "unknown task id 97")]
+    for task_id, target, reason in bad:
+        status, result = client.run(task_id, target)
+        assert status == GoalStatus.STATUS_ABORTED
+        assert not result.success and reason in result.message, result.message
+    status, result = client.run(block.id, top(block))
+    assert status == GoalStatus.STATUS_SUCCEEDED and result.success, result.message
+
+
+@pytest.mark.slow
+def test_second_goal_is_rejected_and_cancel_stops_the_task(ros_graph, ros_peer):
+    start_graph(ros_graph, "sync")
+    client = Client(ros_peer)
+    block = client.clear_block()
+    feedback = []
+    running = client.send(block.id, top(block), feedback)
+    assert running.accepted
+    ros_peer.wait_for(lambda: feedback, 30, "first feedback")
+    second = client.send(block.id, top(block))
+    assert not second.accepted, "a second goal must be rejected while one runs"
+    cancel = running.cancel_goal_async()
+    ros_peer.wait_for(cancel.done, 30, "cancel response")
+    status, result = client.result(running)
+    assert status == GoalStatus.STATUS_CANCELED
+    assert not result.success and "cancelled" in result.message
+    # The block was not dropped: a cancelled task never reaches release.
+    ros_peer.wait_for(lambda: client.tasks and all(
+        o.state != TaskObject.STATE_IN_BIN for o in client.tasks[-1].objects), 10, "tasks")
+    status, result = client.run(block.id, top(block))
+    assert status == GoalStatus.STATUS_SUCCEEDED, result.message
