@@ -76,6 +76,7 @@ def test_executor_goal_collision_counts_as_failure():
     env.reset(seed=1)
     _, reward, _, _, info = env.step(aim(world.blocks[3]))
     assert executor.executed == [3] and info["task_id"] == 3 and info["goal_collision"]
+    assert executor.held == env.occupied_hold
     assert info["failures"] == 1 and 3 in world.blocks
 
 

@@ -73,8 +73,8 @@ class HrcEnv(gym.Env):
         max_steps: step limit per episode.
         weights: eq. (1) weights.
         arm_marking: ``"footprint"`` or ``"hand"``.
-        occupied_hold: simulated seconds the robot holds when a step's goal is occupied, so the
-            human moves on before the next decision.
+        occupied_hold: simulated seconds the robot holds when a step's goal is occupied (by
+            the pre-check or the executor), so the human moves on before the next decision.
     """
 
     metadata = {"render_modes": []}
@@ -122,6 +122,10 @@ class HrcEnv(gym.Env):
             outcome = None
         else:
             outcome = self.executor.execute(decision.nearest)
+            if outcome.goal_collision:
+                # The executor found the goal occupied (it may fail at once): hold as for an
+                # occupied pre-check, so the next decision sees the human moved on.
+                self.executor.hold(self.occupied_hold)
         result = self.task.score(decision, occupied, outcome)
         self.last_result = result
         terminated = self.task.terminated(len(self.world.remaining_blocks()))
