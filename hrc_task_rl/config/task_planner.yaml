@@ -12,7 +12,7 @@ task_planner:
     human_model: gaussian    # gaussian | uniform | static
     sigma: 0.0               # metres; 0 = the sim's default
     resample_period: 0.0     # seconds; 0 = the sim's default
-    occupied_hold: 1.0       # seconds the robot holds after an occupied goal (0 in sync mode)
+    occupied_hold: 1.0       # sim seconds the robot holds after an occupied goal
     arm_marking: footprint   # footprint | hand (observation grid)
     goal_check: motion       # motion (hrc_motion model on the grasp goals) | column
     inflation: 0.02          # metres on the arms for the goal check (= motion_server's)

@@ -21,6 +21,8 @@ from hrc_sim.core.types import Block, HumanArmsState
 from rclpy.action import ActionClient
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Header
 
 from hrc_interfaces.action import ExecuteTask
 from hrc_interfaces.msg import HumanArms, TaskObjectArray
@@ -152,18 +154,24 @@ class RosTaskExecutor:
         block_size: cube edge (the goal target is the block's top face), metres.
         timeout: wall seconds to wait for the server and for a goal's acceptance.
         task_timeout: wall seconds one pick-and-drop may take before it is cancelled.
+        joint_states_topic, tick_ack_topic: the sim clock and the sync-mode acknowledgement
+            (see :meth:`hold`).
     """
 
     def __init__(self, node: Node, world: RosTaskWorld, action_name: str = "/motion/execute_task",
                  block_size: float = 0.05, timeout: float = 30.0, task_timeout: float = 300.0,
-                 callback_group=None) -> None:
+                 callback_group=None, joint_states_topic: str = "/joint_states",
+                 tick_ack_topic: str = "/sim/tick_ack") -> None:
         self.node, self.world = node, world
         self.block_size = float(block_size)
         self.timeout, self.task_timeout = float(timeout), float(task_timeout)
         self.action_name = action_name
         self._client = ActionClient(node, ExecuteTask, action_name,
                                     callback_group=callback_group)
-        self._callback_group = callback_group
+        self._state = _Latest()  # latest /joint_states (seconds, stamp msg), sim time
+        node.create_subscription(JointState, joint_states_topic, self._on_joint_state, 10,
+                                 callback_group=callback_group)
+        self._ack_pub = node.create_publisher(Header, tick_ack_topic, 10)
 
     def missing(self) -> str | None:
         """What this executor still waits for (None when the action server is up)."""
@@ -191,25 +199,35 @@ class RosTaskExecutor:
         return outcome
 
     def hold(self, duration: float) -> None:
-        """Wait ``duration`` seconds of the node's clock (sim time with use_sim_time).
+        """Let ``duration`` seconds of sim time pass with the robot holding.
 
-        In the sim's ``sync`` mode time only advances while the motion server commands the
-        robot, so there this returns after ``timeout`` wall seconds with a warning; use
-        ``occupied_hold=0`` for sync runs.
+        Waits on ``/joint_states`` stamps (the sim clock). Every new state is acknowledged on
+        ``/sim/tick_ack`` (a Header with that state's stamp): in the sim's ``sync`` mode that is
+        what advances one control period with no new command (the motion server is idle
+        between tasks); in ``realtime`` mode the sim does not listen and time runs anyway.
         """
         if duration <= 0:
             return
-        elapsed = threading.Event()
-        timer = self.node.create_timer(duration, elapsed.set, callback_group=self._callback_group,
-                                       clock=self.node.get_clock())
-        try:
-            if not elapsed.wait(self.timeout):
-                self.node.get_logger().warn(
-                    f"hold of {duration:.2f} s: the clock did not advance within "
-                    f"{self.timeout:.0f} s (sim in sync mode?)")
-        finally:
-            timer.cancel()
-            self.node.destroy_timer(timer)
+        state = self._state
+        with state.condition:
+            if state.value is None and not state.condition.wait_for(
+                    lambda: state.value is not None, self.timeout):
+                raise TimeoutError(f"no /joint_states within {self.timeout:.0f} s: "
+                                   "is sim_node running?")
+            start = state.value[0]
+        while True:
+            with state.condition:
+                (seconds, stamp), count = state.value, state.count
+            if seconds >= start + duration - 1e-6:
+                return
+            self._ack_pub.publish(Header(stamp=stamp))
+            if not state.wait_newer(count, self.timeout):
+                raise TimeoutError(f"the sim clock did not advance within {self.timeout:.0f} s "
+                                   "while holding")
+
+    def _on_joint_state(self, msg: JointState) -> None:
+        stamp = msg.header.stamp
+        self._state.put((stamp.sec + 1e-9 * stamp.nanosec, stamp))
 
 
 class HrcRosEnv(HrcEnv):
