@@ -107,10 +107,17 @@ def _fit_along(
     return best
 
 
-def fit_capsule(vertices: np.ndarray, seed: int = 0) -> tuple[np.ndarray, np.ndarray, float]:
-    """Enclosing capsule (start (3,), end (3,), radius) of (V, 3) vertices, near minimum volume."""
+def fit_capsule(
+    vertices: np.ndarray, seed: int = 0, directions: int = 600
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """Enclosing capsule (start (3,), end (3,), radius) of (V, 3) vertices, near minimum volume.
+
+    Searches ``directions`` random axis directions (plus the principal and coordinate axes),
+    then refines around the best three times with ``directions // 3`` perturbations each.
+    """
     rng = np.random.default_rng(seed)
-    directions = rng.normal(size=(600, 3))
+    refinements = max(1, directions // 3)
+    directions = rng.normal(size=(directions, 3))
     principal = np.linalg.svd(vertices - vertices.mean(axis=0))[2][0]
     directions = np.vstack([principal, np.eye(3), directions])
     best = min((_fit_along(vertices, d) for d in directions), key=lambda fit: fit[0])
@@ -118,7 +125,7 @@ def fit_capsule(vertices: np.ndarray, seed: int = 0) -> tuple[np.ndarray, np.nda
         axis = best[2] - best[1]
         if np.linalg.norm(axis) < 1e-9:
             break
-        candidates = axis / np.linalg.norm(axis) + spread * rng.normal(size=(200, 3))
+        candidates = axis / np.linalg.norm(axis) + spread * rng.normal(size=(refinements, 3))
         refined = min((_fit_along(vertices, d) for d in candidates), key=lambda fit: fit[0])
         best = min(best, refined, key=lambda fit: fit[0])
     return best[1], best[2], best[3]
@@ -130,11 +137,11 @@ def segment_distance(p0, p1, q0, q1) -> np.ndarray:
     Degenerate segments (points, e.g. a hand sphere) are handled. Returns (...) metres.
     """
     d1, d2, r = p1 - p0, q1 - q0, p0 - q0
-    a = np.einsum("...i,...i->...", d1, d1)
-    e = np.einsum("...i,...i->...", d2, d2)
-    f = np.einsum("...i,...i->...", d2, r)
-    c = np.einsum("...i,...i->...", d1, r)
-    b = np.einsum("...i,...i->...", d1, d2)
+    a = (d1 * d1).sum(-1)
+    e = (d2 * d2).sum(-1)
+    f = (d2 * r).sum(-1)
+    c = (d1 * r).sum(-1)
+    b = (d1 * d2).sum(-1)
     eps = 1e-12
     a_safe = np.where(a > eps, a, 1.0)
     e_safe = np.where(e > eps, e, 1.0)
@@ -151,7 +158,7 @@ def segment_distance(p0, p1, q0, q1) -> np.ndarray:
     s = np.where(a <= eps, 0.0, np.where(e <= eps, np.clip(-c / a_safe, 0, 1), s))
     t = np.where(e <= eps, 0.0, np.where(a <= eps, np.clip(f / e_safe, 0, 1), t))
     closest = r + d1 * s[..., None] - d2 * t[..., None]
-    return np.sqrt(np.einsum("...i,...i->...", closest, closest))
+    return np.sqrt((closest * closest).sum(-1))
 
 
 def segment_box_distance(p0, p1, box_low, box_high) -> np.ndarray:

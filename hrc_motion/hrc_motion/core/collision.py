@@ -34,57 +34,36 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
-import fcl
 import numpy as np
 from hrc_sim.core.panda import FINGER_MAX
 from hrc_sim.core.scene import SceneConfig
 from hrc_sim.core.types import Capsule, HumanArmsState
 
+from hrc_motion.core import scalar
 from hrc_motion.core.capsules import (
     BASE_CAPSULE_INDEX,
     PANDA_CAPSULES,
     segment_box_distance,
     segment_distance,
 )
+from hrc_motion.core.exact import FclScene
 from hrc_motion.core.kinematics import forward_kinematics_batch
 
 _FRAMES = np.array([c.frame for c in PANDA_CAPSULES])
 _LOCAL = np.stack(
     [np.array([c.start, c.end], dtype=np.float64) for c in PANDA_CAPSULES]
 )  # (L, 2, 3)
+_LOCAL_HOMOGENEOUS = np.concatenate(
+    [np.swapaxes(_LOCAL, 1, 2), np.ones((len(PANDA_CAPSULES), 1, 2))], axis=1
+)  # (L, 4, 2): the two end points as homogeneous columns
 ROBOT_RADII = np.array([c.radius for c in PANDA_CAPSULES])
 _STATIC = np.array([i != BASE_CAPSULE_INDEX for i in range(len(PANDA_CAPSULES))])
-_TABLE_BOX_SIZE = 20.0  # metres, the table as a big box (FCL halfspace distance segfaults)
 
 
 def robot_segments(qs, finger_opening: float = FINGER_MAX) -> np.ndarray:
     """(N, L, 2, 3) world end points of the L robot capsule axes for (N, 7) configurations."""
-    frames = forward_kinematics_batch(qs, finger_opening)[:, _FRAMES]  # (N, L, 4, 4)
-    rotated = np.einsum("nlij,lkj->nlki", frames[..., :3, :3], _LOCAL)
-    return rotated + frames[:, :, None, :3, 3]
-
-
-def _rotation_z_to(direction: np.ndarray) -> np.ndarray:
-    """(3, 3) rotation taking +z to the unit vector ``direction``."""
-    z = np.array([0.0, 0.0, 1.0])
-    v, c = np.cross(z, direction), float(z @ direction)
-    if c < -1.0 + 1e-12:
-        return np.diag([1.0, -1.0, -1.0])
-    skew = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
-    return np.eye(3) + skew + skew @ skew / (1.0 + c)
-
-
-def _fcl_transform(start: np.ndarray, end: np.ndarray) -> fcl.Transform:
-    axis = end - start
-    length = float(np.linalg.norm(axis))
-    rotation = _rotation_z_to(axis / length) if length > 1e-12 else np.eye(3)
-    return fcl.Transform(rotation, 0.5 * (start + end))
-
-
-def _fcl_capsule(radius: float, start: np.ndarray, end: np.ndarray) -> fcl.CollisionObject:
-    length = float(np.linalg.norm(end - start))
-    shape = fcl.Capsule(radius, length) if length > 1e-9 else fcl.Sphere(radius)
-    return fcl.CollisionObject(shape, _fcl_transform(start, end))
+    frames = forward_kinematics_batch(qs, finger_opening)[:, _FRAMES, :3, :]  # (N, L, 3, 4)
+    return np.swapaxes(frames @ _LOCAL_HOMOGENEOUS, -1, -2)
 
 
 class CollisionModel:
@@ -118,18 +97,8 @@ class CollisionModel:
         margin = self.static_margin
         self.bin_low = np.array([cx - sx / 2 - margin, cy - sy / 2 - margin, -margin])
         self.bin_high = np.array([cx + sx / 2 + margin, cy + sy / 2 + margin, height + margin])
-        self._request = fcl.CollisionRequest()
-        half = _TABLE_BOX_SIZE / 2
-        self._static_objects = [
-            fcl.CollisionObject(
-                fcl.Box(_TABLE_BOX_SIZE, _TABLE_BOX_SIZE, _TABLE_BOX_SIZE),
-                fcl.Transform(np.array([0.0, 0.0, self.static_margin - half])),
-            ),
-            fcl.CollisionObject(
-                fcl.Box(*(self.bin_high - self.bin_low)),
-                fcl.Transform(0.5 * (self.bin_low + self.bin_high)),
-            ),
-        ]
+        self._bin_low_tuple, self._bin_high_tuple = tuple(self.bin_low), tuple(self.bin_high)
+        self._exact = FclScene(self.bin_low, self.bin_high, margin, self.finger_opening)
         self.set_human_arms(())
 
     # ---------------------------------------------------------------- obstacles
@@ -147,11 +116,20 @@ class CollisionModel:
         else:
             self._human_start = self._human_end = np.zeros((0, 3))
             self._human_radius = np.zeros(0)
-        self._human_objects = [
-            _fcl_capsule(c.radius + self.inflation, c.start, c.end) for c in capsules
-        ]
-        # Uninflated copies for distances: FCL answers -1 instead of a depth on contact.
-        self._human_objects_bare = [_fcl_capsule(c.radius, c.start, c.end) for c in capsules]
+        self._human_scalar = [(tuple(c.start), tuple(c.end), c.radius) for c in capsules]
+        # Bounding box of all human primitives grown by radius + inflation (empty: inverted).
+        if capsules:
+            grow = (self._human_radius + self.inflation)[:, None]
+            low = np.minimum(self._human_start, self._human_end) - grow
+            high = np.maximum(self._human_start, self._human_end) + grow
+            self._human_box = (*low.min(axis=0), *high.max(axis=0))
+        else:
+            self._human_box = (np.inf, np.inf, np.inf, -np.inf, -np.inf, -np.inf)
+        self._human_centre = 0.5 * (self._human_start + self._human_end)
+        self._human_reach = (
+            0.5 * np.linalg.norm(self._human_end - self._human_start, axis=-1) + self._human_radius
+        )
+        self._exact.set_human_arms(capsules, self.inflation)
 
     # ---------------------------------------------------------------- fast path
     def _human_clearance(self, segments: np.ndarray) -> np.ndarray:
@@ -164,18 +142,46 @@ class CollisionModel:
         )
         return axis - ROBOT_RADII[None, :, None] - self._human_radius[None, None, :]
 
+    def _human_hits(self, segments: np.ndarray) -> np.ndarray:
+        """(N,) bool: some robot capsule is closer than ``inflation`` to a human primitive.
+
+        Bounding spheres discard far pairs first; only the rest get the exact distance.
+        """
+        centres = 0.5 * (segments[:, :, 0] + segments[:, :, 1])  # (N, L, 3)
+        reach = 0.5 * np.linalg.norm(segments[:, :, 1] - segments[:, :, 0], axis=-1)
+        reach += ROBOT_RADII + self.inflation
+        gap = centres[:, :, None] - self._human_centre  # (N, L, H, 3)
+        near = (gap * gap).sum(-1) < (reach[:, :, None] + self._human_reach) ** 2
+        n, link, human = np.nonzero(near)
+        hits = np.zeros(len(segments), dtype=bool)
+        if len(n):
+            axis = segment_distance(
+                segments[n, link, 0],
+                segments[n, link, 1],
+                self._human_start[human],
+                self._human_end[human],
+            )
+            touching = axis < ROBOT_RADII[link] + self._human_radius[human] + self.inflation
+            hits[n[touching]] = True
+        return hits
+
     def _segments_in_collision(self, segments: np.ndarray) -> np.ndarray:
         """(N,) bool for (N, L, 2, 3) robot capsule axes."""
-        static = segments[:, _STATIC]
+        start, end = segments[:, _STATIC, 0], segments[:, _STATIC, 1]  # (N, L', 3)
         radii = ROBOT_RADII[_STATIC]
-        lowest = static[..., 2].min(axis=-1)  # (N, L')
-        hit = np.any(lowest - radii < self.static_margin, axis=1)
-        bin_distance = segment_box_distance(
-            static[:, :, 0], static[:, :, 1], self.bin_low, self.bin_high
-        )
-        hit |= np.any(bin_distance < radii, axis=1)
+        low = np.minimum(start, end) - radii[:, None]
+        high = np.maximum(start, end) + radii[:, None]
+        hit = np.any(low[..., 2] < self.static_margin, axis=1)
+        # Bin: exact distances only where the capsule's bounding box overlaps the bin box.
+        overlap = np.all((low < self.bin_high) & (high > self.bin_low), axis=-1)  # (N, L')
+        n, link = np.nonzero(overlap)
+        if len(n):
+            distance = segment_box_distance(
+                start[n, link], end[n, link], self.bin_low, self.bin_high
+            )
+            hit[n[distance < radii[link]]] = True
         if len(self.human_capsules):
-            hit |= np.any(self._human_clearance(segments) < self.inflation, axis=(1, 2))
+            hit |= self._human_hits(segments)
         return hit
 
     def path_in_collision(self, qs) -> np.ndarray:
@@ -184,8 +190,49 @@ class CollisionModel:
         return self._segments_in_collision(robot_segments(qs, self.finger_opening))
 
     def in_collision(self, q) -> bool:
-        """True when the (7,) configuration touches a human arm, the table or the bin."""
-        return bool(self.path_in_collision(q)[0])
+        """True when the (7,) configuration touches a human arm, the table or the bin.
+
+        Same answer as ``path_in_collision``; float arithmetic instead of numpy (faster for
+        one configuration).
+        """
+        segments = scalar.capsule_segments(q, self.finger_opening)
+        margin, inflation = self.static_margin, self.inflation
+        bin_lx, bin_ly, bin_lz = self._bin_low_tuple
+        bin_hx, bin_hy, bin_hz = self._bin_high_tuple
+        hum_lx, hum_ly, hum_lz, hum_hx, hum_hy, hum_hz = self._human_box
+        for index, (start, end, radius) in enumerate(segments):
+            # The capsule's bounding box decides which exact tests are needed at all.
+            low_x, high_x = (start[0], end[0]) if start[0] < end[0] else (end[0], start[0])
+            low_y, high_y = (start[1], end[1]) if start[1] < end[1] else (end[1], start[1])
+            low_z, high_z = (start[2], end[2]) if start[2] < end[2] else (end[2], start[2])
+            low_x, low_y, low_z = low_x - radius, low_y - radius, low_z - radius
+            high_x, high_y, high_z = high_x + radius, high_y + radius, high_z + radius
+            if index != BASE_CAPSULE_INDEX:
+                if low_z < margin:
+                    return True
+                if (
+                    low_z < bin_hz
+                    and low_x < bin_hx
+                    and high_x > bin_lx
+                    and low_y < bin_hy
+                    and high_y > bin_ly
+                    and high_z > bin_lz
+                    and segment_box_distance(start, end, self.bin_low, self.bin_high) < radius
+                ):
+                    return True
+            if (
+                low_z < hum_hz
+                and high_z > hum_lz
+                and low_x < hum_hx
+                and high_x > hum_lx
+                and low_y < hum_hy
+                and high_y > hum_ly
+            ):
+                for h_start, h_end, h_radius in self._human_scalar:
+                    axis = scalar.segment_distance(start, end, h_start, h_end)
+                    if axis < radius + h_radius + inflation:
+                        return True
+        return False
 
     def edge_valid(self, q_a, q_b, resolution: float = 0.02) -> bool:
         """True when the straight joint-space edge q_a→q_b (both ends included) is free.
@@ -205,36 +252,13 @@ class CollisionModel:
         return float(self._human_clearance(segments).min())
 
     # ---------------------------------------------------------------- exact path (FCL)
-    def _robot_shapes(self, q) -> list[fcl.CollisionObject]:
-        """FCL objects of the robot capsules at q (their true lengths; built per call)."""
-        segments = robot_segments(np.asarray(q, dtype=np.float64), self.finger_opening)[0]
-        return [
-            _fcl_capsule(c.radius, start, end) for c, (start, end) in zip(PANDA_CAPSULES, segments)
-        ]
-
     def in_collision_exact(self, q) -> bool:
         """FCL answer for the (7,) configuration on the same geometry as ``in_collision``."""
-        robot = self._robot_shapes(q)
-        for index, link in enumerate(robot):
-            obstacles = self._human_objects
-            if _STATIC[index]:
-                obstacles = obstacles + self._static_objects
-            for obstacle in obstacles:
-                if fcl.collide(link, obstacle, self._request, fcl.CollisionResult()):
-                    return True
-        return False
+        return self._exact.in_collision(q)
 
     def min_distance_exact(self, q) -> float:
         """FCL clearance to the human primitives, metres (inflation not subtracted).
 
         FCL reports -1 for touching shapes, so this is -1 (not a depth) on contact.
         """
-        if not self.human_capsules:
-            return float("inf")
-        request = fcl.DistanceRequest()
-        best = float("inf")
-        for link in self._robot_shapes(q):
-            for obstacle in self._human_objects_bare:
-                result = fcl.DistanceResult()
-                best = min(best, fcl.distance(link, obstacle, request, result))
-        return best
+        return self._exact.min_distance(q)
