@@ -62,7 +62,9 @@ def make_block(pb, scene: SceneConfig, position, yaw: float, obj_path: str,
     body = pb.createMultiBody(BLOCK_MASS, collision, visual, basePosition=list(position),
                               baseOrientation=pb.getQuaternionFromEuler((0, 0, yaw)))
     pb.changeVisualShape(body, -1, textureUniqueId=texture_id)
-    pb.changeDynamics(body, -1, lateralFriction=1.0)
+    # Resting blocks may sleep (halves the physics step with 12 blocks); contact wakes them.
+    pb.changeDynamics(body, -1, lateralFriction=1.0,
+                      activationState=p.ACTIVATION_STATE_ENABLE_SLEEPING)
     return body
 
 

@@ -49,6 +49,7 @@ class HeldBlock:
             robot, link, body, -1, p.JOINT_FIXED, (0, 0, 0), parentFramePosition=self.offset[0],
             childFramePosition=(0, 0, 0), parentFrameOrientation=self.offset[1])
         pb.changeConstraint(self.constraint, maxForce=200.0)
+        pb.changeDynamics(body, -1, activationState=p.ACTIVATION_STATE_DISABLE_SLEEPING)
         self._set_robot_collisions(False)
 
     def _link_pose(self):
@@ -68,4 +69,6 @@ class HeldBlock:
         """Let go; returns the block centre (3,) at release."""
         self.pb.removeConstraint(self.constraint)
         self._set_robot_collisions(True)
+        self.pb.changeDynamics(self.body, -1, activationState=p.ACTIVATION_STATE_ENABLE_SLEEPING)
+        self.pb.changeDynamics(self.body, -1, activationState=p.ACTIVATION_STATE_WAKE_UP)
         return np.array(self.pb.getBasePositionAndOrientation(self.body)[0])

@@ -109,8 +109,8 @@ class SimNodeConfig:
 class SimNode(Node):
     """Wraps one World; see the module docstring for the ROS contract."""
 
-    def __init__(self) -> None:
-        super().__init__("sim_node")
+    def __init__(self, **node_kwargs) -> None:
+        super().__init__("sim_node", **node_kwargs)
         for name, default in PARAMETERS.items():
             self.declare_parameter(name, default)
         self.config = SimNodeConfig.from_node(self)
