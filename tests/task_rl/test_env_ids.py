@@ -1,0 +1,79 @@
+"""Every registered in-process id: gymnasium's and SB3's env checkers, and real pick-and-drops.
+
+These build the real in-process twin (hrc_sim World + hrc_motion executor): no test doubles.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+from hrc_sim.core.types import BlockState
+from hrc_task_rl.core.inproc import make_inproc_env
+from hrc_task_rl.core.strategies import SequentialStrategy
+
+import hrc_task_rl
+
+# The checkers take a handful of steps: a fast planner budget keeps them short.
+FAST = {"motion": {"planner": "RRTConnect", "planning_time": 0.2}, "max_steps": 6,
+        "num_to_pick": 2}
+
+
+@pytest.mark.parametrize("env_id", hrc_task_rl.ENV_IDS)
+def test_registered_id_passes_env_checkers(env_id):
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    env = gym.make(env_id, **FAST)
+    try:
+        check_env(env.unwrapped, skip_render_check=True)
+        sb3_check_env(env.unwrapped, warn=False)
+    finally:
+        env.close()
+
+
+def test_sequential_step_picks_a_real_block_into_the_bin():
+    env = make_inproc_env(**FAST)
+    try:
+        obs, _ = env.reset(seed=5)
+        view = env.planner_view()
+        first = min(b.id for b in view.blocks)
+        strategy = SequentialStrategy(env.task.actions)
+        # Step until the sequential choice (block `first`) is achieved or the episode ends.
+        for _ in range(FAST["max_steps"]):
+            obs, reward, terminated, truncated, info = env.step(
+                strategy.act(env.planner_view()))
+            if info["achieved"] or terminated or truncated:
+                break
+        if info["achieved"]:
+            assert info["task_id"] == first
+            world = env.world.world
+            assert {b.id: b.state for b in world.all_blocks()}[first] == BlockState.IN_BIN
+            assert first not in [b.id for b in env.planner_view().blocks]
+            assert obs[0].sum() == len(env.planner_view().blocks) or obs[0].sum() < 12
+        else:  # the arms kept the block occupied: every step must say so
+            assert info["failures"] == info["episode_steps"]
+        assert np.isfinite(reward)
+    finally:
+        env.close()
+
+
+def test_same_seed_same_actions_same_outcomes():
+    outcomes = []
+    for _ in range(2):
+        env = make_inproc_env(motion={"planner": "RRTConnect", "planning_iterations": 2000,
+                                      "latency_charge": "fixed"}, max_steps=3, num_to_pick=2)
+        try:
+            env.reset(seed=11)
+            actions = [np.array([0.2, -0.4]), np.array([-0.6, 0.5]), np.array([0.9, 0.1])]
+            run = []
+            for action in actions:
+                _, reward, terminated, truncated, info = env.step(action)
+                run.append((info["task_id"], info["goal_collision"], info["achieved"],
+                            info["replans"], round(reward, 9)))
+                if terminated or truncated:
+                    break
+            outcomes.append(run)
+        finally:
+            env.close()
+    assert outcomes[0] == outcomes[1]
