@@ -89,6 +89,14 @@ def _rot_z(theta: float) -> np.ndarray:
 # Per joint, the part before RotZ(q) and the part after it (Trans(0, 0, d)).
 _PRE = np.stack([_rot_x(alpha) @ _trans(a, 0, 0) for a, _, alpha in _DH])
 _POST_D = _DH[:, 1]
+# T_k(q) = PRE_k · RotZ(q) · Trans(d_k) is linear in (cos q, sin q): T_k = c·A_k + s·B_k + C_k,
+# so all seven joint transforms of N configurations come from three array operations.
+_ROT_Z_COS = np.diag([1.0, 1.0, 0.0, 0.0])
+_ROT_Z_SIN = np.array([[0, -1.0, 0, 0], [1.0, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, 0]])
+_ROT_Z_ONE = np.diag([0.0, 0.0, 1.0, 1.0])
+_JOINT_COS = np.stack([_PRE[k] @ _ROT_Z_COS @ _trans(0, 0, _POST_D[k]) for k in range(7)])
+_JOINT_SIN = np.stack([_PRE[k] @ _ROT_Z_SIN @ _trans(0, 0, _POST_D[k]) for k in range(7)])
+_JOINT_ONE = np.stack([_PRE[k] @ _ROT_Z_ONE @ _trans(0, 0, _POST_D[k]) for k in range(7)])
 _FLANGE = _PRE[7] @ _trans(0, 0, _POST_D[7])
 _HAND = _FLANGE @ _rot_z(HAND_YAW_OFFSET)
 _GRASP_IN_HAND = _trans(0, 0, GRASP_OFFSET)
@@ -108,18 +116,14 @@ def forward_kinematics_batch(qs, finger: float = FINGER_MAX) -> np.ndarray:
     n = qs.shape[0]
     frames = np.empty((n, N_FRAMES, 4, 4))
     frames[:, 0] = np.eye(4)
-    cos, sin = np.cos(qs), np.sin(qs)
-    current = np.broadcast_to(np.eye(4), (n, 4, 4))
-    for k in range(7):
-        before = current @ _PRE[k]  # (N, 4, 4)
-        c, s = cos[:, k, None], sin[:, k, None]
-        out = frames[:, k + 1]
-        # (before · RotZ(q)) mixes columns 0 and 1; Trans(0, 0, d) then moves the origin along z.
-        out[:, :, 0] = before[:, :, 0] * c + before[:, :, 1] * s
-        out[:, :, 1] = before[:, :, 1] * c - before[:, :, 0] * s
-        out[:, :, 2] = before[:, :, 2]
-        out[:, :, 3] = before[:, :, 3] + before[:, :, 2] * _POST_D[k]
-        current = out
+    joints = (
+        np.cos(qs)[..., None, None] * _JOINT_COS
+        + np.sin(qs)[..., None, None] * _JOINT_SIN
+        + _JOINT_ONE
+    )  # (N, 7, 4, 4)
+    current = frames[:, 1] = joints[:, 0]
+    for k in range(1, 7):
+        current = frames[:, k + 1] = current @ joints[:, k]
     link7 = frames[:, 7]
     frames[:, 8] = link7 @ _FLANGE
     hand = link7 @ _HAND
