@@ -132,31 +132,27 @@ def fit_capsule(
 
 
 def segment_distance(p0, p1, q0, q1) -> np.ndarray:
-    """Distance between segments p0–p1 and q0–q1 (Ericson's closest points), broadcast.
+    """Distance between segments p0–p1 and q0–q1, broadcast over leading dimensions.
 
-    Degenerate segments (points, e.g. a hand sphere) are handled. Returns (...) metres.
+    Ericson's closest points, written branch-free: s from the infinite lines (0 when they are
+    parallel), then t = clamp(best t for s), then s = clamp(best s for t). The final
+    recomputation of s is exact (it reproduces s whenever t was not clamped), and guarded
+    denominators make points (a hand sphere, a = 0 or e = 0) come out right.
+    Returns (...) metres.
     """
     d1, d2, r = p1 - p0, q1 - q0, p0 - q0
     a = (d1 * d1).sum(-1)
     e = (d2 * d2).sum(-1)
-    f = (d2 * r).sum(-1)
-    c = (d1 * r).sum(-1)
     b = (d1 * d2).sum(-1)
-    eps = 1e-12
-    a_safe = np.where(a > eps, a, 1.0)
-    e_safe = np.where(e > eps, e, 1.0)
+    c = (d1 * r).sum(-1)
+    f = (d2 * r).sum(-1)
+    a_safe = np.maximum(a, 1e-12)
+    e_safe = np.maximum(e, 1e-12)
     denom = a * e - b * b
-    s = np.where(
-        denom > eps, np.clip((b * f - c * e) / np.where(denom > eps, denom, 1.0), 0, 1), 0
-    )
-    t = (b * s + f) / e_safe
-    s = np.where(
-        t < 0, np.clip(-c / a_safe, 0, 1), np.where(t > 1, np.clip((b - c) / a_safe, 0, 1), s)
-    )
-    t = np.clip(t, 0, 1)
-    # Degenerate cases: p is a point (a ~ 0) or q is a point (e ~ 0).
-    s = np.where(a <= eps, 0.0, np.where(e <= eps, np.clip(-c / a_safe, 0, 1), s))
-    t = np.where(e <= eps, 0.0, np.where(a <= eps, np.clip(f / e_safe, 0, 1), t))
+    s = np.clip((b * f - c * e) / np.maximum(denom, 1e-12), 0.0, 1.0)
+    s = np.where(denom > 1e-12, s, 0.0)
+    t = np.clip((b * s + f) / e_safe, 0.0, 1.0)
+    s = np.clip((b * t - c) / a_safe, 0.0, 1.0)
     closest = r + d1 * s[..., None] - d2 * t[..., None]
     return np.sqrt((closest * closest).sum(-1))
 

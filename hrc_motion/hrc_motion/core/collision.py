@@ -22,10 +22,11 @@ API
 ``model = CollisionModel(scene=SceneConfig(), inflation=0.02, static_margin=0.0,
 finger_opening=FINGER_MAX)``; ``model.set_human_arms(capsules_or_HumanArmsState)`` (an empty
 sequence means no human); then
-- ``model.in_collision(q (7,)) -> bool`` / ``model.in_collision_exact(q) -> bool``,
-- ``model.path_in_collision(qs (N, 7)) -> (N,) bool``,
-- ``model.edge_valid(q_a, q_b, resolution=0.02) -> bool`` (True when every configuration on
-  the straight segment, sampled at most ``resolution`` rad apart in every joint, is free),
+- ``model.in_collision(q (7,), margin=0.0) -> bool`` / ``model.in_collision_exact(q)``,
+- ``model.path_in_collision(qs (N, 7), margin=0.0) -> (N,) bool``,
+- ``model.edge_valid(q_a, q_b, resolution=0.02, margin=0.0) -> bool`` (True when every
+  configuration on the straight segment, sampled at most ``resolution`` rad apart in every
+  joint, is free); ``margin`` metres are demanded on top of ``inflation`` (human only),
 - ``model.min_distance(q) -> float``: metres of clearance between the robot capsules and the
   human primitives, inflation NOT subtracted (inf with no human; negative = penetration).
 """
@@ -142,14 +143,14 @@ class CollisionModel:
         )
         return axis - ROBOT_RADII[None, :, None] - self._human_radius[None, None, :]
 
-    def _human_hits(self, segments: np.ndarray) -> np.ndarray:
+    def _human_hits(self, segments: np.ndarray, inflation: float) -> np.ndarray:
         """(N,) bool: some robot capsule is closer than ``inflation`` to a human primitive.
 
         Bounding spheres discard far pairs first; only the rest get the exact distance.
         """
         centres = 0.5 * (segments[:, :, 0] + segments[:, :, 1])  # (N, L, 3)
         reach = 0.5 * np.linalg.norm(segments[:, :, 1] - segments[:, :, 0], axis=-1)
-        reach += ROBOT_RADII + self.inflation
+        reach += ROBOT_RADII + inflation
         gap = centres[:, :, None] - self._human_centre  # (N, L, H, 3)
         near = (gap * gap).sum(-1) < (reach[:, :, None] + self._human_reach) ** 2
         n, link, human = np.nonzero(near)
@@ -161,11 +162,11 @@ class CollisionModel:
                 self._human_start[human],
                 self._human_end[human],
             )
-            touching = axis < ROBOT_RADII[link] + self._human_radius[human] + self.inflation
+            touching = axis < ROBOT_RADII[link] + self._human_radius[human] + inflation
             hits[n[touching]] = True
         return hits
 
-    def _segments_in_collision(self, segments: np.ndarray) -> np.ndarray:
+    def _segments_in_collision(self, segments: np.ndarray, margin: float = 0.0) -> np.ndarray:
         """(N,) bool for (N, L, 2, 3) robot capsule axes."""
         start, end = segments[:, _STATIC, 0], segments[:, _STATIC, 1]  # (N, L', 3)
         radii = ROBOT_RADII[_STATIC]
@@ -181,22 +182,27 @@ class CollisionModel:
             )
             hit[n[distance < radii[link]]] = True
         if len(self.human_capsules):
-            hit |= self._human_hits(segments)
+            hit |= self._human_hits(segments, self.inflation + margin)
         return hit
 
-    def path_in_collision(self, qs) -> np.ndarray:
-        """(N,) bool: which of the (N, 7) configurations touch an obstacle (batched, numpy)."""
-        qs = np.asarray(qs, dtype=np.float64).reshape(-1, 7)
-        return self._segments_in_collision(robot_segments(qs, self.finger_opening))
+    def path_in_collision(self, qs, margin: float = 0.0) -> np.ndarray:
+        """(N,) bool: which of the (N, 7) configurations touch an obstacle (batched, numpy).
 
-    def in_collision(self, q) -> bool:
+        ``margin``: metres of clearance demanded from the human primitives on top of
+        ``inflation`` (the planner plans with a little extra so that the executor's own
+        checks of the interpolated path do not land in the inflated zone).
+        """
+        qs = np.asarray(qs, dtype=np.float64).reshape(-1, 7)
+        return self._segments_in_collision(robot_segments(qs, self.finger_opening), margin)
+
+    def in_collision(self, q, margin: float = 0.0) -> bool:
         """True when the (7,) configuration touches a human arm, the table or the bin.
 
-        Same answer as ``path_in_collision``; float arithmetic instead of numpy (faster for
-        one configuration).
+        Same answer as ``path_in_collision`` (``margin`` likewise); float arithmetic instead
+        of numpy (faster for one configuration).
         """
         segments = scalar.capsule_segments(q, self.finger_opening)
-        margin, inflation = self.static_margin, self.inflation
+        static_margin, inflation = self.static_margin, self.inflation + margin
         bin_lx, bin_ly, bin_lz = self._bin_low_tuple
         bin_hx, bin_hy, bin_hz = self._bin_high_tuple
         hum_lx, hum_ly, hum_lz, hum_hx, hum_hy, hum_hz = self._human_box
@@ -208,7 +214,7 @@ class CollisionModel:
             low_x, low_y, low_z = low_x - radius, low_y - radius, low_z - radius
             high_x, high_y, high_z = high_x + radius, high_y + radius, high_z + radius
             if index != BASE_CAPSULE_INDEX:
-                if low_z < margin:
+                if low_z < static_margin:
                     return True
                 if (
                     low_z < bin_hz
@@ -221,12 +227,12 @@ class CollisionModel:
                 ):
                     return True
             if (
-                low_z < hum_hz
-                and high_z > hum_lz
-                and low_x < hum_hx
-                and high_x > hum_lx
-                and low_y < hum_hy
-                and high_y > hum_ly
+                low_z < hum_hz + margin
+                and high_z > hum_lz - margin
+                and low_x < hum_hx + margin
+                and high_x > hum_lx - margin
+                and low_y < hum_hy + margin
+                and high_y > hum_ly - margin
             ):
                 for h_start, h_end, h_radius in self._human_scalar:
                     axis = scalar.segment_distance(start, end, h_start, h_end)
@@ -234,7 +240,7 @@ class CollisionModel:
                         return True
         return False
 
-    def edge_valid(self, q_a, q_b, resolution: float = 0.02) -> bool:
+    def edge_valid(self, q_a, q_b, resolution: float = 0.02, margin: float = 0.0) -> bool:
         """True when the straight joint-space edge q_a→q_b (both ends included) is free.
 
         ``resolution``: radians, the largest per-joint step between checked configurations.
@@ -242,7 +248,7 @@ class CollisionModel:
         q_a, q_b = np.asarray(q_a, dtype=np.float64), np.asarray(q_b, dtype=np.float64)
         steps = max(1, int(np.ceil(np.abs(q_b - q_a).max() / resolution)))
         fractions = np.linspace(0.0, 1.0, steps + 1)[:, None]
-        return not self.path_in_collision(q_a + fractions * (q_b - q_a)).any()
+        return not self.path_in_collision(q_a + fractions * (q_b - q_a), margin).any()
 
     def min_distance(self, q) -> float:
         """Metres of clearance between robot and human primitives (inflation not subtracted)."""
