@@ -206,13 +206,16 @@ class CollisionModel:
         bin_lx, bin_ly, bin_lz = self._bin_low_tuple
         bin_hx, bin_hy, bin_hz = self._bin_high_tuple
         hum_lx, hum_ly, hum_lz, hum_hx, hum_hy, hum_hz = self._human_box
+        if margin:
+            hum_lx, hum_ly, hum_lz = hum_lx - margin, hum_ly - margin, hum_lz - margin
+            hum_hx, hum_hy, hum_hz = hum_hx + margin, hum_hy + margin, hum_hz + margin
         for index, (start, end, radius) in enumerate(segments):
             # The capsule's bounding box decides which exact tests are needed at all.
-            low_x, high_x = (start[0], end[0]) if start[0] < end[0] else (end[0], start[0])
-            low_y, high_y = (start[1], end[1]) if start[1] < end[1] else (end[1], start[1])
-            low_z, high_z = (start[2], end[2]) if start[2] < end[2] else (end[2], start[2])
-            low_x, low_y, low_z = low_x - radius, low_y - radius, low_z - radius
-            high_x, high_y, high_z = high_x + radius, high_y + radius, high_z + radius
+            s0, s1, s2 = start
+            e0, e1, e2 = end
+            low_x, high_x = (s0 - radius, e0 + radius) if s0 < e0 else (e0 - radius, s0 + radius)
+            low_y, high_y = (s1 - radius, e1 + radius) if s1 < e1 else (e1 - radius, s1 + radius)
+            low_z, high_z = (s2 - radius, e2 + radius) if s2 < e2 else (e2 - radius, s2 + radius)
             if index != BASE_CAPSULE_INDEX:
                 if low_z < static_margin:
                     return True
@@ -227,12 +230,12 @@ class CollisionModel:
                 ):
                     return True
             if (
-                low_z < hum_hz + margin
-                and high_z > hum_lz - margin
-                and low_x < hum_hx + margin
-                and high_x > hum_lx - margin
-                and low_y < hum_hy + margin
-                and high_y > hum_ly - margin
+                low_z < hum_hz
+                and high_z > hum_lz
+                and low_x < hum_hx
+                and high_x > hum_lx
+                and low_y < hum_hy
+                and high_y > hum_ly
             ):
                 for h_start, h_end, h_radius in self._human_scalar:
                     axis = scalar.segment_distance(start, end, h_start, h_end)

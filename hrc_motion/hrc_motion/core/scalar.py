@@ -24,56 +24,85 @@ _CAPSULES = tuple((c.frame, c.start, c.end, c.radius) for c in PANDA_CAPSULES)
 Frame = tuple[tuple[float, float, float], ...]  # columns x, y, z, origin (each (3,))
 
 
-def link_frames(q, finger: float) -> list[Frame]:
-    """Frames 0..12 as in kinematics.FRAME_NAMES (None for the unused 8 and 10)."""
-    x, y, z, t = (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0), (0.0, 0.0, 0.0)
-    frames: list = [(x, y, z, t)]
+def _flat_frames(q, finger: float) -> list:
+    """Frames 0..12 as flat 12-tuples (x0, x1, x2, y0, y1, y2, z0, z1, z2, t0, t1, t2).
+
+    Plain locals instead of indexing: this is the hot loop of a single collision check.
+    """
+    x0, x1, x2, y0, y1, y2, z0, z1, z2 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
+    t0 = t1 = t2 = 0.0
+    frames: list = [(x0, x1, x2, y0, y1, y2, z0, z1, z2, t0, t1, t2)]
     for (a, d, _ca, sa), angle in zip(_JOINTS, q):
         # T · RotX(alpha) · Trans(a, 0, 0): alpha is a multiple of pi/2, so columns swap.
         if sa:
-            y, z = (z[0] * sa, z[1] * sa, z[2] * sa), (-y[0] * sa, -y[1] * sa, -y[2] * sa)
+            y0, y1, y2, z0, z1, z2 = z0 * sa, z1 * sa, z2 * sa, -y0 * sa, -y1 * sa, -y2 * sa
         if a:
-            t = (t[0] + a * x[0], t[1] + a * x[1], t[2] + a * x[2])
+            t0, t1, t2 = t0 + a * x0, t1 + a * x1, t2 + a * x2
         c, s = cos(angle), sin(angle)
-        x, y = (
-            (x[0] * c + y[0] * s, x[1] * c + y[1] * s, x[2] * c + y[2] * s),
-            (y[0] * c - x[0] * s, y[1] * c - x[1] * s, y[2] * c - x[2] * s),
+        x0, x1, x2, y0, y1, y2 = (
+            x0 * c + y0 * s,
+            x1 * c + y1 * s,
+            x2 * c + y2 * s,
+            y0 * c - x0 * s,
+            y1 * c - x1 * s,
+            y2 * c - x2 * s,
         )
         if d:
-            t = (t[0] + d * z[0], t[1] + d * z[1], t[2] + d * z[2])
-        frames.append((x, y, z, t))
+            t0, t1, t2 = t0 + d * z0, t1 + d * z1, t2 + d * z2
+        frames.append((x0, x1, x2, y0, y1, y2, z0, z1, z2, t0, t1, t2))
     # Flange, then the hand turned about z; fingers slide along the hand's ±y.
-    t = (t[0] + _FLANGE_D * z[0], t[1] + _FLANGE_D * z[1], t[2] + _FLANGE_D * z[2])
+    t0, t1, t2 = t0 + _FLANGE_D * z0, t1 + _FLANGE_D * z1, t2 + _FLANGE_D * z2
     c, s = _HAND_C, _HAND_S
-    x, y = (
-        (x[0] * c + y[0] * s, x[1] * c + y[1] * s, x[2] * c + y[2] * s),
-        (y[0] * c - x[0] * s, y[1] * c - x[1] * s, y[2] * c - x[2] * s),
+    x0, x1, x2, y0, y1, y2 = (
+        x0 * c + y0 * s,
+        x1 * c + y1 * s,
+        x2 * c + y2 * s,
+        y0 * c - x0 * s,
+        y1 * c - x1 * s,
+        y2 * c - x2 * s,
     )
-    hand = (x, y, z, t)
-    base = (t[0] + FINGER_BASE_Z * z[0], t[1] + FINGER_BASE_Z * z[1], t[2] + FINGER_BASE_Z * z[2])
-    left = (base[0] + finger * y[0], base[1] + finger * y[1], base[2] + finger * y[2])
-    right = (base[0] - finger * y[0], base[1] - finger * y[1], base[2] - finger * y[2])
-    frames += [None, hand, None, (x, y, z, left), (x, y, z, right)]
+    rotation = (x0, x1, x2, y0, y1, y2, z0, z1, z2)
+    b0, b1, b2 = t0 + FINGER_BASE_Z * z0, t1 + FINGER_BASE_Z * z1, t2 + FINGER_BASE_Z * z2
+    frames += [
+        None,
+        (*rotation, t0, t1, t2),
+        None,
+        (*rotation, b0 + finger * y0, b1 + finger * y1, b2 + finger * y2),
+        (*rotation, b0 - finger * y0, b1 - finger * y1, b2 - finger * y2),
+    ]
     return frames
+
+
+def link_frames(q, finger: float) -> list[Frame | None]:
+    """Frames 0..12 as in kinematics.FRAME_NAMES, as column tuples (x, y, z, origin); None
+    for the frames no capsule uses (8 and 10)."""
+    return [
+        None if f is None else (f[0:3], f[3:6], f[6:9], f[9:12]) for f in _flat_frames(q, finger)
+    ]
 
 
 def capsule_segments(q, finger: float) -> list[tuple[tuple[float, ...], tuple[float, ...], float]]:
     """Per robot capsule: (start (3,), end (3,), radius), world frame, metres."""
-    frames = link_frames(q, finger)
+    # Python floats: arithmetic on numpy scalars is several times slower.
+    frames = _flat_frames(q.tolist() if hasattr(q, "tolist") else q, finger)
     segments = []
     for frame_index, (sx, sy, sz), (ex, ey, ez), radius in _CAPSULES:
-        x, y, z, t = frames[frame_index]
-        start = (
-            t[0] + x[0] * sx + y[0] * sy + z[0] * sz,
-            t[1] + x[1] * sx + y[1] * sy + z[1] * sz,
-            t[2] + x[2] * sx + y[2] * sy + z[2] * sz,
+        x0, x1, x2, y0, y1, y2, z0, z1, z2, t0, t1, t2 = frames[frame_index]
+        segments.append(
+            (
+                (
+                    t0 + x0 * sx + y0 * sy + z0 * sz,
+                    t1 + x1 * sx + y1 * sy + z1 * sz,
+                    t2 + x2 * sx + y2 * sy + z2 * sz,
+                ),
+                (
+                    t0 + x0 * ex + y0 * ey + z0 * ez,
+                    t1 + x1 * ex + y1 * ey + z1 * ez,
+                    t2 + x2 * ex + y2 * ey + z2 * ez,
+                ),
+                radius,
+            )
         )
-        end = (
-            t[0] + x[0] * ex + y[0] * ey + z[0] * ez,
-            t[1] + x[1] * ex + y[1] * ey + z[1] * ez,
-            t[2] + x[2] * ex + y[2] * ey + z[2] * ez,
-        )
-        segments.append((start, end, radius))
     return segments
 
 
