@@ -6,6 +6,7 @@ executor), called directly: no DDS, one process per env, for fast vectorised tra
 
 from __future__ import annotations
 
+import logging
 import math
 
 import numpy as np
@@ -16,6 +17,8 @@ from .env import HrcEnv
 from .goal_check import make_goal_check
 from .task import RewardWeights
 from .types import TaskOutcome
+
+logger = logging.getLogger(__name__)
 
 
 class WorldTaskView:
@@ -65,17 +68,30 @@ class PickAndDropTaskExecutor:
     def __init__(self, pick_and_drop, block_size: float) -> None:
         self.pick_and_drop = pick_and_drop
         self.block_size = float(block_size)
+        self.errors = 0
 
     def execute(self, block: Block) -> TaskOutcome:
         target = np.asarray(block.position, dtype=float) + np.array([0, 0, self.block_size / 2])
-        result = self.pick_and_drop.run(block.id, target, yaw=float(block.yaw))
+        try:
+            result = self.pick_and_drop.run(block.id, target, yaw=float(block.yaw))
+        except (ValueError, RuntimeError) as exc:
+            # A fault inside the motion stack or the sim fails this task, loudly, instead of
+            # killing a long training run; `errors` counts them.
+            self.errors += 1
+            logger.warning("pick-and-drop of block %d raised %s: %s", block.id,
+                           type(exc).__name__, exc, exc_info=self.errors == 1)
+            return TaskOutcome(achieved=False, message=f"executor error: {exc}")
         return task_outcome(result)
 
     def hold(self, duration: float) -> None:
         robot = self.pick_and_drop.executor.robot
-        for _ in range(max(0, math.ceil(duration / robot.control_period - 1e-9))):
-            robot.hold()
-            robot.tick()
+        try:
+            for _ in range(max(0, math.ceil(duration / robot.control_period - 1e-9))):
+                robot.hold()
+                robot.tick()
+        except (ValueError, RuntimeError) as exc:
+            self.errors += 1
+            logger.warning("holding raised %s: %s", type(exc).__name__, exc)
 
 
 def task_outcome(result) -> TaskOutcome:
