@@ -58,6 +58,8 @@ _LOCAL_HOMOGENEOUS = np.concatenate(
     [np.swapaxes(_LOCAL, 1, 2), np.ones((len(PANDA_CAPSULES), 1, 2))], axis=1
 )  # (L, 4, 2): the two end points as homogeneous columns
 ROBOT_RADII = np.array([c.radius for c in PANDA_CAPSULES])
+ROBOT_RADII_TUPLE = tuple(float(r) for r in ROBOT_RADII)
+_BALLS = tuple(zip([c.frame for c in PANDA_CAPSULES], scalar.CAPSULE_BALL_RADII))
 _STATIC = np.array([i != BASE_CAPSULE_INDEX for i in range(len(PANDA_CAPSULES))])
 
 
@@ -201,7 +203,7 @@ class CollisionModel:
         Same answer as ``path_in_collision`` (``margin`` likewise); float arithmetic instead
         of numpy (faster for one configuration).
         """
-        segments = scalar.capsule_segments(q, self.finger_opening)
+        frames = scalar.flat_frames(q, self.finger_opening)
         static_margin, inflation = self.static_margin, self.inflation + margin
         bin_lx, bin_ly, bin_lz = self._bin_low_tuple
         bin_hx, bin_hy, bin_hz = self._bin_high_tuple
@@ -209,14 +211,40 @@ class CollisionModel:
         if margin:
             hum_lx, hum_ly, hum_lz = hum_lx - margin, hum_ly - margin, hum_lz - margin
             hum_hx, hum_hy, hum_hz = hum_hx + margin, hum_hy + margin, hum_hz + margin
-        for index, (start, end, radius) in enumerate(segments):
-            # The capsule's bounding box decides which exact tests are needed at all.
+        for index, (frame_index, ball) in enumerate(_BALLS):
+            # First a ball about the link origin that holds the capsule: when it is clear of
+            # the table, the bin and the human box, so is the capsule (most links, mostly).
+            origin = frames[frame_index]
+            o0, o1, o2 = origin[9], origin[10], origin[11]
+            static = index != BASE_CAPSULE_INDEX
+            near_static = static and (
+                o2 - ball < static_margin
+                or (
+                    o2 - ball < bin_hz
+                    and o0 - ball < bin_hx
+                    and o0 + ball > bin_lx
+                    and o1 - ball < bin_hy
+                    and o1 + ball > bin_ly
+                )
+            )
+            near_human = (
+                o2 - ball < hum_hz
+                and o2 + ball > hum_lz
+                and o0 - ball < hum_hx
+                and o0 + ball > hum_lx
+                and o1 - ball < hum_hy
+                and o1 + ball > hum_ly
+            )
+            if not (near_static or near_human):
+                continue
+            start, end = scalar.capsule_segment(frames, index)
+            radius = ROBOT_RADII_TUPLE[index]
             s0, s1, s2 = start
             e0, e1, e2 = end
             low_x, high_x = (s0 - radius, e0 + radius) if s0 < e0 else (e0 - radius, s0 + radius)
             low_y, high_y = (s1 - radius, e1 + radius) if s1 < e1 else (e1 - radius, s1 + radius)
             low_z, high_z = (s2 - radius, e2 + radius) if s2 < e2 else (e2 - radius, s2 + radius)
-            if index != BASE_CAPSULE_INDEX:
+            if near_static:
                 if low_z < static_margin:
                     return True
                 if (
@@ -230,7 +258,8 @@ class CollisionModel:
                 ):
                     return True
             if (
-                low_z < hum_hz
+                near_human
+                and low_z < hum_hz
                 and high_z > hum_lz
                 and low_x < hum_hx
                 and high_x > hum_lx

@@ -20,6 +20,11 @@ _JOINTS = tuple(
 _FLANGE_D = float(_DH[7, 1])
 _HAND_C, _HAND_S = cos(HAND_YAW_OFFSET), sin(HAND_YAW_OFFSET)
 _CAPSULES = tuple((c.frame, c.start, c.end, c.radius) for c in PANDA_CAPSULES)
+# Per capsule: radius of a ball about its link frame's origin that contains it.
+CAPSULE_BALL_RADII = tuple(
+    max(sqrt(sum(x * x for x in c.start)), sqrt(sum(x * x for x in c.end))) + c.radius
+    for c in PANDA_CAPSULES
+)
 
 Frame = tuple[tuple[float, float, float], ...]  # columns x, y, z, origin (each (3,))
 
@@ -81,10 +86,33 @@ def link_frames(q, finger: float) -> list[Frame | None]:
     ]
 
 
+def flat_frames(q, finger: float) -> list:
+    """Frames 0..12 (kinematics.FRAME_NAMES) as flat 12-tuples (x, y, z columns, origin)."""
+    # Python floats: arithmetic on numpy scalars is several times slower.
+    return _flat_frames(q.tolist() if hasattr(q, "tolist") else q, finger)
+
+
+def capsule_segment(frames: list, index: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """World (start, end) of robot capsule ``index`` given ``flat_frames`` output."""
+    frame_index, (sx, sy, sz), (ex, ey, ez), _ = _CAPSULES[index]
+    x0, x1, x2, y0, y1, y2, z0, z1, z2, t0, t1, t2 = frames[frame_index]
+    return (
+        (
+            t0 + x0 * sx + y0 * sy + z0 * sz,
+            t1 + x1 * sx + y1 * sy + z1 * sz,
+            t2 + x2 * sx + y2 * sy + z2 * sz,
+        ),
+        (
+            t0 + x0 * ex + y0 * ey + z0 * ez,
+            t1 + x1 * ex + y1 * ey + z1 * ez,
+            t2 + x2 * ex + y2 * ey + z2 * ez,
+        ),
+    )
+
+
 def capsule_segments(q, finger: float) -> list[tuple[tuple[float, ...], tuple[float, ...], float]]:
     """Per robot capsule: (start (3,), end (3,), radius), world frame, metres."""
-    # Python floats: arithmetic on numpy scalars is several times slower.
-    frames = _flat_frames(q.tolist() if hasattr(q, "tolist") else q, finger)
+    frames = flat_frames(q, finger)
     segments = []
     for frame_index, (sx, sy, sz), (ex, ey, ez), radius in _CAPSULES:
         x0, x1, x2, y0, y1, y2, z0, z1, z2, t0, t1, t2 = frames[frame_index]
