@@ -18,7 +18,13 @@ def test_short_run_saves_reloads_acts_and_resumes(tmp_path):
     path = train(config, env_factory=make_scripted_env)
     assert path.is_file()
     assert sorted(p.name for p in (tmp_path / "run" / "checkpoints").iterdir())
-    assert any((tmp_path / "run" / "tb").rglob("events.out.tfevents.*"))
+    events = sorted((tmp_path / "run" / "tb").rglob("events.out.tfevents.*"))
+    assert events
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    tags = EventAccumulator(str(events[0].parent)).Reload().Tags()["scalars"]
+    for name in ("failures", "replans", "goal_collisions", "picked"):
+        assert f"hrc/episode_{name}" in tags, tags
     with (tmp_path / "run" / "episodes.csv").open() as handle:
         rows = list(csv.DictReader(handle))
     assert rows and all(int(r["steps"]) >= 1 for r in rows)
