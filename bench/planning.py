@@ -74,7 +74,7 @@ def main() -> None:
     print(f"{args.scenes} scenes, budget {args.budget} s, inflation {model.inflation} m\n")
     header = (
         f"{'planner':<16} {'success':>8} {'median ms':>10} {'p90 ms':>8} {'max ms':>8} "
-        f"{'mean cost':>10} {'verified':>9}"
+        f"{'plan-only median':>17} {'cpu median':>11} {'mean cost':>10} {'verified':>9}"
     )
     print(header)
     print("-" * len(header))
@@ -88,12 +88,14 @@ def main() -> None:
             planner=name, time_limit=args.budget, seed=args.seed + 1, **overrides
         )
         planner = Planner(model, config)
-        times, costs, successes, verified = [], [], 0, 0
+        times, plan_only, cpu, costs, successes, verified = [], [], [], [], 0, 0
         for start, goal, arms in scenes:
             model.set_human_arms(arms)
-            began = time.perf_counter()
+            began, began_cpu = time.perf_counter(), time.process_time()
             plan = planner.plan(start, goal)
             times.append(time.perf_counter() - began)
+            cpu.append(time.process_time() - began_cpu)
+            plan_only.append(plan.planning_time - plan.simplify_time)
             if plan.success:
                 successes += 1
                 costs.append(plan.cost)
@@ -105,10 +107,13 @@ def main() -> None:
         print(
             f"{name:<16} {successes / len(scenes):>8.0%} {np.median(times_ms):>10.1f} "
             f"{np.percentile(times_ms, 90):>8.1f} {times_ms.max():>8.1f} "
+            f"{1e3 * np.median(plan_only):>17.1f} {1e3 * np.median(cpu):>11.1f} "
             f"{np.mean(costs) if costs else float('nan'):>10.2f} {verified:>6}/{successes}"
         )
-    print("\ncost: joint-space path length (rad) after simplification; verified: every segment")
-    print("re-checked at 0.01 rad. Times are wall clock on this (shared) machine.")
+    print("\nms: wall clock per request including simplification (plan-only: without it;")
+    print("cpu: process CPU time, what the request costs without other people's load);")
+    print("cost: joint-space path length (rad) after simplification; verified: every segment")
+    print("re-checked at 0.01 rad without the planning clearance margin. Shared machine.")
 
 
 if __name__ == "__main__":

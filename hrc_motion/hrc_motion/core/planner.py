@@ -10,7 +10,8 @@ first). ``planner.plan(start (7,), goal (7,)) -> Plan``:
 - ``Plan.success`` (alias ``solved``): an exact, collision-free solution was found;
   ``Plan.path``: (N, 7) radians, N >= 2, from ``start`` to ``goal``, every straight segment
   checked at ``resolution`` (empty (0, 7) without a solution); ``planning_time`` wall seconds
-  (including simplification); ``cost`` joint-space length (rad); ``iterations``;
+  (including ``simplify_time``, the part spent simplifying); ``cost`` joint-space length
+  (rad); ``iterations``;
   ``message`` why it failed ("" on success).
 - Start or goal in collision / outside the joint limits / non-finite give an explicit failure
   without planning.
@@ -67,8 +68,8 @@ class PlannerConfig:
         seed: OMPL's random seed (> 0), set before every plan.
         resolution: radians, the largest per-joint step between checked configurations.
         stop_at_first: end optimising planners at their first solution.
-        simplify: shortcut the solution afterwards (``simplify_time`` wall seconds at most,
-            or a fixed number of shortcut rounds with an iteration budget).
+        simplify: shortcut the solution afterwards (rope shortcutting + 50 rounds of vertex
+            reduction, all edges through the batched validator).
         range: radians, the tree extension step (0 = DEFAULT_RANGE of the planner, else
             OMPL's default).
         goal_bias: probability of sampling the goal (RRT family).
@@ -85,7 +86,6 @@ class PlannerConfig:
     resolution: float = 0.02
     stop_at_first: bool = True
     simplify: bool = True
-    simplify_time: float = 0.03
     range: float = 0.0
     goal_bias: float = 0.1
     clearance_margin: float = 0.01
@@ -114,6 +114,7 @@ class Plan:
     success: bool
     path: np.ndarray = field(default_factory=lambda: np.empty((0, DOF)))
     planning_time: float = 0.0
+    simplify_time: float = 0.0
     cost: float = float("inf")
     iterations: int = 0
     message: str = ""
@@ -199,15 +200,18 @@ class Planner:
             return Plan(
                 True,
                 np.stack([start, goal]),
-                time.perf_counter() - started,
-                0.0,
-                0,
+                planning_time=time.perf_counter() - started,
+                cost=0.0,
                 planner=config.planner,
             )
         if self._edge_free(start, goal, margin):  # straight line first: no sampling needed
             path = np.stack([start, goal])
             return Plan(
-                True, path, time.perf_counter() - started, _length(path), 0, planner=config.planner
+                True,
+                path,
+                planning_time=time.perf_counter() - started,
+                cost=_length(path),
+                planner=config.planner,
             )
         # Re-seeding once sampling has started works (the seed generator is reset, so the
         # planner's samplers created below are repeatable) but OMPL logs an error about it.
@@ -237,21 +241,24 @@ class Planner:
                 planner=config.planner,
             )
         path_geometric = setup.getSolutionPath()
+        simplify_started = time.perf_counter()
         if config.simplify:
+            # Rope shortcutting then random vertex reduction: a fixed amount of work (so
+            # repeatable with the seed), and on bench/planning.py's scenes shorter paths in
+            # a fifth of the time of OMPL's time-budgeted simplify().
             simplifier = og.PathSimplifier(setup.getSpaceInformation())
-            if config.iterations is not None:  # a fixed amount of work: repeatable
-                simplifier.ropeShortcutPath(path_geometric)
-                simplifier.reduceVertices(path_geometric, 50)
-            else:
-                simplifier.simplify(path_geometric, config.simplify_time)
+            simplifier.ropeShortcutPath(path_geometric)
+            simplifier.reduceVertices(path_geometric, 50)
         path = np.array([_to_array(s) for s in path_geometric.getStates()])
         path[0], path[-1] = start, goal
+        finished = time.perf_counter()
         return Plan(
             True,
             path,
-            time.perf_counter() - started,
-            _length(path),
-            iterations[0],
+            planning_time=finished - started,
+            simplify_time=finished - simplify_started,
+            cost=_length(path),
+            iterations=iterations[0],
             planner=config.planner,
         )
 
