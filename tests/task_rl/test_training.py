@@ -55,3 +55,17 @@ def test_cli_defaults_are_the_paper_hyperparameters():
     args = build_parser().parse_args(["--out", "x"])
     assert (args.learning_rate, args.n_steps, args.batch_size) == (5e-4, 200, 50)
     assert args.backend == "inproc" and args.n_envs == 1
+
+
+def test_learning_curves_from_episodes_csv(tmp_path):
+    from hrc_task_rl.curves import load_episodes, moving_average, plot
+
+    path = tmp_path / "episodes.csv"
+    path.write_text("timesteps,env,episode_seed,steps,picked,failures,goal_collisions,replans,"
+                    "contacts,min_separation\n20,1,5,10,6,4,4,2,0,0.1\n"
+                    "10,0,3,8,6,2,2,1,0,inf\n")
+    columns = load_episodes(path)
+    np.testing.assert_array_equal(columns["failures"], [2, 4])  # sorted by timesteps
+    np.testing.assert_allclose(moving_average(np.array([1.0, 3.0, 5.0]), 2), [1, 2, 4])
+    plot(columns, tmp_path / "curves.png")
+    assert (tmp_path / "curves.png").stat().st_size > 1000
