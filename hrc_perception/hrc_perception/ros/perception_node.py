@@ -242,9 +242,13 @@ class PerceptionNode(Node):
         except ValueError as exc:
             self._warn("skeleton", f"skeleton dropped: {exc}")
             return
-        update = self.arms.update(observation, now=self._now())
+        now = self._now()
+        update = self.arms.update(observation, now=now)
         if update.error:
-            self._warn("skeleton", f"skeleton dropped: {update.error}")
+            # Hours apart: the stamps come from another clock (sim time vs wall time).
+            hint = (" - clocks disagree: is use_sim_time set like the skeleton source's?"
+                    if abs(now - observation.stamp) > 3600 else "")
+            self._warn("skeleton", f"skeleton dropped: {update.error}{hint}")
         for side, reason in update.rejected.items():
             self._warn(f"keypoints_{side.name}",
                        f"{side.name.lower()} arm keypoints rejected: {reason}")
