@@ -8,7 +8,12 @@ import pybullet
 import pybullet_data
 import pytest
 from hrc_motion.core import capsules, kinematics, scalar
-from hrc_motion.core.collision import ROBOT_RADII, CollisionModel, robot_segments
+from hrc_motion.core.collision import (
+    ROBOT_RADII,
+    CollisionModel,
+    held_block_radius,
+    robot_segments,
+)
 from hrc_sim.core.panda import Q_HOME, Q_MAX, Q_MIN
 from hrc_sim.core.scene import SceneConfig
 from hrc_sim.core.types import Capsule, CapsuleKind, HumanArmsState, Side
@@ -162,8 +167,10 @@ def test_fast_checkers_agree_with_fcl(count):
     model = CollisionModel(inflation=0.02, static_margin=0.01)
     exact, single, batched = [], [], []
     qs = []
-    for q, arms in random_scene_samples(count, seed=4):
+    for index, (q, arms) in enumerate(random_scene_samples(count, seed=4)):
         model.set_human_arms(arms)
+        # every other sample carries a block (a sphere at the grasp target)
+        model.set_held_object(held_block_radius(SCENE.block_size) if index % 2 else None)
         qs.append(q)
         exact.append(model.in_collision_exact(q))
         single.append(model.in_collision(q))
@@ -187,8 +194,9 @@ def test_batched_path_agrees_with_single_checks_and_fcl_for_one_scene():
 def test_min_distance_matches_fcl_when_apart():
     model = CollisionModel(inflation=0.0)
     checked = 0
-    for q, arms in random_scene_samples(300, seed=6):
+    for index, (q, arms) in enumerate(random_scene_samples(300, seed=6)):
         model.set_human_arms(arms)
+        model.set_held_object(0.05 if index % 2 else None)
         fast = model.min_distance(q)
         if fast > 1e-3:
             assert model.min_distance_exact(q) == pytest.approx(fast, abs=1e-5)
@@ -283,3 +291,29 @@ def test_bad_configuration_is_rejected(kwargs):
 def test_non_capsule_arms_are_rejected():
     with pytest.raises(TypeError):
         CollisionModel().set_human_arms([(0.1, 0.2, 0.3)])
+
+
+def test_a_held_block_is_checked_against_the_arms_but_not_the_table():
+    model = CollisionModel()
+    model.set_human_arms(arms_across_the_table())
+    # Grasp target 11 cm above the left hand's centre: fingers clear of the inflated hand,
+    # a held 5 cm cube (sphere r ~5.3 cm) not.
+    above_hand = grasp_configuration((0.45, -0.1, SCENE.arm_height + 0.11))
+    assert not model.in_collision(above_hand) and not model.in_collision_exact(above_hand)
+    model.set_held_object(held_block_radius(SCENE.block_size))
+    assert model.in_collision(above_hand)
+    assert model.in_collision_exact(above_hand)
+    assert model.path_in_collision(np.stack([above_hand, Q_HOME])).tolist() == [True, False]
+    assert model.min_distance(above_hand) < model.inflation
+    model.set_human_arms(())
+    at_block = grasp_configuration((0.5, 0.1, SCENE.block_size / 2))
+    assert not model.in_collision(at_block) and not model.in_collision_exact(at_block)
+    model.set_held_object(None)
+    model.set_human_arms(arms_across_the_table())
+    assert not model.in_collision(above_hand)
+
+
+@pytest.mark.parametrize("radius", [0.0, -0.1, float("inf")])
+def test_bad_held_object_is_rejected(radius):
+    with pytest.raises(ValueError):
+        CollisionModel().set_held_object(radius)

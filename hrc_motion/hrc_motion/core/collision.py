@@ -21,7 +21,9 @@ API
 ---
 ``model = CollisionModel(scene=SceneConfig(), inflation=0.02, static_margin=0.0,
 finger_opening=FINGER_MAX)``; ``model.set_human_arms(capsules_or_HumanArmsState)`` (an empty
-sequence means no human); then
+sequence means no human); ``model.set_held_object(held_block_radius(scene.block_size))``
+while carrying a block (None after releasing it: a sphere about the grasp target, checked
+against arms and bin); then
 - ``model.in_collision(q (7,), margin=0.0) -> bool`` / ``model.in_collision_exact(q)``,
 - ``model.path_in_collision(qs (N, 7), margin=0.0) -> (N,) bool``,
 - ``model.edge_valid(q_a, q_b, resolution=0.02, margin=0.0) -> bool`` (True when every
@@ -48,7 +50,12 @@ from hrc_motion.core.capsules import (
     segment_distance,
 )
 from hrc_motion.core.exact import FclScene
-from hrc_motion.core.kinematics import forward_kinematics_batch
+from hrc_motion.core.kinematics import (
+    GRASP_FRAME,
+    GRASP_OFFSET,
+    HAND_FRAME,
+    forward_kinematics_batch,
+)
 
 _FRAMES = np.array([c.frame for c in PANDA_CAPSULES])
 _LOCAL = np.stack(
@@ -63,10 +70,22 @@ _BALLS = tuple(zip([c.frame for c in PANDA_CAPSULES], scalar.CAPSULE_BALL_RADII)
 _STATIC = np.array([i != BASE_CAPSULE_INDEX for i in range(len(PANDA_CAPSULES))])
 
 
+def _segments_and_grasp(qs, finger_opening: float) -> tuple[np.ndarray, np.ndarray]:
+    """(N, L, 2, 3) capsule axis end points and (N, 3) grasp-target origins, one FK."""
+    frames = forward_kinematics_batch(qs, finger_opening)
+    segments = np.swapaxes(frames[:, _FRAMES, :3, :] @ _LOCAL_HOMOGENEOUS, -1, -2)
+    return segments, frames[:, GRASP_FRAME, :3, 3]
+
+
 def robot_segments(qs, finger_opening: float = FINGER_MAX) -> np.ndarray:
     """(N, L, 2, 3) world end points of the L robot capsule axes for (N, 7) configurations."""
-    frames = forward_kinematics_batch(qs, finger_opening)[:, _FRAMES, :3, :]  # (N, L, 3, 4)
-    return np.swapaxes(frames @ _LOCAL_HOMOGENEOUS, -1, -2)
+    return _segments_and_grasp(qs, finger_opening)[0]
+
+
+def held_block_radius(block_size: float, slack: float = 0.01) -> float:
+    """Radius (m) of a sphere about the grasp target enclosing a held cube of ``block_size``
+    (half its space diagonal) plus ``slack`` for a block grasped off-centre."""
+    return float(np.sqrt(3.0) / 2.0 * block_size + slack)
 
 
 class CollisionModel:
@@ -102,6 +121,7 @@ class CollisionModel:
         self.bin_high = np.array([cx + sx / 2 + margin, cy + sy / 2 + margin, height + margin])
         self._bin_low_tuple, self._bin_high_tuple = tuple(self.bin_low), tuple(self.bin_high)
         self._exact = FclScene(self.bin_low, self.bin_high, margin, self.finger_opening)
+        self.held_radius: float | None = None
         self.set_human_arms(())
 
     # ---------------------------------------------------------------- obstacles
@@ -134,7 +154,29 @@ class CollisionModel:
         )
         self._exact.set_human_arms(capsules, self.inflation)
 
+    def set_held_object(self, radius: float | None) -> None:
+        """A held object as a sphere of ``radius`` m about the grasp target, or None.
+
+        It is checked against the human arms and the bin, not the table (a grasped block
+        rests on it). ``held_block_radius(scene.block_size)`` encloses a held cube.
+        """
+        if radius is not None and not (np.isfinite(radius) and radius > 0):
+            raise ValueError(f"held object radius must be > 0 m or None, got {radius}")
+        self.held_radius = None if radius is None else float(radius)
+        self._exact.set_held_object(self.held_radius)
+
     # ---------------------------------------------------------------- fast path
+    def _held_hits(self, grasp: np.ndarray, inflation: float) -> np.ndarray:
+        """(N,) bool: the held sphere at the (N, 3) grasp points touches the bin or an arm."""
+        radius = self.held_radius
+        outside = np.maximum(np.maximum(self.bin_low - grasp, grasp - self.bin_high), 0.0)
+        hit = (outside * outside).sum(-1) < radius * radius
+        if len(self.human_capsules):
+            point = grasp[:, None]
+            axis = segment_distance(point, point, self._human_start, self._human_end)
+            hit |= np.any(axis < radius + self._human_radius + inflation, axis=1)
+        return hit
+
     def _human_clearance(self, segments: np.ndarray) -> np.ndarray:
         """(N, L, H) surface distances robot capsule ↔ human primitive (no inflation)."""
         axis = segment_distance(
@@ -195,7 +237,11 @@ class CollisionModel:
         checks of the interpolated path do not land in the inflated zone).
         """
         qs = np.asarray(qs, dtype=np.float64).reshape(-1, 7)
-        return self._segments_in_collision(robot_segments(qs, self.finger_opening), margin)
+        segments, grasp = _segments_and_grasp(qs, self.finger_opening)
+        hit = self._segments_in_collision(segments, margin)
+        if self.held_radius is not None:
+            hit |= self._held_hits(grasp, self.inflation + margin)
+        return hit
 
     def in_collision(self, q, margin: float = 0.0) -> bool:
         """True when the (7,) configuration touches a human arm, the table or the bin.
@@ -205,6 +251,8 @@ class CollisionModel:
         """
         frames = scalar.flat_frames(q, self.finger_opening)
         static_margin, inflation = self.static_margin, self.inflation + margin
+        if self.held_radius is not None and self._held_in_collision(frames, inflation):
+            return True
         bin_lx, bin_ly, bin_lz = self._bin_low_tuple
         bin_hx, bin_hy, bin_hz = self._bin_high_tuple
         hum_lx, hum_ly, hum_lz, hum_hx, hum_hy, hum_hz = self._human_box
@@ -272,6 +320,23 @@ class CollisionModel:
                         return True
         return False
 
+    def _held_in_collision(self, frames: list, inflation: float) -> bool:
+        """Float version of ``_held_hits`` for one configuration's ``flat_frames``."""
+        hand = frames[HAND_FRAME]
+        point = tuple(hand[9 + k] + GRASP_OFFSET * hand[6 + k] for k in range(3))
+        radius = self.held_radius
+        squared = 0.0
+        for k in range(3):
+            below, above = self._bin_low_tuple[k] - point[k], point[k] - self._bin_high_tuple[k]
+            excess = below if below > 0 else (above if above > 0 else 0.0)
+            squared += excess * excess
+        if squared < radius * radius:
+            return True
+        return any(
+            scalar.segment_distance(point, point, h_start, h_end) < radius + h_radius + inflation
+            for h_start, h_end, h_radius in self._human_scalar
+        )
+
     def edge_valid(self, q_a, q_b, resolution: float = 0.02, margin: float = 0.0) -> bool:
         """True when the straight joint-space edge q_a→q_b (both ends included) is free.
 
@@ -286,8 +351,13 @@ class CollisionModel:
         """Metres of clearance between robot and human primitives (inflation not subtracted)."""
         if not self.human_capsules:
             return float("inf")
-        segments = robot_segments(np.asarray(q, dtype=np.float64), self.finger_opening)
-        return float(self._human_clearance(segments).min())
+        segments, grasp = _segments_and_grasp(np.asarray(q, dtype=np.float64), self.finger_opening)
+        clearance = float(self._human_clearance(segments).min())
+        if self.held_radius is not None:
+            point = grasp[:, None]
+            axis = segment_distance(point, point, self._human_start, self._human_end)
+            clearance = min(clearance, float((axis - self._human_radius).min()) - self.held_radius)
+        return clearance
 
     # ---------------------------------------------------------------- exact path (FCL)
     def in_collision_exact(self, q) -> bool:

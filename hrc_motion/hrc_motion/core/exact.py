@@ -16,6 +16,7 @@ import numpy as np
 
 from hrc_motion.core import scalar
 from hrc_motion.core.capsules import BASE_CAPSULE_INDEX, PANDA_CAPSULES
+from hrc_motion.core.kinematics import GRASP_FRAME, forward_kinematics_batch
 
 _TABLE_BOX_SIZE = 20.0  # metres
 
@@ -75,6 +76,7 @@ class FclScene:
             [obj for i, obj in enumerate(self._robot) if i != BASE_CAPSULE_INDEX]
         )
         self._moving.setup()
+        self._held: fcl.CollisionObject | None = None
         self.set_human_arms((), 0.0)
 
     def set_human_arms(self, capsules, inflation: float) -> None:
@@ -86,12 +88,19 @@ class FclScene:
         self._obstacles.registerObjects(self._human + self._static)
         self._obstacles.setup()
 
+    def set_held_object(self, radius: float | None) -> None:
+        """A sphere of ``radius`` m at the grasp target (vs arms and bin), or None."""
+        self._held = None if radius is None else fcl.CollisionObject(fcl.Sphere(radius))
+
     def _place_robot(self, q) -> None:
         for obj, (start, end, _) in zip(
             self._robot, scalar.capsule_segments(q, self.finger_opening)
         ):
             obj.setTransform(_axis_transform(start, end))
         self._moving.update()
+        if self._held is not None:
+            grasp = forward_kinematics_batch(q, self.finger_opening)[0, GRASP_FRAME, :3, 3]
+            self._held.setTransform(fcl.Transform(grasp))
 
     def in_collision(self, q) -> bool:
         """True when the robot at (7,) q touches a human primitive, the table or the bin."""
@@ -100,8 +109,11 @@ class FclScene:
         self._moving.collide(self._obstacles, data, fcl.defaultCollisionCallback)
         if data.result.is_collision:
             return True
-        base, request = self._robot[BASE_CAPSULE_INDEX], fcl.CollisionRequest()
-        return any(fcl.collide(base, h, request, fcl.CollisionResult()) for h in self._human)
+        request = fcl.CollisionRequest()
+        checks = [(self._robot[BASE_CAPSULE_INDEX], h) for h in self._human]
+        if self._held is not None:  # the held object vs arms and bin, not the table
+            checks += [(self._held, other) for other in self._human + self._static[1:]]
+        return any(fcl.collide(a, b, request, fcl.CollisionResult()) for a, b in checks)
 
     def min_distance(self, q) -> float:
         """Metres between robot capsules and (uninflated) human primitives; -1 on contact."""
@@ -109,8 +121,9 @@ class FclScene:
             return float("inf")
         self._place_robot(q)
         request = fcl.DistanceRequest()
+        robot = self._robot + ([self._held] if self._held is not None else [])
         return min(
             fcl.distance(link, human, request, fcl.DistanceResult())
-            for link in self._robot
+            for link in robot
             for human in self._human_bare
         )
