@@ -79,6 +79,26 @@ def test_optimising_for_the_budget_is_no_worse_than_the_first_solution(blocked_s
     assert optimised.cost <= first.cost + 1e-9
 
 
+def test_the_local_box_spans_start_and_goal_and_the_fallback_is_everything(blocked_scene):
+    model, start, goal = blocked_scene
+    planner = Planner(model, PlannerConfig(local_padding=0.3, local_share=0.4))
+    (low, high, share), (full_low, full_high, full_share) = planner._stages(start, goal)
+    np.testing.assert_allclose(low, np.maximum(np.minimum(start, goal) - 0.3, planner.low))
+    np.testing.assert_allclose(high, np.minimum(np.maximum(start, goal) + 0.3, planner.high))
+    assert (share, full_share) == (0.4, 1.0)
+    np.testing.assert_array_equal(full_low, planner.low)
+    np.testing.assert_array_equal(full_high, planner.high)
+    assert len(Planner(model, PlannerConfig(local_padding=None))._stages(start, goal)) == 1
+
+
+def test_a_too_small_local_box_falls_back_to_the_whole_space(blocked_scene):
+    model, start, goal = blocked_scene
+    config = PlannerConfig(planner="RRTConnect", iterations=4000, local_padding=0.005, seed=4)
+    plan = Planner(model, config).plan(start, goal)
+    assert_valid_path(model, plan, start, goal)
+    assert plan.iterations > 2000  # the local stage used its share and failed
+
+
 def test_free_straight_line_needs_no_sampling():
     model = CollisionModel(SCENE)
     start, goal = grasp_q((0.45, -0.2, 0.2)), grasp_q((0.5, 0.2, 0.2))
@@ -129,6 +149,8 @@ def test_bad_endpoints_fail_without_planning(blocked_scene, start, goal, expecte
         {"resolution": 1.0},
         {"goal_bias": 1.5},
         {"clearance_margin": -0.01},
+        {"local_padding": 0.0},
+        {"local_share": 1.0},
     ],
 )
 def test_bad_planner_configuration_is_rejected(kwargs):

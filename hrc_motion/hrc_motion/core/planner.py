@@ -16,9 +16,9 @@ first). ``planner.plan(start (7,), goal (7,)) -> Plan``:
 - Start or goal in collision / outside the joint limits / non-finite give an explicit failure
   without planning.
 
-Planners come from ``PLANNERS`` by name: RRTstar (the paper's), InformedRRTstar, BITstar
-(default: the asymptotically optimal planner that meets the latency target with Python-side
-collision checks, see bench/planning.py), RRTConnect. ``stop_at_first=True`` ends an
+Planners come from ``PLANNERS`` by name: RRTstar (default, the paper's), InformedRRTstar,
+BITstar, RRTConnect. The search first samples only a box around start and goal
+(``local_padding``), then the whole joint space (see PlannerConfig). ``stop_at_first=True`` ends an
 optimising planner at its first solution (objective cost threshold = inf), else it improves
 the path for the whole budget. Budget:
 ``iterations`` (planner-loop iterations; with ``seed`` the result is bit-for-bit repeatable)
@@ -73,13 +73,18 @@ class PlannerConfig:
         range: radians, the tree extension step (0 = DEFAULT_RANGE of the planner, else
             OMPL's default).
         goal_bias: probability of sampling the goal (RRT family).
+        local_padding: radians; first search only the box spanned by start and goal grown by
+            this much per joint (most detours around an arm stay close; a small box makes
+            every planner several times faster), then, if that failed, the whole joint
+            space. None: the whole space from the start.
+        local_share: share of the budget for the local box.
         clearance_margin: metres of extra clearance from the human primitives demanded of
             the planned path on top of the checker's inflation, so that the executor's own
             checks of the interpolated path stay clear (dropped when start or goal is
             already closer than that).
     """
 
-    planner: str = "BITstar"
+    planner: str = "RRTstar"
     time_limit: float = 0.5
     iterations: int | None = None
     seed: int = 1
@@ -89,6 +94,8 @@ class PlannerConfig:
     range: float = 0.0
     goal_bias: float = 0.1
     clearance_margin: float = 0.01
+    local_padding: float | None = 0.3
+    local_share: float = 0.5
 
     def __post_init__(self) -> None:
         if self.planner not in PLANNERS:
@@ -103,6 +110,12 @@ class PlannerConfig:
             raise ValueError(f"resolution must be in (0, 0.5] rad, got {self.resolution}")
         if self.range < 0 or not 0 <= self.goal_bias <= 1:
             raise ValueError("range must be >= 0 and goal_bias in [0, 1]")
+        if self.local_padding is not None and not (
+            np.isfinite(self.local_padding) and self.local_padding > 0
+        ):
+            raise ValueError(f"local_padding must be > 0 rad or None, got {self.local_padding}")
+        if not 0 < self.local_share < 1:
+            raise ValueError(f"local_share must be in (0, 1), got {self.local_share}")
         if not (np.isfinite(self.clearance_margin) and self.clearance_margin >= 0):
             raise ValueError(f"clearance_margin must be >= 0 m, got {self.clearance_margin}")
 
@@ -219,19 +232,16 @@ class Planner:
         ou.setLogLevel(ou.LOG_NONE)
         ou.RNG.setSeed(config.seed)
         ou.setLogLevel(level)
-        setup, validator = self._setup(start, goal, margin)
         iterations = [0]
-        if config.iterations is not None:
-            budget = config.iterations
-
-            def exhausted() -> bool:
-                iterations[0] += 1
-                return iterations[0] > budget
-
-            status = setup.solve(ob.PlannerTerminationCondition(exhausted))
-        else:
-            status = setup.solve(config.time_limit)
-        solved = bool(status) and setup.haveExactSolutionPath()
+        stages = self._stages(start, goal)
+        for low, high, share in stages:
+            setup, validator = self._setup(start, goal, margin, low, high)
+            status = self._solve(setup, share, iterations, started)
+            solved = bool(status) and setup.haveExactSolutionPath()
+            if solved:
+                if not config.stop_at_first and share < 1.0:
+                    self._solve(setup, 1.0, iterations, started)  # optimise for the rest
+                break
         if not solved:
             return Plan(
                 False,
@@ -262,18 +272,42 @@ class Planner:
             planner=config.planner,
         )
 
+    def _stages(self, start: np.ndarray, goal: np.ndarray) -> list:
+        """[(low (7,), high (7,), cumulative budget share)]: the local box, then everything."""
+        padding = self.config.local_padding
+        if padding is None:
+            return [(self.low, self.high, 1.0)]
+        low = np.maximum(self.low, np.minimum(start, goal) - padding)
+        high = np.minimum(self.high, np.maximum(start, goal) + padding)
+        return [(low, high, self.config.local_share), (self.low, self.high, 1.0)]
+
+    def _solve(self, setup, share: float, iterations: list, started: float):
+        """Run the planner until ``share`` of the whole budget is used (iterations or time)."""
+        config = self.config
+        if config.iterations is not None:
+            limit = int(config.iterations * share)
+
+            def exhausted() -> bool:
+                iterations[0] += 1
+                return iterations[0] > limit
+
+            return setup.solve(ob.PlannerTerminationCondition(exhausted))
+        remaining = started + config.time_limit * share - time.perf_counter()
+        return setup.solve(max(remaining, 1e-3))
+
     def _edge_free(self, a: np.ndarray, b: np.ndarray, margin: float) -> bool:
         steps = max(1, int(np.ceil(np.abs(b - a).max() / self.config.resolution)))
         fractions = np.arange(1, steps + 1)[:, None] / steps
         return not self.checker.path_in_collision(a + fractions * (b - a), margin).any()
 
-    def _setup(self, start: np.ndarray, goal: np.ndarray, margin: float):
+    def _setup(self, start, goal, margin: float, low: np.ndarray, high: np.ndarray):
+        """SimpleSetup sampling the box [low, high] (radians), and its motion validator."""
         config = self.config
         space = ob.RealVectorStateSpace(DOF)
         bounds = ob.RealVectorBounds(DOF)
         for i in range(DOF):
-            bounds.setLow(i, float(self.low[i]))
-            bounds.setHigh(i, float(self.high[i]))
+            bounds.setLow(i, float(low[i]))
+            bounds.setHigh(i, float(high[i]))
         space.setBounds(bounds)
         setup = og.SimpleSetup(space)
         si = setup.getSpaceInformation()
