@@ -105,7 +105,7 @@ def main() -> None:
                 )
         times_ms = 1e3 * np.array(times)
         print(
-            f"{name:<16} {successes / len(scenes):>8.0%} {np.median(times_ms):>10.1f} "
+            f"{name:<16} {successes / len(scenes):>8.1%} {np.median(times_ms):>10.1f} "
             f"{np.percentile(times_ms, 90):>8.1f} {times_ms.max():>8.1f} "
             f"{1e3 * np.median(plan_only):>17.1f} {1e3 * np.median(cpu):>11.1f} "
             f"{np.mean(costs) if costs else float('nan'):>10.2f} {verified:>6}/{successes}"

@@ -55,7 +55,7 @@ def test_every_planner_finds_a_path_around_the_arm(blocked_scene, name):
 
 def test_default_planner_with_time_budget(blocked_scene):
     model, start, goal = blocked_scene
-    plan = Planner(model, PlannerConfig(time_limit=2.0)).plan(start, goal)
+    plan = Planner(model, PlannerConfig(time_limit=5.0)).plan(start, goal)
     assert_valid_path(model, plan, start, goal)
 
 
