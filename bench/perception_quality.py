@@ -13,13 +13,23 @@ number of ticks, one 640x480 ER_TINY_RENDERER image, then:
   ``skeleton_to_arms``, against the sim's ground-truth capsules; plus the same with 1 cm
   Gaussian keypoint noise (a ZED 2's order of magnitude) to show the sensitivity.
 
-Run: python bench/perception_quality.py [--scenes 200] [--seed 0]   (~1 min for 200 scenes)
+* loop (``--loop``): the ROS graph in sync mode (sim_node, motion_server, task_planner) run
+  twice on one seed, once on the sim's ground-truth topics and once with perception_node in the
+  loop (task_planner ``source: perception``, motion_server on /perception/*); the per-step
+  records (assigned task, goal collision, achieved, replans, contacts) are compared.
+
+Run: python bench/perception_quality.py [--scenes 200] [--seed 0]   (~1-2 min for 200 scenes)
+     python bench/perception_quality.py --loop [--loop-seed 7] [--num-to-pick 3]
+         [--strategy logical]   (minutes)
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 from hrc_perception.core.arms import ArmModelConfig, SkeletonObservation, skeleton_to_arms
@@ -148,11 +158,98 @@ def run(scenes: int, seed: int) -> dict:
     return {"counts": counts, **{k: np.asarray(v) for k, v in stats.items()}}
 
 
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def run_loop(source: str, seed: int, num_to_pick: int, camera_rate: float,
+             domain_id: int, strategy: str) -> list:
+    """One task_planner episode in a fresh sync-mode graph; its StepRecords."""
+    sys.path.insert(0, str(ROOT / "launch_scripts"))
+    sys.path.insert(0, str(ROOT / "tests"))
+    from conftest import RosPeer
+    from hrc_graph import Graph
+
+    from hrc_interfaces.msg import StepRecord
+
+    peer = RosPeer(domain_id, name="bench_peer")
+    records = peer.collect(StepRecord, "/task_planner/steps")
+    graph = Graph(Path(tempfile.mkdtemp(prefix=f"hrc_loop_{source}_")), domain_id=domain_id)
+    try:
+        graph.start("hrc_sim", "sim_node", params={
+            "clock_mode": "sync", "camera_rate": camera_rate if source == "perception" else 0.0,
+            "markers_rate": 0.0, "seed": seed})
+        motion = {"planner": "RRTConnect", "planning_iterations": 2000,
+                  "latency_charge": "fixed"}
+        if source == "perception":
+            graph.start("hrc_perception", "perception_node",
+                        param_files=[str(ROOT / "hrc_perception/config/perception.yaml")],
+                        params={"use_sim_time": True})
+            graph.start("hrc_motion", "motion_server", params=motion)
+        else:
+            graph.start("hrc_motion", "motion_server", params=motion,
+                        remaps={"/perception/human_arms": "/sim/human_arms",
+                                "/perception/tasks": "/sim/tasks"})
+        planner = graph.start("hrc_task_rl", "task_planner", params={
+            "strategy": strategy, "episodes": 1, "seed": seed, "num_to_pick": num_to_pick,
+            "max_steps": 2 * num_to_pick + 2, "source": source})
+        exited = graph.wait_any_exit(timeout=1800.0)
+        if exited is not planner or planner.poll() != 0:
+            culprit = exited or planner
+            raise RuntimeError(f"{source} run failed ({culprit.label}):\n"
+                               f"{culprit.log_text()[-2000:]}")
+        peer.wait_for(lambda: len(records) >= 1, 10.0, "step records")
+        return list(records)
+    finally:
+        graph.stop_all()
+        peer.close()
+
+
+def loop_main(args) -> None:
+    started = time.perf_counter()
+    runs = {}
+    for index, source in enumerate(("sim", "perception")):
+        runs[source] = run_loop(source, args.loop_seed, args.num_to_pick, args.camera_rate,
+                                domain_id=180 + index, strategy=args.strategy)
+    fields = ("task_id", "goal_collision", "achieved", "replans", "contacts")
+    print(f"seed {args.loop_seed}, {args.strategy}, {args.num_to_pick} to pick, "
+          f"camera {args.camera_rate} Hz")
+    print(f"{'step':>4}  {'ground truth':<34}  {'perception in the loop':<34}  same")
+    same = 0
+    length = max(len(runs["sim"]), len(runs["perception"]))
+    for step in range(length):
+        cells = []
+        for source in ("sim", "perception"):
+            r = runs[source][step] if step < len(runs[source]) else None
+            cells.append("-" if r is None else
+                         f"task {r.task_id:>2} coll {int(r.goal_collision)} ok {int(r.achieved)} "
+                         f"rp {r.replans} ct {r.contacts}")
+        a, b = (runs[s][step] if step < len(runs[s]) else None for s in ("sim", "perception"))
+        equal = a is not None and b is not None and all(
+            getattr(a, f) == getattr(b, f) for f in fields)
+        same += equal
+        print(f"{step:>4}  {cells[0]:<34}  {cells[1]:<34}  {'yes' if equal else 'NO'}")
+    for source in ("sim", "perception"):
+        r = runs[source]
+        print(f"{source}: {len(r)} steps, {sum(x.achieved for x in r)} picked, "
+              f"{sum(x.goal_collision for x in r)} goal collisions, "
+              f"{sum(x.contacts for x in r)} contacts, min distance "
+              f"{min(x.min_distance for x in r):.3f} m")
+    print(f"identical steps: {same}/{length} ({time.perf_counter() - started:.0f} s)")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenes", type=int, default=200)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--loop", action="store_true", help="perception-in-the-loop comparison")
+    parser.add_argument("--loop-seed", type=int, default=7)
+    parser.add_argument("--num-to-pick", type=int, default=3)
+    parser.add_argument("--strategy", default="logical", help="task_planner strategy")
+    parser.add_argument("--camera-rate", type=float, default=2.0, help="Hz of sim time")
     args = parser.parse_args()
+    if args.loop:
+        loop_main(args)
+        return
     started = time.perf_counter()
     r = run(args.scenes, args.seed)
     c = r["counts"]

@@ -223,3 +223,15 @@ def test_bad_input_is_dropped_with_warnings_and_nothing_stale_is_published(
     # And it still works afterwards.
     publish_until(ros_peer, lambda: pubs["skeleton"].publish(skeleton(clock.now().to_msg())),
                   lambda: arms, 15, "arms after bad input")
+
+
+@pytest.mark.parametrize("params, fragment", [
+    ({"camera.extrinsic": [0.0, 0.0, 1.0]}, "camera.extrinsic: expected 7 values"),
+    ({"markers.dictionary": "DICT_4X4_51"}, "unknown ArUco dictionary"),
+    ({"arms.min_confidence": 2.0}, "min_confidence must lie in [0, 1]"),
+])
+def test_bad_parameters_exit_with_a_clear_message(ros_graph, params, fragment):
+    proc = ros_graph.start("hrc_perception", "perception_node", params=params)
+    assert ros_graph.wait_any_exit(timeout=30.0) is proc
+    assert proc.poll() == 2
+    assert fragment in proc.log_text()

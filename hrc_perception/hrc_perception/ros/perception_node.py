@@ -12,6 +12,7 @@ Parameters: see config/perception.yaml (every one declared here with the same de
 from __future__ import annotations
 
 import dataclasses
+import sys
 import time
 
 import cv2
@@ -264,14 +265,21 @@ class PerceptionNode(Node):
 
 def main(args=None) -> None:
     rclpy.init(args=args)
-    node = PerceptionNode()
+    node = None
+    code = 0
     try:
+        node = PerceptionNode()
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except ValueError as exc:  # a bad parameter: say which and how to fix it
+        print(f"perception_node: {exc}", file=sys.stderr)
+        code = 2
     finally:
-        node.destroy_node()
+        if node is not None:
+            node.destroy_node()
         rclpy.try_shutdown()
+    sys.exit(code)
 
 
 if __name__ == "__main__":
