@@ -3,28 +3,28 @@
 API
 ---
 ``planner = Planner(checker, PlannerConfig(planner="RRTstar", time_limit=0.5))`` where
-``checker`` has ``in_collision(q (7,)) -> bool`` and ``path_in_collision(qs (N, 7)) -> (N,)
-bool`` (``collision.CollisionModel``; it is read at plan time, so update its human arms
-first). ``planner.plan(start (7,), goal (7,)) -> Plan``:
+``checker`` has ``in_collision(q (7,), margin=0.0) -> bool`` and ``path_in_collision(qs (N, 7),
+margin=0.0) -> (N,) bool`` (``collision.CollisionModel``; it is read at plan time, so update
+its human arms first). ``planner.plan(start (7,), goal (7,)) -> Plan``:
 
 - ``Plan.success`` (alias ``solved``): an exact, collision-free solution was found;
-  ``Plan.path``: (N, 7) radians, N >= 2, from ``start`` to ``goal``, every straight segment
-  checked at ``resolution`` (empty (0, 7) without a solution); ``planning_time`` wall seconds
-  (including ``simplify_time``, the part spent simplifying); ``cost`` joint-space length
-  (rad); ``iterations``;
-  ``message`` why it failed ("" on success).
+  ``Plan.path``: (N, 7) radians, N >= 2, from ``start`` to ``goal`` (both clipped 1 mrad
+  inside the joint limits), every straight segment checked at ``resolution`` with
+  ``clearance_margin`` extra clearance (empty (0, 7) without a solution); ``planning_time``
+  wall seconds (including ``simplify_time``, the part spent simplifying); ``cost``
+  joint-space length (rad); ``iterations``; ``message`` why it failed ("" on success).
 - Start or goal in collision / outside the joint limits / non-finite give an explicit failure
-  without planning.
+  without planning. A free straight line is returned without sampling (2 vertices).
 
 Planners come from ``PLANNERS`` by name: RRTstar (default, the paper's), InformedRRTstar,
 BITstar, RRTConnect. The search first samples only a box around start and goal
-(``local_padding``), then the whole joint space (see PlannerConfig). ``stop_at_first=True`` ends an
-optimising planner at its first solution (objective cost threshold = inf), else it improves
-the path for the whole budget. Budget:
-``iterations`` (planner-loop iterations; with ``seed`` the result is bit-for-bit repeatable)
-or, when None, ``time_limit`` wall seconds. Every edge is checked by ``BatchedMotionValidator``
-in one vectorised call, with configurations at most ``resolution`` rad apart per joint.
-``simplify=True`` shortcuts the solution (deterministic with the seed).
+(``local_padding``, ``local_share`` of the budget), then the whole joint space.
+``stop_at_first=True`` ends an optimising planner at its first solution (objective cost
+threshold = inf), else it improves the path for the whole budget. Budget: ``iterations``
+(planner-loop iterations; with ``seed`` the result is bit-for-bit repeatable) or, when None,
+``time_limit`` wall seconds. Every edge is checked by ``BatchedMotionValidator`` in one
+vectorised call, with configurations at most ``resolution`` rad apart per joint.
+``simplify=True`` shortcuts the solution (fixed work, deterministic with the seed).
 
 ``time_parametrize(path, qd_max=QD_MAX, speed_scale=1.0) -> times (N,)`` gives each vertex
 the time of a piecewise-linear motion at the fastest per-segment speed within the limits.
