@@ -313,6 +313,25 @@ def test_a_held_block_is_checked_against_the_arms_but_not_the_table():
     assert not model.in_collision(above_hand)
 
 
+def test_finger_capsules_follow_the_finger_opening():
+    model = CollisionModel(inflation=0.0)
+    q = grasp_configuration((0.5, 0.0, 0.2))
+    grasp = kinematics.grasp_pose(q)
+    # a 5 mm ball just beside the grasp point, 2 cm along the fingers' closing axis: the open
+    # fingers (4 cm out) are clear of it, the closed ones are not
+    point = grasp[:3, 3] + 0.02 * grasp[:3, 1] - 0.01 * grasp[:3, 2]
+    ball = Capsule(Side.RIGHT, CapsuleKind.SPHERE, point, point, 0.005)
+    model.set_human_arms([ball])
+    model.set_finger_opening(0.04)
+    open_hit = model.in_collision(q), model.in_collision_exact(q)
+    model.set_finger_opening(0.0)
+    closed_hit = model.in_collision(q), model.in_collision_exact(q), model.path_in_collision(q)[0]
+    assert open_hit == (False, False)
+    assert closed_hit == (True, True, True)
+    with pytest.raises(ValueError):
+        model.set_finger_opening(0.05)
+
+
 @pytest.mark.parametrize("radius", [0.0, -0.1, float("inf")])
 def test_bad_held_object_is_rejected(radius):
     with pytest.raises(ValueError):

@@ -21,7 +21,8 @@ API
 ---
 ``model = CollisionModel(scene=SceneConfig(), inflation=0.02, static_margin=0.0,
 finger_opening=FINGER_MAX)``; ``model.set_human_arms(capsules_or_HumanArmsState)`` (an empty
-sequence means no human); ``model.set_held_object(held_block_radius(scene.block_size))``
+sequence means no human); ``model.set_finger_opening(metres)`` follows the gripper;
+``model.set_held_object(held_block_radius(scene.block_size))``
 while carrying a block (None after releasing it: a sphere about the grasp target, checked
 against arms and bin); then
 - ``model.in_collision(q (7,), margin=0.0) -> bool`` / ``model.in_collision_exact(q)``,
@@ -109,11 +110,9 @@ class CollisionModel:
         for name, value in (("inflation", inflation), ("static_margin", static_margin)):
             if not np.isfinite(value) or value < 0:
                 raise ValueError(f"{name} must be a finite distance >= 0 m, got {value}")
-        if not 0.0 <= finger_opening <= FINGER_MAX:
-            raise ValueError(f"finger_opening must be in [0, {FINGER_MAX}] m")
         self.inflation = float(inflation)
         self.static_margin = float(static_margin)
-        self.finger_opening = float(finger_opening)
+        self.finger_opening = FINGER_MAX
         cx, cy = self.scene.bin_center
         sx, sy, height = self.scene.bin_size
         margin = self.static_margin
@@ -122,6 +121,7 @@ class CollisionModel:
         self._bin_low_tuple, self._bin_high_tuple = tuple(self.bin_low), tuple(self.bin_high)
         self._exact = FclScene(self.bin_low, self.bin_high, margin, self.finger_opening)
         self.held_radius: float | None = None
+        self.set_finger_opening(finger_opening)
         self.set_human_arms(())
 
     # ---------------------------------------------------------------- obstacles
@@ -153,6 +153,17 @@ class CollisionModel:
             0.5 * np.linalg.norm(self._human_end - self._human_start, axis=-1) + self._human_radius
         )
         self._exact.set_human_arms(capsules, self.inflation)
+
+    def set_finger_opening(self, opening: float) -> None:
+        """Place the finger capsules at ``opening`` m per finger (0 closed .. FINGER_MAX).
+
+        A finger capsule covers its finger at this opening only: keep it equal to the
+        gripper's state (open while moving empty, the measured opening when closed).
+        """
+        if not (np.isfinite(opening) and 0.0 <= opening <= FINGER_MAX):
+            raise ValueError(f"finger opening must be in [0, {FINGER_MAX}] m, got {opening}")
+        self.finger_opening = float(opening)
+        self._exact.finger_opening = self.finger_opening
 
     def set_held_object(self, radius: float | None) -> None:
         """A held object as a sphere of ``radius`` m about the grasp target, or None.
