@@ -99,6 +99,15 @@ def test_a_too_small_local_box_falls_back_to_the_whole_space(blocked_scene):
     assert plan.iterations > 2000  # the local stage used its share and failed
 
 
+def test_a_start_just_past_a_limit_is_clipped_and_planned_from():
+    model = CollisionModel(SCENE)
+    start = grasp_q((0.45, -0.2, 0.2))
+    start[0] = Q_MAX[0] + 0.01  # a measured state a little past the official limit
+    plan = Planner(model).plan(start, grasp_q((0.5, 0.2, 0.2)))
+    assert plan.success
+    assert within_limits(plan.path[0]) and plan.path[0][0] == pytest.approx(Q_MAX[0], abs=2e-3)
+
+
 def test_free_straight_line_needs_no_sampling():
     model = CollisionModel(SCENE)
     start, goal = grasp_q((0.45, -0.2, 0.2)), grasp_q((0.5, 0.2, 0.2))
@@ -122,6 +131,7 @@ def test_no_solution_within_the_budget_is_an_explicit_result(blocked_scene):
         ("nan", "free", "start must be 7 finite joint angles"),
         ("free", "short", "goal must be 7 finite joint angles"),
         ("free", "beyond", "goal is outside the joint limits"),
+        ("beyond", "free", "start is outside the joint limits"),
     ],
 )
 def test_bad_endpoints_fail_without_planning(blocked_scene, start, goal, expected):

@@ -55,6 +55,10 @@ _OPTIMISING = {"RRTstar", "InformedRRTstar", "BITstar"}
 DEFAULT_RANGE = {"RRTstar": 0.45, "InformedRRTstar": 0.45}
 DOF = 7
 LIMIT_MARGIN = 1e-3  # radians kept off the official joint limits
+# How far (rad) beyond the official limits a start may be (a measured state next to a limit)
+# or a goal (a target solved at a limit); both are clipped inside before planning.
+START_LIMIT_TOLERANCE = 0.02
+GOAL_LIMIT_TOLERANCE = 1e-3
 
 
 @dataclass(frozen=True)
@@ -182,10 +186,10 @@ class Planner:
         self.low = np.asarray(Q_MIN) + LIMIT_MARGIN
         self.high = np.asarray(Q_MAX) - LIMIT_MARGIN
 
-    def _check_endpoint(self, name: str, q: np.ndarray) -> str:
+    def _check_endpoint(self, name: str, q: np.ndarray, tolerance: float) -> str:
         if q.shape != (DOF,) or not np.all(np.isfinite(q)):
             return f"{name} must be 7 finite joint angles"
-        if np.any(q < self.low - 2 * LIMIT_MARGIN) or np.any(q > self.high + 2 * LIMIT_MARGIN):
+        if np.any(q < Q_MIN - tolerance) or np.any(q > Q_MAX + tolerance):
             return f"{name} is outside the joint limits"
         if self.checker.in_collision(q):
             return f"{name} configuration is in collision"
@@ -197,8 +201,11 @@ class Planner:
         started = time.perf_counter()
         start = np.asarray(start, dtype=np.float64).reshape(-1)
         goal = np.asarray(goal, dtype=np.float64).reshape(-1)
-        for name, q in (("start", start), ("goal", goal)):
-            problem = self._check_endpoint(name, q)
+        for name, q, tolerance in (
+            ("start", start, START_LIMIT_TOLERANCE),
+            ("goal", goal, GOAL_LIMIT_TOLERANCE),
+        ):
+            problem = self._check_endpoint(name, q, tolerance)
             if problem:
                 return Plan(False, message=problem, planner=config.planner)
         start = np.clip(start, self.low, self.high)
