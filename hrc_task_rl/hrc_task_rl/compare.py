@@ -38,14 +38,15 @@ def evaluate_strategy(name: str, seeds: list[int], env_kwargs: dict,
 def format_table(rows: list[dict]) -> str:
     """A fixed-width table of :func:`~hrc_task_rl.core.rollout.summarise` rows."""
     header = (f"{'strategy':<11}{'episodes':>9}{'failures':>15}{'replans':>15}"
-              f"{'picked':>9}{'contacts':>10}{'min sep [m]':>13}")
+              f"{'picked':>9}{'contacts':>10}{'min sep [m]':>13}{'faulted':>9}")
     lines = [header, "-" * len(header)]
     for r in rows:
         lines.append(
             f"{r['strategy']:<11}{r['episodes']:>9}"
             f"{r['failures_mean']:>8.2f} ±{r['failures_std']:>5.2f}"
             f"{r['replans_mean']:>8.2f} ±{r['replans_std']:>5.2f}"
-            f"{r['picked_mean']:>9.2f}{r['contacts_mean']:>10.2f}{r['min_separation']:>13.3f}")
+            f"{r['picked_mean']:>9.2f}{r['contacts_mean']:>10.2f}{r['min_separation']:>13.3f}"
+            f"{r['faulted_episodes']:>9}")
     return "\n".join(lines)
 
 

@@ -41,24 +41,28 @@ class StaticWorld:
 
 
 class ScriptedExecutor:
-    """Achieves every task with one replan, except blocks named in ``fail``."""
+    """Achieves every task with one replan, except blocks named in ``fail`` (goal collision)
+    or ``fault`` (the executor raised: a fault outcome)."""
 
-    def __init__(self, world: StaticWorld, fail=()) -> None:
-        self.world, self.fail = world, set(fail)
+    def __init__(self, world: StaticWorld, fail=(), fault=()) -> None:
+        self.world, self.fail, self.fault = world, set(fail), set(fault)
         self.executed: list[int] = []
         self.held = 0.0
 
     def execute(self, block: Block) -> TaskOutcome:
         self.executed.append(block.id)
+        if block.id in self.fault:
+            return TaskOutcome(False, message="executor error: simulated", fault=True)
         if block.id in self.fail:
             return TaskOutcome(False, goal_collision=True, replans=0, min_distance=0.05)
         self.world.blocks.pop(block.id)
         return TaskOutcome(True, replans=1, min_distance=0.2, contacts=0)
 
-    def hold(self, duration: float) -> None:
+    def hold(self, duration: float) -> bool:
         self.held += duration
+        return True
 
 
-def make_scripted_env(fail=(), **kwargs) -> HrcEnv:
+def make_scripted_env(fail=(), fault=(), **kwargs) -> HrcEnv:
     world = StaticWorld()
-    return HrcEnv(world, ScriptedExecutor(world, fail), **kwargs)
+    return HrcEnv(world, ScriptedExecutor(world, fail, fault), **kwargs)

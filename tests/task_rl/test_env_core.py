@@ -13,7 +13,7 @@ from task_rl_scripted import ScriptedExecutor, StaticWorld
 
 def make_env(**kwargs):
     world = StaticWorld()
-    executor = ScriptedExecutor(world, kwargs.pop("fail", ()))
+    executor = ScriptedExecutor(world, kwargs.pop("fail", ()), kwargs.pop("fault", ()))
     return HrcEnv(world, executor, **kwargs), world, executor
 
 
@@ -104,3 +104,13 @@ def test_planner_view_matches_observation():
     np.testing.assert_array_equal(view.observation, obs)
     assert [b.id for b in view.blocks] == list(range(12))
     assert all(b.state == BlockState.ON_TABLE for b in view.blocks)
+
+
+def test_executor_fault_truncates_the_episode():
+    env, world, _ = make_env(fault={0})
+    env.reset(seed=1)
+    _, _, terminated, truncated, info = env.step(aim(world.blocks[0]))
+    assert truncated and not terminated and info["executor_fault"]
+    assert info["executor_faults"] == 1 and info["failures"] == 1 and not info["achieved"]
+    _, info = env.reset(seed=2)
+    assert info["executor_faults"] == 0

@@ -9,14 +9,15 @@ from pathlib import Path
 from stable_baselines3.common.callbacks import BaseCallback
 
 EPISODE_FIELDS = ("timesteps", "env", "episode_seed", "steps", "picked", "failures",
-                  "goal_collisions", "replans", "contacts", "min_separation")
+                  "goal_collisions", "replans", "contacts", "min_separation", "faults")
 
 
 def _episode_row(info: dict) -> dict:
     return {"episode_seed": info.get("episode_seed"), "steps": info["episode_steps"],
             "picked": info["picked"], "failures": info["failures"],
             "goal_collisions": info["goal_collisions"], "replans": info["replans_total"],
-            "contacts": info["contacts_total"], "min_separation": info["min_separation"]}
+            "contacts": info["contacts_total"], "min_separation": info["min_separation"],
+            "faults": info.get("executor_faults", 0)}
 
 
 class EpisodeMetricsCallback(BaseCallback):

@@ -54,13 +54,15 @@ class HrcEnv(gym.Env):
 
     Episode end:
         terminated when ``num_to_pick`` blocks are in the bin (paper: 6 of 12) or none is left;
-        truncated after ``max_steps`` steps.
+        truncated after ``max_steps`` steps, or at once when the executor reports a fault (an
+        error inside the motion stack or sim: its state is not trusted until the next reset).
 
     Info (every step): ``task_id`` (-1 when the goal was occupied and nothing ran),
         ``goal_collision``, ``achieved``, ``replans``, ``min_distance`` (metres), ``contacts``,
         ``distance``, and the episode counters ``episode_steps``, ``picked``, ``failures``
         (steps not achieved: the paper's task failure count), ``goal_collisions``,
-        ``replans_total``, ``contacts_total``, ``min_separation``; plus ``episode_seed``.
+        ``replans_total``, ``contacts_total``, ``min_separation``; plus ``episode_seed``,
+        ``executor_fault`` (this step) and ``executor_faults`` (this episode).
 
     Args:
         world: the :class:`~hrc_task_rl.core.types.TaskWorld`.
@@ -99,6 +101,7 @@ class HrcEnv(gym.Env):
         self.action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
         self.episode_seed: int | None = None
         self.last_result: StepResult | None = None
+        self.faults = 0
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         if seed is not None and not 0 <= seed <= SEED_LIMIT:
@@ -109,6 +112,7 @@ class HrcEnv(gym.Env):
         self.world.reset(self.episode_seed)
         self.task.start()
         self.last_result = None
+        self.faults = 0
         return self._observe(), self._info(None)
 
     def step(self, action):
@@ -117,20 +121,26 @@ class HrcEnv(gym.Env):
         decision = self.task.decide(action, self.world.remaining_blocks())
         occupied = (decision.nearest is not None
                     and bool(self.goal_check(decision.nearest, self.world.human_arms())))
+        fault = False
         if occupied or decision.nearest is None:
-            self.executor.hold(self.occupied_hold)
+            fault = self.executor.hold(self.occupied_hold) is False
             outcome = None
         else:
             outcome = self.executor.execute(decision.nearest)
+            fault = outcome.fault
             if outcome.goal_collision:
                 # The executor found the goal occupied (it may fail at once): hold as for an
                 # occupied pre-check, so the next decision sees the human moved on.
-                self.executor.hold(self.occupied_hold)
+                fault = self.executor.hold(self.occupied_hold) is False
         result = self.task.score(decision, occupied, outcome)
         self.last_result = result
+        self.faults += int(fault)
         terminated = self.task.terminated(len(self.world.remaining_blocks()))
-        truncated = not terminated and self.task.truncated()
-        return self._observe(), result.reward, terminated, truncated, self._info(result)
+        # A faulted executor cannot be trusted until the next reset: end the episode here.
+        truncated = not terminated and (self.task.truncated() or fault)
+        info = self._info(result)
+        info["executor_fault"] = fault
+        return self._observe(), result.reward, terminated, truncated, info
 
     def close(self) -> None:
         """Close the collaborators that own resources (a World's PyBullet client, ...)."""
@@ -150,4 +160,5 @@ class HrcEnv(gym.Env):
     def _info(self, result: StepResult | None) -> dict:
         info = self.task.info(result)
         info["episode_seed"] = self.episode_seed
+        info["executor_faults"] = self.faults
         return info

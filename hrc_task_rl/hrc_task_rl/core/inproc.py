@@ -76,14 +76,14 @@ class PickAndDropTaskExecutor:
             result = self.pick_and_drop.run(block.id, target, yaw=float(block.yaw))
         except (ValueError, RuntimeError) as exc:
             # A fault inside the motion stack or the sim fails this task, loudly, instead of
-            # killing a long training run; `errors` counts them.
+            # killing a long training run; `errors` counts them, the env ends the episode.
             self.errors += 1
             logger.warning("pick-and-drop of block %d raised %s: %s", block.id,
                            type(exc).__name__, exc, exc_info=self.errors == 1)
-            return TaskOutcome(achieved=False, message=f"executor error: {exc}")
+            return TaskOutcome(achieved=False, message=f"executor error: {exc}", fault=True)
         return task_outcome(result)
 
-    def hold(self, duration: float) -> None:
+    def hold(self, duration: float) -> bool:
         robot = self.pick_and_drop.executor.robot
         try:
             for _ in range(max(0, math.ceil(duration / robot.control_period - 1e-9))):
@@ -92,6 +92,8 @@ class PickAndDropTaskExecutor:
         except (ValueError, RuntimeError) as exc:
             self.errors += 1
             logger.warning("holding raised %s: %s", type(exc).__name__, exc)
+            return False
+        return True
 
 
 def task_outcome(result) -> TaskOutcome:

@@ -26,6 +26,7 @@ class EpisodeSummary:
         min_separation: smallest robot-human distance, metres.
         reward: undiscounted return.
         terminated: ended by picking enough blocks (False: truncated at the step limit).
+        faults: executor faults (a fault truncates the episode; see HrcEnv).
     """
 
     strategy: str
@@ -39,6 +40,7 @@ class EpisodeSummary:
     min_separation: float
     reward: float
     terminated: bool
+    faults: int = 0
 
     def as_row(self) -> dict:
         return asdict(self)
@@ -68,7 +70,7 @@ def run_episode(env: HrcEnv, strategy: Strategy, seed: int,
         picked=info["picked"], failures=info["failures"],
         goal_collisions=info["goal_collisions"], replans=info["replans_total"],
         contacts=info["contacts_total"], min_separation=float(info["min_separation"]),
-        reward=total, terminated=bool(terminated))
+        reward=total, terminated=bool(terminated), faults=int(info.get("executor_faults", 0)))
 
 
 def summarise(episodes: Iterable[EpisodeSummary]) -> dict:
@@ -84,4 +86,5 @@ def summarise(episodes: Iterable[EpisodeSummary]) -> dict:
     separations = [e.min_separation for e in episodes if math.isfinite(e.min_separation)]
     out["min_separation"] = float(min(separations)) if separations else math.inf
     out["terminated_ratio"] = float(np.mean([e.terminated for e in episodes]))
+    out["faulted_episodes"] = int(sum(e.faults > 0 for e in episodes))
     return out

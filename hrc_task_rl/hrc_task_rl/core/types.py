@@ -33,6 +33,8 @@ class TaskOutcome:
         contacts: robot-human contacts during the task (simulation truth).
         duration: simulated seconds the task took.
         message: a human-readable reason when not achieved.
+        fault: the executor (or the robot under it) raised an error: its state is not
+            trustworthy until the next reset, so the env truncates the episode.
     """
 
     achieved: bool
@@ -42,6 +44,7 @@ class TaskOutcome:
     contacts: int = 0
     duration: float = 0.0
     message: str = ""
+    fault: bool = False
 
     def __post_init__(self) -> None:
         if self.replans < 0 or self.contacts < 0:
@@ -58,11 +61,11 @@ class TaskExecutor(Protocol):
         """Pick ``block`` and drop it in the bin; blocks until done or failed."""
         ...
 
-    def hold(self, duration: float) -> None:
+    def hold(self, duration: float) -> bool:
         """Keep the robot still for ``duration`` simulated seconds while the human moves on.
 
-        Used when a step executes nothing (the action's goal was occupied), so the scene still
-        evolves between decisions as it does in real time.
+        Used when a step's goal was occupied, so the scene still evolves between decisions as
+        it does in real time. Returns False on an executor fault (see ``TaskOutcome.fault``).
         """
         ...
 

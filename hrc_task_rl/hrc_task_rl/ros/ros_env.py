@@ -198,7 +198,7 @@ class RosTaskExecutor:
             self.world.picked.add(block.id)
         return outcome
 
-    def hold(self, duration: float) -> None:
+    def hold(self, duration: float) -> bool:
         """Let ``duration`` seconds of sim time pass with the robot holding.
 
         Waits on ``/joint_states`` stamps (the sim clock). Every new state is acknowledged on
@@ -207,7 +207,7 @@ class RosTaskExecutor:
         between tasks); in ``realtime`` mode the sim does not listen and time runs anyway.
         """
         if duration <= 0:
-            return
+            return True
         state = self._state
         with state.condition:
             if state.value is None and not state.condition.wait_for(
@@ -219,7 +219,7 @@ class RosTaskExecutor:
             with state.condition:
                 (seconds, stamp), count = state.value, state.count
             if seconds >= start + duration - 1e-6:
-                return
+                return True
             self._ack_pub.publish(Header(stamp=stamp))
             if not state.wait_newer(count, self.timeout):
                 raise TimeoutError(f"the sim clock did not advance within {self.timeout:.0f} s "
