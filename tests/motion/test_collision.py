@@ -10,6 +10,7 @@ import pytest
 from hrc_motion.core import capsules, kinematics, scalar
 from hrc_motion.core.collision import (
     ROBOT_RADII,
+    SELF_PAIRS,
     CollisionModel,
     held_block_radius,
     robot_segments,
@@ -336,3 +337,44 @@ def test_finger_capsules_follow_the_finger_opening():
 def test_bad_held_object_is_rejected(radius):
     with pytest.raises(ValueError):
         CollisionModel().set_held_object(radius)
+
+
+def test_self_collision_pairs_match_brute_force_and_fcl():
+    import fcl
+
+    model = CollisionModel()
+    qs = np.random.default_rng(8).uniform(Q_MIN, Q_MAX, (2000, 7))
+    fast = model.path_self_collision(qs)
+    segments = robot_segments(qs)
+    first, second = segments[:, SELF_PAIRS[:, 0]], segments[:, SELF_PAIRS[:, 1]]
+    axis = capsules.segment_distance(
+        first[..., 0, :], first[..., 1, :], second[..., 0, :], second[..., 1, :]
+    )
+    radii = ROBOT_RADII[SELF_PAIRS[:, 0]] + ROBOT_RADII[SELF_PAIRS[:, 1]]
+    np.testing.assert_array_equal(fast, np.any(axis < radii, axis=1))
+    assert 0.01 < fast.mean() < 0.3  # folded arms exist, most random poses are fine
+    assert not model.path_self_collision(Q_HOME)[0]
+    assert model.path_in_collision(qs, self_collision=True)[fast].all()
+    request = fcl.CollisionRequest()
+    for q_segments, expected in zip(segments[:200], fast[:200]):
+        objects = [
+            fcl.CollisionObject(
+                fcl.Capsule(ROBOT_RADII[k], float(np.linalg.norm(end - start))),
+                fcl.Transform(_rotation_taking_z_to(end - start), 0.5 * (start + end)),
+            )
+            for k, (start, end) in enumerate(q_segments)
+        ]
+        touching = any(
+            fcl.collide(objects[i], objects[j], request, fcl.CollisionResult())
+            for i, j in SELF_PAIRS
+        )
+        assert touching == expected
+
+
+def _rotation_taking_z_to(axis: np.ndarray) -> np.ndarray:
+    axis = axis / np.linalg.norm(axis)
+    v, c = np.cross([0.0, 0.0, 1.0], axis), axis[2]
+    if c < -1 + 1e-12:
+        return np.diag([1.0, -1.0, -1.0])
+    skew = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+    return np.eye(3) + skew + skew @ skew / (1.0 + c)

@@ -41,6 +41,8 @@ def assert_valid_path(model: CollisionModel, plan: Plan, start, goal) -> None:
     assert all(within_limits(q) for q in plan.path)
     for a, b in zip(plan.path[:-1], plan.path[1:]):
         assert model.edge_valid(a, b, resolution=0.005)
+        fractions = np.linspace(0.0, 1.0, 50)[:, None]
+        assert not model.path_self_collision(a + fractions * (b - a)).any()
     assert plan.cost == pytest.approx(np.linalg.norm(np.diff(plan.path, axis=0), axis=1).sum())
 
 
@@ -179,10 +181,13 @@ def test_edges_are_checked_in_batches():
             self.single += 1
             return self.model.in_collision(q, margin)
 
-        def path_in_collision(self, qs, margin=0.0):
+        def path_in_collision(self, qs, margin=0.0, self_collision=False):
             self.batched += 1
             self.configurations += len(qs)
-            return self.model.path_in_collision(qs, margin)
+            return self.model.path_in_collision(qs, margin, self_collision)
+
+        def path_self_collision(self, qs):
+            return self.model.path_self_collision(qs)
 
     model = CollisionModel(SCENE)
     model.set_human_arms(arms_state(np.array([[0.45, 0.0], [0.65, 0.3]]), SCENE, stamp=0.0))

@@ -30,6 +30,9 @@ against arms and bin); then
 - ``model.edge_valid(q_a, q_b, resolution=0.02, margin=0.0) -> bool`` (True when every
   configuration on the straight segment, sampled at most ``resolution`` rad apart in every
   joint, is free); ``margin`` metres are demanded on top of ``inflation`` (human only),
+- ``model.path_self_collision(qs (N, 7)) -> (N,) bool``: the arm's own capsules (links >= 3
+  joints apart) overlap; not part of the checks above unless ``path_in_collision(...,
+  self_collision=True)`` (the planner's edges),
 - ``model.min_distance(q) -> float``: metres of clearance between the robot capsules and the
   human primitives, inflation NOT subtracted (inf with no human; negative = penetration).
 """
@@ -69,6 +72,17 @@ ROBOT_RADII = np.array([c.radius for c in PANDA_CAPSULES])
 ROBOT_RADII_TUPLE = tuple(float(r) for r in ROBOT_RADII)
 _BALLS = tuple(zip([c.frame for c in PANDA_CAPSULES], scalar.CAPSULE_BALL_RADII))
 _STATIC = np.array([i != BASE_CAPSULE_INDEX for i in range(len(PANDA_CAPSULES))])
+# Self-collision: capsules whose links are >= 3 joints apart along the chain (the hand and
+# fingers move with link 7). Nearer pairs overlap by construction (fat capsules at joints).
+_CHAIN_INDEX = np.array([min(c.frame, 7) for c in PANDA_CAPSULES])
+SELF_PAIRS = np.array(
+    [
+        (i, j)
+        for i in range(len(PANDA_CAPSULES))
+        for j in range(i + 1, len(PANDA_CAPSULES))
+        if abs(_CHAIN_INDEX[i] - _CHAIN_INDEX[j]) >= 3
+    ]
+)
 
 
 def _segments_and_grasp(qs, finger_opening: float) -> tuple[np.ndarray, np.ndarray]:
@@ -81,6 +95,26 @@ def _segments_and_grasp(qs, finger_opening: float) -> tuple[np.ndarray, np.ndarr
 def robot_segments(qs, finger_opening: float = FINGER_MAX) -> np.ndarray:
     """(N, L, 2, 3) world end points of the L robot capsule axes for (N, 7) configurations."""
     return _segments_and_grasp(qs, finger_opening)[0]
+
+
+def _self_hits(segments: np.ndarray) -> np.ndarray:
+    """(N,) bool: some SELF_PAIRS capsule pair of the (N, L, 2, 3) axes overlaps.
+
+    Bounding spheres discard most pairs; only the rest get the exact distance.
+    """
+    first, second = SELF_PAIRS[:, 0], SELF_PAIRS[:, 1]
+    centres = 0.5 * (segments[:, :, 0] + segments[:, :, 1])
+    reach = 0.5 * np.linalg.norm(segments[:, :, 1] - segments[:, :, 0], axis=-1) + ROBOT_RADII
+    gap = centres[:, first] - centres[:, second]  # (N, P, 3)
+    n, pair = np.nonzero((gap * gap).sum(-1) < (reach[:, first] + reach[:, second]) ** 2)
+    hits = np.zeros(len(segments), dtype=bool)
+    if len(n):
+        i, j = first[pair], second[pair]
+        axis = segment_distance(
+            segments[n, i, 0], segments[n, i, 1], segments[n, j, 0], segments[n, j, 1]
+        )
+        hits[n[axis < ROBOT_RADII[i] + ROBOT_RADII[j]]] = True
+    return hits
 
 
 def held_block_radius(block_size: float, slack: float = 0.01) -> float:
@@ -240,16 +274,26 @@ class CollisionModel:
             hit |= self._human_hits(segments, self.inflation + margin)
         return hit
 
-    def path_in_collision(self, qs, margin: float = 0.0) -> np.ndarray:
+    def path_self_collision(self, qs) -> np.ndarray:
+        """(N,) bool: robot capsules of links >= 3 joints apart overlap (``SELF_PAIRS``)."""
+        qs = np.asarray(qs, dtype=np.float64).reshape(-1, 7)
+        return _self_hits(robot_segments(qs, self.finger_opening))
+
+    def path_in_collision(
+        self, qs, margin: float = 0.0, self_collision: bool = False
+    ) -> np.ndarray:
         """(N,) bool: which of the (N, 7) configurations touch an obstacle (batched, numpy).
 
         ``margin``: metres of clearance demanded from the human primitives on top of
         ``inflation`` (the planner plans with a little extra so that the executor's own
         checks of the interpolated path do not land in the inflated zone).
+        ``self_collision``: also count the arm's own overlaps (``path_self_collision``).
         """
         qs = np.asarray(qs, dtype=np.float64).reshape(-1, 7)
         segments, grasp = _segments_and_grasp(qs, self.finger_opening)
         hit = self._segments_in_collision(segments, margin)
+        if self_collision:
+            hit |= _self_hits(segments)
         if self.held_radius is not None:
             hit |= self._held_hits(grasp, self.inflation + margin)
         return hit

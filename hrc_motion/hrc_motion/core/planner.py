@@ -3,9 +3,10 @@
 API
 ---
 ``planner = Planner(checker, PlannerConfig(planner="RRTstar", time_limit=0.5))`` where
-``checker`` has ``in_collision(q (7,), margin=0.0) -> bool`` and ``path_in_collision(qs (N, 7),
-margin=0.0) -> (N,) bool`` (``collision.CollisionModel``; it is read at plan time, so update
-its human arms first). ``planner.plan(start (7,), goal (7,)) -> Plan``:
+``checker`` has ``in_collision(q (7,), margin=0.0) -> bool``, ``path_in_collision(qs (N, 7),
+margin=0.0, self_collision=False) -> (N,) bool`` and ``path_self_collision(qs) -> (N,) bool``
+(``collision.CollisionModel``; it is read at plan time, so update its human arms first).
+``planner.plan(start (7,), goal (7,)) -> Plan``:
 
 - ``Plan.success`` (alias ``solved``): an exact, collision-free solution was found;
   ``Plan.path``: (N, 7) radians, N >= 2, from ``start`` to ``goal`` (both clipped 1 mrad
@@ -82,6 +83,8 @@ class PlannerConfig:
             every planner several times faster), then, if that failed, the whole joint
             space. None: the whole space from the start.
         local_share: share of the budget for the local box.
+        self_collision: also reject edges where the arm's own link capsules overlap
+            (``CollisionModel.path_self_collision``; dropped when start or goal already do).
         clearance_margin: metres of extra clearance from the human primitives demanded of
             the planned path on top of the checker's inflation, so that the executor's own
             checks of the interpolated path stay clear (dropped when start or goal is
@@ -98,6 +101,7 @@ class PlannerConfig:
     range: float = 0.0
     goal_bias: float = 0.1
     clearance_margin: float = 0.01
+    self_collision: bool = True
     local_padding: float | None = 0.3
     local_share: float = 0.5
 
@@ -155,12 +159,18 @@ class BatchedMotionValidator(ob.MotionValidator):
     """
 
     def __init__(
-        self, si: ob.SpaceInformation, checker, resolution: float, margin: float = 0.0
+        self,
+        si: ob.SpaceInformation,
+        checker,
+        resolution: float,
+        margin: float = 0.0,
+        self_collision: bool = False,
     ) -> None:
         super().__init__(si)
         self._checker = checker
         self._resolution = resolution
         self._margin = margin
+        self._self_collision = self_collision
         self.edges_checked = 0
 
     def checkMotion(self, s1, s2) -> bool:  # noqa: N802 (OMPL's name)
@@ -168,7 +178,10 @@ class BatchedMotionValidator(ob.MotionValidator):
         steps = max(1, int(np.ceil(np.abs(b - a).max() / self._resolution)))
         fractions = np.arange(1, steps + 1)[:, None] / steps
         self.edges_checked += 1
-        return not self._checker.path_in_collision(a + fractions * (b - a), self._margin).any()
+        configurations = a + fractions * (b - a)
+        return not self._checker.path_in_collision(
+            configurations, self._margin, self._self_collision
+        ).any()
 
 
 class Planner:
@@ -224,7 +237,10 @@ class Planner:
                 cost=0.0,
                 planner=config.planner,
             )
-        if self._edge_free(start, goal, margin):  # straight line first: no sampling needed
+        self_collision = config.self_collision and not (
+            self.checker.path_self_collision(np.stack([start, goal])).any()
+        )
+        if self._edge_free(start, goal, margin, self_collision):  # straight line: no sampling
             path = np.stack([start, goal])
             return Plan(
                 True,
@@ -242,7 +258,7 @@ class Planner:
         iterations = [0]
         stages = self._stages(start, goal)
         for low, high, share in stages:
-            setup, validator = self._setup(start, goal, margin, low, high)
+            setup, validator = self._setup(start, goal, margin, self_collision, low, high)
             status = self._solve(setup, share, iterations, started)
             solved = bool(status) and setup.haveExactSolutionPath()
             if solved:
@@ -302,12 +318,15 @@ class Planner:
         remaining = started + config.time_limit * share - time.perf_counter()
         return setup.solve(max(remaining, 1e-3))
 
-    def _edge_free(self, a: np.ndarray, b: np.ndarray, margin: float) -> bool:
+    def _edge_free(
+        self, a: np.ndarray, b: np.ndarray, margin: float, self_collision: bool
+    ) -> bool:
         steps = max(1, int(np.ceil(np.abs(b - a).max() / self.config.resolution)))
         fractions = np.arange(1, steps + 1)[:, None] / steps
-        return not self.checker.path_in_collision(a + fractions * (b - a), margin).any()
+        configurations = a + fractions * (b - a)
+        return not self.checker.path_in_collision(configurations, margin, self_collision).any()
 
-    def _setup(self, start, goal, margin: float, low: np.ndarray, high: np.ndarray):
+    def _setup(self, start, goal, margin: float, self_collision: bool, low, high):
         """SimpleSetup sampling the box [low, high] (radians), and its motion validator."""
         config = self.config
         space = ob.RealVectorStateSpace(DOF)
@@ -323,7 +342,7 @@ class Planner:
             lambda state: not checker.in_collision(_to_array(state), margin)
         )
         si.setStateValidityCheckingResolution(config.resolution / si.getMaximumExtent())
-        validator = BatchedMotionValidator(si, checker, config.resolution, margin)
+        validator = BatchedMotionValidator(si, checker, config.resolution, margin, self_collision)
         si.setMotionValidator(validator)
         start_state, goal_state = si.allocState(), si.allocState()
         for i in range(DOF):
