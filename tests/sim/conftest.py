@@ -1,11 +1,44 @@
-"""Fixtures for the hrc_sim tests: one shared World and a small IK helper."""
+"""Fixtures for the hrc_sim tests: one shared World, a small IK helper, a private ROS domain."""
 
 from __future__ import annotations
+
+import fcntl
+import os
+import tempfile
+from pathlib import Path
 
 import numpy as np
 import pytest
 from hrc_sim.core.panda import Q_HOME, Q_MAX, Q_MIN
 from hrc_sim.core.world import GRASP_TARGET_LINK, World
+
+# The shared fixtures draw ROS domains 100..199 from the pid alone, so concurrent pytest sessions
+# of several engineers can land on one domain (their nodes then meet ours, and discovery was
+# seen to fail outright); domains above 101 also reach into Linux's ephemeral port range. These
+# tests take domains 60..99 (never 42, the workspace default) under an exclusive lock file.
+_DOMAINS = [d for d in range(60, 100) if d != 42]
+
+
+@pytest.fixture
+def domain_id():
+    lock_dir = Path(tempfile.gettempdir()) / "hrc_ros_domains"
+    lock_dir.mkdir(exist_ok=True)
+    start = os.getpid() % len(_DOMAINS)
+    for k in range(len(_DOMAINS)):
+        domain = _DOMAINS[(start + k) % len(_DOMAINS)]
+        handle = open(lock_dir / f"{domain}.lock", "w")  # noqa: SIM115 - held while in use
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            handle.close()
+            continue
+        try:
+            yield domain
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+            handle.close()
+        return
+    pytest.skip("no free ROS domain in 60..99")
 
 
 @pytest.fixture(scope="module")
@@ -51,3 +84,48 @@ def run_until_idle(world, extra_ticks: int = 10, max_ticks: int = 2000) -> None:
         world.step_control_period()
     for _ in range(extra_ticks):
         world.step_control_period()
+
+
+CONFIG = Path(__file__).resolve().parents[2] / "hrc_sim" / "config" / "sim.yaml"
+
+
+@pytest.fixture
+def start_sim(ros_graph, ros_peer, domain_id):
+    """start_sim(params) -> a test peer connected to a fresh sim_node process.
+
+    FastDDS discovery on this machine occasionally never completes between two participants
+    (seen ~1 in 20 pairs with localhost-only discovery, for 60 s and more). A connection is
+    proven by /clock arriving and a harmless gripper round trip; otherwise the node and the
+    peer are replaced (fresh participants), up to three attempts.
+    """
+    from rosgraph_msgs.msg import Clock
+
+    from hrc_interfaces.srv import GripperCommand
+
+    spare_peers = []
+
+    def connected(peer) -> bool:
+        clocks = peer.collect(Clock, "/clock")
+        try:
+            peer.wait_for(lambda: clocks, 10, "/clock")
+            client = peer.node.create_client(GripperCommand, "/gripper/command")
+            peer.call(client, GripperCommand.Request(command=GripperCommand.Request.OPEN), 5)
+        except AssertionError:
+            return False
+        return True
+
+    def start(params: dict, attempts: int = 3):
+        peer = ros_peer
+        for attempt in range(attempts):
+            process = ros_graph.start("hrc_sim", "sim_node", label=f"sim_node_{attempt}",
+                                      param_files=[str(CONFIG)], params=params)
+            if connected(peer):
+                return peer
+            process.stop()
+            peer = type(ros_peer)(domain_id, name=f"test_peer_{attempt + 1}")
+            spare_peers.append(peer)
+        raise AssertionError(f"sim_node unreachable over DDS in {attempts} attempts")
+
+    yield start
+    for peer in spare_peers:
+        peer.close()

@@ -42,6 +42,21 @@ def stamp(msg) -> int:
     return cv.time_ns(msg.header.stamp)
 
 
+def call(peer, client, request, attempts: int = 3, timeout: float = 8.0):
+    """peer.call, retried: a request sent right after discovery can lose its response.
+
+    (FastDDS may report the service available before the server's reply writer has matched
+    this client's reader.) Only used for requests whose repetition is harmless.
+    """
+    for attempt in range(attempts):
+        try:
+            return peer.call(client, request, timeout=timeout)
+        except AssertionError:
+            if attempt == attempts - 1:
+                raise
+    raise AssertionError("unreachable")
+
+
 def publish_until(peer, publisher, msg, predicate, timeout: float, what: str) -> None:
     """Publish msg every second until predicate() holds.
 
@@ -77,9 +92,8 @@ def test_yaml_mirrors_the_declared_defaults():
         assert from_yaml[name] == pytest.approx(default), name
 
 
-def test_realtime_node_publishes_everything_and_follows_a_trajectory(ros_graph, ros_peer):
-    ros_graph.start("hrc_sim", "sim_node", param_files=[str(CONFIG)],
-                    params={"real_time_factor": 3.0, "camera_rate": 2.0, "human.model": "static"})
+def test_realtime_node_publishes_everything_and_follows_a_trajectory(start_sim):
+    ros_peer = start_sim({"real_time_factor": 2.0, "camera_rate": 1.0, "human.model": "static"})
     node = ros_peer.node
     joints = ros_peer.collect(JointState, "/joint_states")
     arms = ros_peer.collect(HumanArms, "/sim/human_arms")
@@ -88,8 +102,13 @@ def test_realtime_node_publishes_everything_and_follows_a_trajectory(ros_graph, 
     markers = ros_peer.collect(MarkerArray, "/sim/markers")
     images = ros_peer.collect(Image, "/camera/image_raw")
     infos = ros_peer.collect(CameraInfo, "/camera/camera_info")
-    ros_peer.wait_for(lambda: images and infos and markers and tasks and skeletons and arms,
-                      30, "every sim topic")
+    topics = {"image": images, "camera_info": infos, "markers": markers, "tasks": tasks,
+              "skeleton": skeletons, "human_arms": arms, "joint_states": joints}
+    try:
+        ros_peer.wait_for(lambda: all(topics.values()), 30, "every sim topic")
+    except AssertionError as exc:
+        missing = [name for name, received in topics.items() if not received]
+        raise AssertionError(f"{exc}; nothing received on {missing}") from None
     assert (images[-1].width, images[-1].height, images[-1].encoding) == (640, 480, "rgb8")
     assert len(images[-1].data) == 640 * 480 * 3
     assert infos[-1].k[0] > 0 and infos[-1].header.stamp == images[-1].header.stamp
@@ -108,10 +127,9 @@ def test_realtime_node_publishes_everything_and_follows_a_trajectory(ros_graph, 
                   "joint_states reaching the trajectory target")
 
 
-def test_sync_mode_advances_only_when_acknowledged_and_is_reproducible(ros_graph, ros_peer):
-    ros_graph.start("hrc_sim", "sim_node", param_files=[str(CONFIG)],
-                    params={"clock_mode": "sync", "camera_rate": 0.0,
-                            "sync.republish_period": 0.1})
+def test_sync_mode_advances_only_when_acknowledged_and_is_reproducible(start_sim):
+    ros_peer = start_sim({"clock_mode": "sync", "camera_rate": 0.0,
+                          "sync.republish_period": 0.1})
     node = ros_peer.node
     joints = ros_peer.collect(JointState, "/joint_states")
     arms = ros_peer.collect(HumanArms, "/sim/human_arms")
@@ -131,7 +149,7 @@ def test_sync_mode_advances_only_when_acknowledged_and_is_reproducible(ros_graph
                       f"the first tick acknowledged by a {kind}")
 
     def run_episode(seed: int, ticks: int) -> tuple[np.ndarray, np.ndarray]:
-        response = ros_peer.call(reset, ResetEpisode.Request(seed=seed, human_model="gaussian"))
+        response = call(ros_peer, reset, ResetEpisode.Request(seed=seed, human_model="gaussian"))
         assert response.success, response.message
         ros_peer.wait_for(lambda: joints and stamp(joints[-1]) > 0, 10, "post-reset state")
         trace_q, trace_hands = [], []
@@ -156,9 +174,8 @@ def test_sync_mode_advances_only_when_acknowledged_and_is_reproducible(ros_graph
     assert np.array_equal(first_hands, second_hands)
 
 
-def test_bad_input_is_rejected_and_the_node_keeps_working(ros_graph, ros_peer):
-    ros_graph.start("hrc_sim", "sim_node", param_files=[str(CONFIG)],
-                    params={"real_time_factor": 2.0, "camera_rate": 0.0})
+def test_bad_input_is_rejected_and_the_node_keeps_working(start_sim):
+    ros_peer = start_sim({"real_time_factor": 2.0, "camera_rate": 0.0})
     node = ros_peer.node
     joints = ros_peer.collect(JointState, "/joint_states")
     tasks = ros_peer.collect(TaskObjectArray, "/sim/tasks")
@@ -166,7 +183,7 @@ def test_bad_input_is_rejected_and_the_node_keeps_working(ros_graph, ros_peer):
     gripper = node.create_client(GripperCommand, "/gripper/command")
     commands = node.create_publisher(JointTrajectory, "/arm_controller/joint_trajectory", 10)
 
-    good = ros_peer.call(reset, ResetEpisode.Request(seed=4, num_blocks=8, num_to_pick=4))
+    good = call(ros_peer, reset, ResetEpisode.Request(seed=4, num_blocks=8, num_to_pick=4))
     assert good.success and len(good.tasks) == 8
     layout = [(t.id, t.pose.position.x, t.pose.position.y) for t in good.tasks]
     bad_resets = [
@@ -180,7 +197,7 @@ def test_bad_input_is_rejected_and_the_node_keeps_working(ros_graph, ros_peer):
          "static"),
     ]
     for request, word in bad_resets:
-        response = ros_peer.call(reset, request)
+        response = call(ros_peer, reset, request)
         assert not response.success and word in response.message, (word, response.message)
     ros_peer.wait_for(lambda: tasks and stamp(tasks[-1]) > 0, 10, "tasks")
     now = [(o.id, o.pose.position.x, o.pose.position.y) for o in tasks[-1].objects]
@@ -190,7 +207,7 @@ def test_bad_input_is_rejected_and_the_node_keeps_working(ros_graph, ros_peer):
     for request, word in [(GripperCommand.Request(command=7), "unknown command"),
                           (GripperCommand.Request(command=0, width=math.nan), "width"),
                           (GripperCommand.Request(command=0, width=0.5), "width")]:
-        response = ros_peer.call(gripper, request)
+        response = call(ros_peer, gripper, request)
         assert not response.success and word in response.message
 
     ros_peer.wait_for(lambda: commands.get_subscription_count() > 0, 10, "trajectory sub")
@@ -207,9 +224,10 @@ def test_bad_input_is_rejected_and_the_node_keeps_working(ros_graph, ros_peer):
     count = len(joints)
     ros_peer.wait_for(lambda: len(joints) > count + 30, 20, "a second of joint states")
     assert np.abs(arm(joints[-1]) - before).max() < 1e-3
-    response = ros_peer.call(gripper, GripperCommand.Request(command=GripperCommand.Request.CLOSE))
+    close = GripperCommand.Request(command=GripperCommand.Request.CLOSE)
+    response = call(ros_peer, gripper, close)
     assert response.success and not response.holding and response.held_id == -1
-    again = ros_peer.call(reset, ResetEpisode.Request(seed=5))
+    again = call(ros_peer, reset, ResetEpisode.Request(seed=5))
     assert again.success and len(again.tasks) == 12
     latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
     from geometry_msgs.msg import PoseStamped
