@@ -73,7 +73,7 @@ class PlannerConfig:
         seed: OMPL's random seed (> 0), set before every plan.
         resolution: radians, the largest per-joint step between checked configurations.
         stop_at_first: end optimising planners at their first solution.
-        simplify: shortcut the solution afterwards (rope shortcutting + 50 rounds of vertex
+        simplify: shortcut the solution afterwards (rope shortcutting + 10 rounds of vertex
             reduction, all edges through the batched validator).
         range: radians, the tree extension step (0 = DEFAULT_RANGE of the planner, else
             OMPL's default).
@@ -281,7 +281,7 @@ class Planner:
             # a fifth of the time of OMPL's time-budgeted simplify().
             simplifier = og.PathSimplifier(setup.getSpaceInformation())
             simplifier.ropeShortcutPath(path_geometric)
-            simplifier.reduceVertices(path_geometric, 50)
+            simplifier.reduceVertices(path_geometric, 10)
         path = np.array([_to_array(s) for s in path_geometric.getStates()])
         path[0], path[-1] = start, goal
         finished = time.perf_counter()
