@@ -42,7 +42,7 @@ from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
-ou.setLogLevel(ou.LOG_ERROR)
+ou.setLogLevel(ou.LOG_ERROR)  # OMPL's per-plan info/warning lines would flood node logs
 
 PLANNERS = {
     "RRTstar": og.RRTstar,
@@ -258,6 +258,7 @@ class Planner:
         iterations = [0]
         stages = self._stages(start, goal)
         for low, high, share in stages:
+            # ``validator`` stays referenced here while OMPL calls back into it.
             setup, validator = self._setup(start, goal, margin, self_collision, low, high)
             status = self._solve(setup, share, iterations, started)
             solved = bool(status) and setup.haveExactSolutionPath()
