@@ -11,6 +11,7 @@ import pytest
 import yaml
 from builtin_interfaces.msg import Duration
 from hrc_sim.core.panda import ARM_JOINT_NAMES, Q_HOME
+from hrc_sim.core.world import World
 from hrc_sim.ros import conversions as cv
 from hrc_sim.ros.sim_node import PARAMETERS
 from rclpy.qos import DurabilityPolicy, QoSProfile
@@ -172,6 +173,17 @@ def test_sync_mode_advances_only_when_acknowledged_and_is_reproducible(start_sim
     assert np.abs(first_q[-1] - first_q[0]).max() > 0.05  # the arm moved
     assert np.array_equal(first_q, second_q)
     assert np.array_equal(first_hands, second_hands)
+
+    # The in-process twin: the same World calls give the same bits as the ROS run.
+    with World() as twin:
+        twin.reset(11, human_model="gaussian")
+        for k in range(20):
+            assert np.array_equal(twin.joint_positions(), first_q[k]), k
+            assert np.array_equal([c.start[0] for c in twin.human_arms().capsules],
+                                  first_hands[k]), k
+            if k % 2 == 0:
+                twin.follow_trajectory([0.5], [Q_HOME + 0.2])
+            twin.step_control_period()
 
 
 def test_bad_input_is_rejected_and_the_node_keeps_working(start_sim):

@@ -247,7 +247,7 @@ class World:
         """Start a trajectory (JointTrajectoryController semantics; replaces a running one).
 
         Args:
-            times: (N,) time_from_start, seconds, strictly increasing, >= 0.
+            times: (N,) time_from_start, seconds, strictly increasing, >= 0 (rounded to ns).
             positions: (N, 7) radians within the official limits.
             velocities: optional (N, 7) rad/s; given -> cubic, absent -> linear interpolation.
             start_time: sim seconds at which time_from_start = 0 (None = now); before it the
@@ -261,6 +261,11 @@ class World:
             return
         times, positions, velocities = validate_waypoints(
             times, positions, velocities, q_min=Q_MIN, q_max=Q_MAX)
+        # Whole nanoseconds, as a ROS Duration carries them: an in-process run and a ROS run
+        # of the same commands stay bit-identical.
+        times = np.round(times * 1e9) / 1e9
+        if np.any(np.diff(times) <= 0):
+            raise ValueError("time_from_start must be strictly increasing (at ns resolution)")
         start = self._desired_now()
         begin = self.time if start_time is None else float(start_time)
         if not np.isfinite(begin):

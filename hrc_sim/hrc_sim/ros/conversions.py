@@ -76,7 +76,7 @@ def trajectory_from_msg(msg: JointTrajectory):
             raise ValueError(f"point {k} has {len(point.positions)} positions, expected 7")
         if len(point.velocities) not in (0, 7):
             raise ValueError(f"point {k} has {len(point.velocities)} velocities, expected 0 or 7")
-        times.append(point.time_from_start.sec + 1e-9 * point.time_from_start.nanosec)
+        times.append(time_ns(point.time_from_start) / NANO)
         positions.append(np.asarray(point.positions, dtype=float)[order])
         velocities.append(np.asarray(point.velocities, dtype=float)[order]
                           if len(point.velocities) == 7 else None)
