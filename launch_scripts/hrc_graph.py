@@ -10,6 +10,7 @@ that a killed process of ours left behind.
 from __future__ import annotations
 
 import contextlib
+import fcntl
 import os
 import signal
 import subprocess
@@ -70,39 +71,45 @@ def fastdds_segments() -> set[str]:
     """Names of the FastDDS shared-memory files currently in /dev/shm."""
     if not SHM_DIR.is_dir():
         return set()
-    return {p.name for p in SHM_DIR.iterdir() if p.name.startswith(("fastrtps_", "fastdds_"))}
+    prefixes = ("fastrtps_", "fastdds_", "sem.fastrtps_", "sem.fastdds_")
+    return {p.name for p in SHM_DIR.iterdir() if p.name.startswith(prefixes)}
 
 
-def _pid_alive(pid: int) -> bool:
+def _lock_is_free(path: Path) -> bool:
+    """True when nobody holds a flock on `path` (FastDDS owners hold their segment's _el)."""
     try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
+        with open(path, "rb") as handle:
+            try:
+                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                return False
+            fcntl.flock(handle, fcntl.LOCK_UN)
+            return True
+    except FileNotFoundError:
         return False
-    except PermissionError:
-        return True
-    return True
+
+
+def dead_fastdds_segments(candidates: set[str]) -> set[str]:
+    """The files among `candidates` that belong to a segment no live process holds.
+
+    FastDDS names a segment ``fastrtps_<guid>`` or ``fastrtps_port<N>`` and keeps a flock on
+    ``<segment>_el`` while a participant uses it (a ``sem.<segment>_mutex`` may go with it); a
+    process killed with SIGKILL cannot remove them. This is what `fastdds shm clean` checks.
+    """
+    dead = set()
+    for name in candidates:
+        if name.startswith("sem.") or name.endswith(("_el", "_sl")):
+            continue
+        if _lock_is_free(SHM_DIR / (name + "_el")):
+            dead |= {name, name + "_el", name + "_sl", f"sem.{name}_mutex"} & candidates
+    return dead
 
 
 def clean_dead_fastdds_segments(before: set[str]) -> list[str]:
-    """Remove FastDDS segments created since `before` whose lock file has no live owner.
-
-    FastDDS names a port's segment ``fastrtps_port<N>`` with a ``_el`` lock beside it and
-    per-participant segments ``fastrtps_<guid>``; a process killed with SIGKILL cannot remove
-    them. Only segments that appeared after `before` are considered, so other users' graphs
-    are never touched; port segments are shared and left alone unless their lock is gone.
-    """
-    removed = []
-    for name in sorted(fastdds_segments() - before):
-        path = SHM_DIR / name
-        if name.endswith("_el") or name.endswith("_sl"):
-            continue
-        lock = SHM_DIR / (name + "_el")
-        if "port" in name and lock.exists():
-            continue
-        path.unlink(missing_ok=True)
-        removed.append(name)
-        for suffix in ("_el", "_sl"):
-            (SHM_DIR / (name + suffix)).unlink(missing_ok=True)
+    """Remove dead FastDDS segments that appeared since `before` (never anybody else's)."""
+    removed = sorted(dead_fastdds_segments(fastdds_segments() - before))
+    for name in removed:
+        (SHM_DIR / name).unlink(missing_ok=True)
     return removed
 
 

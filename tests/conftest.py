@@ -8,27 +8,57 @@ on the same domain, spun in a background thread, with event-based waiting helper
 
 from __future__ import annotations
 
-import itertools
+import contextlib
+import fcntl
 import os
+import tempfile
 import threading
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 import pytest
-from hrc_graph import Graph, fastdds_segments
+from hrc_graph import Graph, dead_fastdds_segments, fastdds_segments
 
-# Each test graph gets its own ROS_DOMAIN_ID so concurrently running graphs never meet.
-# Domains 100..199 for tests; the pid spreads parallel pytest sessions apart.
-_domains = itertools.count((os.getpid() * 7) % 50)
+# Each test graph gets a ROS_DOMAIN_ID of its own, claimed with an exclusive lock file so that
+# concurrently running pytest sessions never share one (two graphs on one domain exchange
+# messages). FastDDS uses UDP ports 7400 + 250 * domain and up; domains above 101 reach into
+# Linux's ephemeral port range (32768+), where other sockets can take those ports and break
+# discovery, so tests use 50..101 (not 42, the workspace default, nor 77, the benches').
+TEST_DOMAINS = tuple(d for d in range(50, 102) if d not in (42, 77))
+_LOCK_DIR = Path(tempfile.gettempdir()) / "hrc_ros_domains"
 
 
-def next_domain_id() -> int:
-    return 100 + next(_domains) % 100
+@contextlib.contextmanager
+def claimed_domain(timeout: float = 120.0):
+    """Hold an exclusive claim on a free test domain for the duration of the block."""
+    _LOCK_DIR.mkdir(exist_ok=True)
+    start = os.getpid() % len(TEST_DOMAINS)
+    deadline = time.monotonic() + timeout
+    while True:
+        for k in range(len(TEST_DOMAINS)):
+            domain = TEST_DOMAINS[(start + k) % len(TEST_DOMAINS)]
+            handle = open(_LOCK_DIR / f"{domain}.lock", "w")  # noqa: SIM115 - held below
+            try:
+                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                handle.close()
+                continue
+            try:
+                yield domain
+            finally:
+                fcntl.flock(handle, fcntl.LOCK_UN)
+                handle.close()
+            return
+        if time.monotonic() > deadline:
+            raise RuntimeError(f"no free ROS test domain among {TEST_DOMAINS} for {timeout} s")
+        time.sleep(0.5)
 
 
 @pytest.fixture
-def domain_id() -> int:
-    return next_domain_id()
+def domain_id():
+    with claimed_domain() as domain:
+        yield domain
 
 
 @pytest.fixture
@@ -60,6 +90,7 @@ class RosPeer:
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
 
+        self.domain_id = domain_id
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=domain_id)
         self.node = rclpy.create_node(name, context=self.context)
@@ -74,13 +105,18 @@ class RosPeer:
             self.executor.spin_once(timeout_sec=0.05)
 
     def wait_for(self, predicate: Callable[[], bool], timeout: float, what: str = "") -> None:
-        """Block until predicate() is true; fail the test with `what` after timeout seconds."""
+        """Block until predicate() is true; fail the test with `what` after timeout seconds.
+
+        `what` is formatted after the timeout, so an f-string there shows the state at failure
+        only if it is passed as a callable returning the text.
+        """
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
             if predicate():
                 return
             time.sleep(0.01)
-        raise AssertionError(f"timed out after {timeout:.0f} s waiting for {what or predicate}")
+        text = what() if callable(what) else what
+        raise AssertionError(f"timed out after {timeout:.0f} s waiting for {text or predicate}")
 
     def collect(self, msg_type, topic: str, qos=10) -> list:
         """Subscribe and return the (growing) list of received messages."""
@@ -115,11 +151,15 @@ def ros_peer(domain_id):
 
 @pytest.fixture
 def shm_guard():
-    """Asserts that a test leaves no FastDDS shared-memory segment behind."""
+    """Asserts that a test leaves no dead FastDDS shared-memory segment behind.
+
+    Segments of live processes (other pytest sessions, a developer's graph) are not ours to
+    judge; a segment that appeared during the test and that no live process holds is a leak.
+    """
     before = fastdds_segments()
     yield
     deadline = time.monotonic() + 5.0
-    while time.monotonic() < deadline and fastdds_segments() - before:
+    while time.monotonic() < deadline and dead_fastdds_segments(fastdds_segments() - before):
         time.sleep(0.1)
-    leftover = fastdds_segments() - before
+    leftover = dead_fastdds_segments(fastdds_segments() - before)
     assert not leftover, f"FastDDS shared memory left behind: {sorted(leftover)}"

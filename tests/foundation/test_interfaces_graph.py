@@ -66,7 +66,10 @@ def test_every_message_type_service_and_action_cross_process(shm_guard, ros_grap
         pub = node.create_publisher(type(sent), f"/peer/in/{name}", qos)
         # Publish until the echo comes back: the first messages may precede discovery.
         ros_peer.wait_for(lambda pub=pub, sent=sent, received=received:
-                          bool(received) or pub.publish(sent), 30, f"echo of {name}")
+                          bool(received) or pub.publish(sent), 30,
+                          lambda name=name, pub=pub: (
+                              f"echo of {name} (domain {ros_peer.domain_id}, subscribers "
+                              f"{pub.get_subscription_count()}, nodes {node.get_node_names()})"))
         assert received[0] == sent, f"{name} changed on the way: {received[0]} != {sent}"
 
     reset = node.create_client(ResetEpisode, "/peer/reset_episode")

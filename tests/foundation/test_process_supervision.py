@@ -1,0 +1,63 @@
+"""Graph supervision: process groups always torn down, dead FastDDS segments cleaned."""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from hrc_graph import Graph, clean_dead_fastdds_segments, dead_fastdds_segments, fastdds_segments
+
+pytestmark = pytest.mark.graph
+
+PEER = Path(__file__).with_name("interface_peer.py")
+
+
+def wait_for_log(proc, text, timeout=60.0):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if text in proc.log_text():
+            return
+        assert proc.is_running(), f"{proc.label} died: {proc.log_text()[-2000:]}"
+        time.sleep(0.05)
+    raise AssertionError(f"{proc.label} never logged {text!r}")
+
+
+def test_sigkilled_node_leaves_segments_that_the_graph_removes(tmp_path, domain_id):
+    before = fastdds_segments()
+    graph = Graph(tmp_path, domain_id=domain_id)
+    proc = graph.start_command("peer", [sys.executable, str(PEER)])
+    wait_for_log(proc, "interface peer ready")
+    assert not dead_fastdds_segments(fastdds_segments() - before), "live segments taken as dead"
+    proc.kill()
+    leaked = dead_fastdds_segments(fastdds_segments() - before)
+    assert leaked, "a SIGKILLed participant should leave its segment behind"
+    removed = clean_dead_fastdds_segments(before)
+    assert leaked <= set(removed)
+    assert not dead_fastdds_segments(fastdds_segments() - before)
+
+
+def test_stop_all_stops_the_whole_process_group(tmp_path):
+    graph = Graph(tmp_path)
+    # A parent that starts a child in the same group and ignores SIGINT: stop() must escalate.
+    script = ("import signal, subprocess, sys, time; signal.signal(signal.SIGINT, signal.SIG_IGN);"
+              "child = subprocess.Popen([sys.executable, '-c', 'import time; time.sleep(600)']);"
+              "print(child.pid, flush=True); time.sleep(600)")
+    proc = graph.start_command("stubborn", [sys.executable, "-c", script])
+    deadline = time.monotonic() + 30
+    while not proc.log_text().strip() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    child_pid = int(proc.log_text().split()[0])
+    codes = graph.stop_all(timeout=1.0)
+    assert codes["stubborn"] is not None and codes["stubborn"] != 0
+    deadline = time.monotonic() + 5
+    while time.monotonic() < deadline:
+        try:
+            os.kill(child_pid, 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.05)
+    else:
+        pytest.fail("child of the stopped node is still alive")
