@@ -1,12 +1,14 @@
 """The replanning dilemma (paper Fig. 3): re-RRT* against fixed-frequency replanning.
 
 Every strategy runs the same reaches: per seed, an hrc_sim World with moving Gaussian human
-arms (bit-identical for a seed, whatever the robot does) and a reach from a start to a goal
-on opposite sides of the table, both free at t = 0. Strategies: ``re-rrt`` (replan only when
-one of the next m waypoints is occupied) and ``fixed-k`` for k in {1, 5, 20, 50} (replan after
-every k ticks of following). The robot holds while planning; the latency is charged in sim
-time (measured planner wall time by default, ``--deterministic``: an iteration budget and a
-fixed charge).
+arms (the paper's model, with the episode mean drawn in the band between start and goal so
+the arms get in the way; bit-identical for a seed, whatever the robot does) and a low reach
+from a start to a goal on opposite sides of the table, both free at t = 0.
+
+Strategies: ``re-rrt`` (replan only when one of the next m waypoints is occupied) and
+``fixed-k`` for k in {1, 5, 20, 50} (replan after every k ticks of following). The robot
+holds while planning; the latency is charged in sim time (measured planner wall time by
+default; ``--deterministic``: an iteration budget and a fixed charge).
 
 Prints a table (replans per reach, success, planning-failure ratio, end-effector path length,
 contacts, reach time) and writes a PNG.
@@ -28,6 +30,7 @@ from pathlib import Path
 import numpy as np
 from hrc_motion.core.kinematics import solve_grasp_ik
 from hrc_motion.core.stack import build_inprocess_stack, make_checker, stack_config
+from hrc_sim.core.human_motion import GaussianModel
 from hrc_sim.core.scene import SceneConfig
 from hrc_sim.core.world import World
 
@@ -44,23 +47,36 @@ class Reach:
     q_goal: np.ndarray
 
 
+class MidpathGaussian(GaussianModel):
+    """GaussianModel whose episode mean lies in the band the reaches cross (x 0.40..0.60 m,
+    y -0.15..0.15 m); targets still N(mean, sigma^2) clipped to the workspace."""
+
+    def _begin_episode(self, rng: np.random.Generator) -> None:
+        self.mean = rng.uniform((0.40, -0.15), (0.60, 0.15))
+
+
+def human_model(scene: SceneConfig, args) -> MidpathGaussian:
+    return MidpathGaussian(scene, sigma=args.sigma, resample_period=args.resample_period,
+                           speed=args.human_speed)
+
+
 def label(strategy: str, k: int) -> str:
     return "re-RRT*" if strategy == "re-rrt" else f"fixed k={k}"
 
 
-def make_reaches(seeds, scene: SceneConfig, sigma: float, inflation: float) -> list[Reach]:
+def make_reaches(seeds, scene: SceneConfig, args) -> list[Reach]:
     """Per seed a reach across the table whose start and goal are free of the arms at t = 0."""
-    checker = make_checker(stack_config(inflation=inflation), scene)
+    checker = make_checker(stack_config(inflation=args.inflation), scene)
     reaches = []
     world = World(scene)
     try:
         for seed in seeds:
-            world.reset(seed, num_blocks=0, human_model="gaussian", sigma=sigma)
+            world.reset(seed, num_blocks=0, human_motion=human_model(scene, args))
             checker.set_obstacles(world.human_arms())
             rng = np.random.default_rng(10_000 + seed)
             for _ in range(50):
-                x0, x1 = rng.uniform(0.35, 0.65, 2)
-                z0, z1 = rng.uniform(0.12, 0.30, 2)
+                x0, x1 = rng.uniform(0.35, 0.60, 2)
+                z0, z1 = rng.uniform(0.12, 0.20, 2)
                 start = solve_grasp_ik((x0, -0.30, z0), yaw=0.0)
                 goal = solve_grasp_ik((x1, 0.30, z1), yaw=0.0)
                 if (start.success and goal.success and checker.config_valid(start.q)
@@ -78,11 +94,11 @@ def run_strategy(reaches, strategy: str, k: int, args, scene: SceneConfig) -> di
     rows = []
     try:
         for reach in reaches:
-            world.reset(reach.seed, num_blocks=0, human_model="gaussian", sigma=args.sigma)
+            world.reset(reach.seed, num_blocks=0, human_motion=human_model(scene, args))
             world.set_joint_positions(reach.q_start)
             motion = dict(strategy=strategy, replan_period=max(k, 1), lookahead=args.lookahead,
                           planner=args.planner, planning_time=args.planning_time,
-                          inflation=args.inflation, seed=reach.seed,
+                          inflation=args.inflation, seed=reach.seed + 1,
                           max_duration=args.max_duration)
             if args.deterministic:
                 motion.update(planning_iterations=args.iterations, latency_charge="fixed",
@@ -169,13 +185,15 @@ def main(argv=None) -> int:
     parser.add_argument("--fixed-latency", type=float, default=0.25)
     parser.add_argument("--lookahead", type=int, default=10, help="m of re-RRT*")
     parser.add_argument("--inflation", type=float, default=0.02)
-    parser.add_argument("--sigma", type=float, default=0.10, help="gaussian arm spread, m")
+    parser.add_argument("--sigma", type=float, default=0.08, help="gaussian arm spread, m")
+    parser.add_argument("--resample-period", type=float, default=1.0, help="s between targets")
+    parser.add_argument("--human-speed", type=float, default=0.3, help="hand speed, m/s")
     parser.add_argument("--max-duration", type=float, default=15.0, help="s per reach")
     args = parser.parse_args(argv)
 
     count = args.seeds or (30 if args.full else 8)
     scene = SceneConfig()
-    reaches = make_reaches(range(count), scene, args.sigma, args.inflation)
+    reaches = make_reaches(range(count), scene, args)
     print(f"{len(reaches)} reaches, planner {args.planner}, "
           + (f"{args.iterations} iterations, {args.fixed_latency} s charged per request"
              if args.deterministic else f"{args.planning_time} s budget, measured latency"))

@@ -5,6 +5,7 @@ message, a second goal is rejected while one runs, cancel works, the server keep
 from __future__ import annotations
 
 import math
+import time
 from pathlib import Path
 
 import numpy as np
@@ -32,17 +33,23 @@ def test_yaml_mirrors_the_declared_defaults():
 
 
 def start_graph(ros_graph, clock_mode: str) -> None:
+    # The motion server first: its subscriptions then exist when the sim publishes its first
+    # state (a sync-mode sim publishes each state once, then only re-publishes while waiting).
+    ros_graph.start("hrc_motion", "motion_server", param_files=[str(MOTION_CONFIG)], params={
+        "planning_iterations": 3000, "latency_charge": "fixed"},
+        remaps={"/perception/human_arms": "/sim/human_arms", "/perception/tasks": "/sim/tasks"})
     ros_graph.start("hrc_sim", "sim_node", params={
         "clock_mode": clock_mode, "real_time_factor": 1.0, "camera_rate": 0.0,
         "markers_rate": 0.0, "seed": 4, "num_blocks": 4, "human.model": "static",
         "human.static_positions": HANDS})
-    ros_graph.start("hrc_motion", "motion_server", param_files=[str(MOTION_CONFIG)], params={
-        "planning_iterations": 3000, "latency_charge": "fixed"},
-        remaps={"/perception/human_arms": "/sim/human_arms", "/perception/tasks": "/sim/tasks"})
 
 
 class Client:
-    """ExecuteTask client on the test peer, plus the task list and path markers seen."""
+    """ExecuteTask client on the test peer, plus the task list and path markers seen.
+
+    Created before the nodes start, so its subscriptions are known to the sim from its first
+    state on (a sync-mode sim publishes a state once, then only re-publishes while waiting).
+    """
 
     def __init__(self, peer) -> None:
         from rclpy.action import ActionClient
@@ -51,8 +58,11 @@ class Client:
         self.tasks = peer.collect(TaskObjectArray, "/sim/tasks")
         self.markers = peer.collect(MarkerArray, "/motion/path_markers")
         self.action = ActionClient(peer.node, ExecuteTask, "/motion/execute_task")
+
+    def wait_ready(self) -> Client:
         assert self.action.wait_for_server(timeout_sec=60), "motion_server did not come up"
-        peer.wait_for(lambda: self.tasks, 30, "/sim/tasks")
+        self.peer.wait_for(lambda: self.tasks, 60, "/sim/tasks")
+        return self
 
     def clear_block(self) -> TaskObject:
         """The block on the table farthest from both hands."""
@@ -66,13 +76,22 @@ class Client:
         goal.target.x, goal.target.y, goal.target.z = (float(v) for v in target)
         callback = None if feedback is None else (lambda f: feedback.append(f.feedback))
         future = self.action.send_goal_async(goal, feedback_callback=callback)
-        self.peer.wait_for(future.done, 30, "goal response")
+        self.peer.wait_for(future.done, 60, "goal response")
         return future.result()
 
     def result(self, handle, timeout: float = 120.0):
-        future = handle.get_result_async()
-        self.peer.wait_for(future.done, timeout, "action result")
-        return future.result().status, future.result().result
+        """Status and result; the request is repeated if its answer is lost (DDS under load
+        sometimes drops a first service response; the server keeps results)."""
+        deadline = time.monotonic() + timeout
+        while True:
+            future = handle.get_result_async()
+            try:
+                self.peer.wait_for(future.done, min(30.0, deadline - time.monotonic()),
+                                   "action result")
+                return future.result().status, future.result().result
+            except AssertionError:
+                if time.monotonic() >= deadline - 1.0:
+                    raise
 
     def run(self, task_id: int, target, feedback: list | None = None):
         handle = self.send(task_id, target, feedback)
@@ -88,8 +107,9 @@ def top(obj: TaskObject):
 @pytest.mark.slow
 @pytest.mark.parametrize("clock_mode", ["realtime", "sync"])
 def test_task_completes_with_feedback(ros_graph, ros_peer, clock_mode):
-    start_graph(ros_graph, clock_mode)
     client = Client(ros_peer)
+    start_graph(ros_graph, clock_mode)
+    client.wait_ready()
     block = client.clear_block()
     feedback = []
     status, result = client.run(block.id, top(block), feedback)
@@ -107,8 +127,9 @@ def test_task_completes_with_feedback(ros_graph, ros_peer, clock_mode):
 
 @pytest.mark.slow
 def test_bad_goals_are_refused_and_the_server_still_serves(ros_graph, ros_peer):
-    start_graph(ros_graph, "sync")
     client = Client(ros_peer)
+    start_graph(ros_graph, "sync")
+    client.wait_ready()
     block = client.clear_block()
     bad = [(block.id, (math.nan, 0.0, 0.05), "NaN"),
            (block.id, (0.5, math.inf, 0.05), "NaN or inf"),
@@ -124,8 +145,9 @@ def test_bad_goals_are_refused_and_the_server_still_serves(ros_graph, ros_peer):
 
 @pytest.mark.slow
 def test_second_goal_is_rejected_and_cancel_stops_the_task(ros_graph, ros_peer):
-    start_graph(ros_graph, "sync")
     client = Client(ros_peer)
+    start_graph(ros_graph, "sync")
+    client.wait_ready()
     block = client.clear_block()
     feedback = []
     running = client.send(block.id, top(block), feedback)

@@ -36,7 +36,7 @@ class MotionStackConfig:
         planning_time: seconds of planning budget per request (when no iteration budget).
         planning_iterations: > 0 -> an iteration budget instead of time (deterministic runs).
         inflation: metres added to the human-arm primitives (safety margin).
-        seed: planner random seed.
+        seed: planner random seed (>= 1; OMPL ignores 0), set before every request.
         executor: the executor's parameters (strategy, m, k, staleness, latency charge...).
         pick_and_drop: heights of the pick-and-drop waypoints.
     """
@@ -45,13 +45,15 @@ class MotionStackConfig:
     planning_time: float = 0.5
     planning_iterations: int = 0
     inflation: float = 0.02
-    seed: int = 0
+    seed: int = 1
     executor: ExecutorConfig = field(default_factory=ExecutorConfig)
     pick_and_drop: PickAndDropConfig = field(default_factory=PickAndDropConfig)
 
     def __post_init__(self) -> None:
         if self.planning_iterations < 0:
             raise ValueError(f"planning_iterations must be >= 0, got {self.planning_iterations}")
+        if self.seed < 1:
+            raise ValueError(f"seed must be >= 1 (OMPL ignores 0), got {self.seed}")
         if not (np.isfinite(self.planning_time) and self.planning_time > 0):
             raise ValueError(f"planning_time must be finite and > 0 s, got {self.planning_time}")
 

@@ -56,7 +56,7 @@ PARAMETERS: dict[str, object] = {
     "fixed_latency": 0.1,
     "max_duration": 20.0,
     "speed_scale": 0.5,
-    "seed": 0,
+    "seed": 1,
     "frame_id": "world",
     "state_timeout": 5.0,
     "marker_every": 5,

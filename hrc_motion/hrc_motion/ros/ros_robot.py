@@ -177,17 +177,22 @@ class RosRobot:
         return None  # no contact truth over ROS: the executor uses its distance function
 
     def gripper(self, close: bool, width: float = 0.0) -> GripperOutcome:
+        """Call /gripper/command; a lost response is retried (open/close are idempotent)."""
         if not self._gripper_client.wait_for_service(timeout_sec=self._gripper_timeout):
             raise RobotTimeout("/gripper/command is not available")
         request = GripperCommand.Request(
             command=GripperCommand.Request.CLOSE if close else GripperCommand.Request.OPEN,
             width=float(width))
-        done = threading.Event()
-        future = self._gripper_client.call_async(request)
-        future.add_done_callback(lambda _: done.set())
-        if not done.wait(self._gripper_timeout):
+        attempts = 3
+        for attempt in range(1, attempts + 1):
+            done = threading.Event()
+            future = self._gripper_client.call_async(request)
+            future.add_done_callback(lambda _, event=done: event.set())
+            if done.wait(self._gripper_timeout / attempts):
+                response = future.result()
+                return GripperOutcome(bool(response.success), bool(response.holding),
+                                      int(response.held_id), str(response.message))
             self._gripper_client.remove_pending_request(future)
-            raise RobotTimeout(f"/gripper/command gave no answer in {self._gripper_timeout} s")
-        response = future.result()
-        return GripperOutcome(bool(response.success), bool(response.holding),
-                              int(response.held_id), str(response.message))
+            self._node.get_logger().warning(
+                f"/gripper/command: no answer (attempt {attempt} of {attempts})")
+        raise RobotTimeout(f"/gripper/command gave no answer in {self._gripper_timeout} s")
