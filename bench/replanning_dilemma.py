@@ -76,7 +76,7 @@ def make_reaches(seeds, scene: SceneConfig, args) -> list[Reach]:
             rng = np.random.default_rng(10_000 + seed)
             for _ in range(50):
                 x0, x1 = rng.uniform(0.35, 0.60, 2)
-                z0, z1 = rng.uniform(0.12, 0.20, 2)
+                z0, z1 = rng.uniform(0.08, 0.14, 2)
                 start = solve_grasp_ik((x0, -0.30, z0), yaw=0.0)
                 goal = solve_grasp_ik((x1, 0.30, z1), yaw=0.0)
                 if (start.success and goal.success and checker.config_valid(start.q)

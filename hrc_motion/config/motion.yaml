@@ -17,4 +17,5 @@ motion_server:
     seed: 1                   # planner random seed (>= 1)
     frame_id: world           # frame of the path markers
     state_timeout: 5.0        # wall s without a new /joint_states before a task fails
+    arms_wait: 0.25           # wall s a tick waits for human arms as new as the joint state
     marker_every: 5           # publish the path marker every this many control ticks

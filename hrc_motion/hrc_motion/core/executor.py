@@ -20,11 +20,11 @@ time, through a `RobotInterface` (in-process World or ROS: identical logic). Eac
    goal; it fails on timeout (``max_duration`` seconds of robot time).
 
 Planning latency is charged in robot time: while planning the robot holds, and after a
-planning request the executor keeps holding (ticking the robot, so the humans keep moving)
-until ``now() >= t_request + latency``. ``latency_charge="measured"`` charges the planner's
-wall-clock time (in a free-running ROS sim that time has already elapsed on the sim clock, so
-nothing extra is waited); ``"fixed"`` charges ``fixed_latency`` seconds per request, which with
-an iteration-budget planner makes a run bit-for-bit reproducible (in-process and ROS ``sync``).
+planning request it keeps holding (ticking the robot, so the humans keep moving), at least one
+tick. ``latency_charge="measured"``: until ``now() >= t_request + planner wall time`` (in a
+free-running ROS sim that time has already passed on the sim clock, so nothing extra is
+waited). ``"fixed"``: ceil(``fixed_latency`` / control period) ticks per request, which with an
+iteration-budget planner makes a run bit-for-bit reproducible (in-process and ROS ``sync``).
 A newly planned path is not followed in the tick it was planned in: the next tick re-checks it
 against the arms as they are after the charged latency.
 
@@ -371,11 +371,20 @@ class Executor:
         else:
             state.planning_failures += 1
             logger.debug("planning failed: %s", outcome.message)
-        latency = wall if self.config.latency_charge == "measured" else self.config.fixed_latency
         # At least one tick always passes, so a failing planner cannot spin without time moving.
-        self._hold_tick(state)
-        while self.robot.now() < t_request + latency - 1e-9:
+        if self.config.latency_charge == "fixed":
+            # A tick count, not a clock comparison: identical in-process and over ROS, whose
+            # stamps are rounded to nanoseconds.
+            period = self.robot.control_period
+            ticks = max(1, math.ceil(self.config.fixed_latency / period - 1e-6))
+            for _ in range(ticks):
+                self._hold_tick(state)
+        else:
+            # Measured: hold until the planner's wall time has passed on the robot clock (a
+            # free-running sim already advanced while we planned).
             self._hold_tick(state)
+            while self.robot.now() < t_request + wall - 1e-9:
+                self._hold_tick(state)
 
     def _finish(
         self, state: _MoveState, success: bool, goal_collision: bool, message: str

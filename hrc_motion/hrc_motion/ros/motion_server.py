@@ -59,6 +59,7 @@ PARAMETERS: dict[str, object] = {
     "seed": 1,
     "frame_id": "world",
     "state_timeout": 5.0,
+    "arms_wait": 0.25,
     "marker_every": 5,
 }
 
@@ -90,7 +91,8 @@ class MotionServer(Node):
 
         self.group = ReentrantCallbackGroup()
         self.robot = RosRobot(self, 1.0 / float(value["control_rate"]), self.group,
-                              state_timeout=float(value["state_timeout"]))
+                              state_timeout=float(value["state_timeout"]),
+                              arms_wait=float(value["arms_wait"]))
         self._goal_lock = threading.Lock()
         self._busy = False
         self._cancel_requested = False
