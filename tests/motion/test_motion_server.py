@@ -165,3 +165,41 @@ def test_second_goal_is_rejected_and_cancel_stops_the_task(ros_graph, ros_peer):
         o.state != TaskObject.STATE_IN_BIN for o in client.tasks[-1].objects), 10, "tasks")
     status, result = client.run(block.id, top(block))
     assert status == GoalStatus.STATUS_SUCCEEDED, result.message
+
+
+@pytest.mark.slow
+def test_sync_mode_matches_the_in_process_run(ros_graph, ros_peer):
+    """Same seed and goal: the ROS run in sync mode and the in-process run agree tick for tick."""
+    from hrc_motion.core.stack import build_inprocess_stack
+    from hrc_sim.core.world import World
+
+    client = Client(ros_peer)
+    start_graph(ros_graph, "sync")
+    client.wait_ready()
+    block = client.clear_block()
+    status, over_ros = client.run(block.id, top(block))
+    assert status == GoalStatus.STATUS_SUCCEEDED, over_ros.message
+
+    params = yaml.safe_load(MOTION_CONFIG.read_text())["motion_server"]["ros__parameters"]
+    world = World(control_period=1.0 / params["control_rate"])
+    try:
+        blocks = world.reset(4, 4, "static", static_positions=HANDS)
+        stack = build_inprocess_stack(
+            world, planner=params["planner"], planning_time=params["planning_time"],
+            planning_iterations=3000, inflation=params["inflation"], seed=params["seed"],
+            strategy=params["strategy"], lookahead=params["lookahead"],
+            replan_period=params["replan_period"], max_obstacle_age=params["max_obstacle_age"],
+            latency_charge="fixed", fixed_latency=params["fixed_latency"],
+            max_duration=params["max_duration"], speed_scale=params["speed_scale"])
+        local = next(b for b in blocks if b.id == block.id)
+        in_process = stack.pick_and_drop.run(local.id, top_of_block(local), yaw=local.yaw)
+    finally:
+        world.close()
+    assert in_process.success
+    assert over_ros.replans == in_process.replans
+    assert over_ros.duration == pytest.approx(in_process.duration, abs=1e-6)
+    assert over_ros.ee_path_length == pytest.approx(in_process.ee_path_length, abs=1e-6)
+
+
+def top_of_block(block):
+    return np.asarray(block.position) + np.array([0.0, 0.0, BLOCK / 2])
