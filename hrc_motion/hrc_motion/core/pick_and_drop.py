@@ -93,8 +93,13 @@ class PickAndDrop:
         ik: grasp IK, ``ik(position (3,), yaw, q_seed) -> IKResult`` (kinematics.solve_grasp_ik).
     """
 
-    def __init__(self, executor: Executor, scene: SceneConfig | None = None,
-                 config: PickAndDropConfig | None = None, ik: Callable = solve_grasp_ik) -> None:
+    def __init__(
+        self,
+        executor: Executor,
+        scene: SceneConfig | None = None,
+        config: PickAndDropConfig | None = None,
+        ik: Callable = solve_grasp_ik,
+    ) -> None:
         self.executor = executor
         self.scene = scene or SceneConfig()
         self.config = config or PickAndDropConfig()
@@ -109,15 +114,20 @@ class PickAndDrop:
         if not np.all(np.isfinite(target)):
             return "target contains NaN or inf"
         if not self.scene.in_workspace(target[:2]):
-            return (f"target ({target[0]:.3f}, {target[1]:.3f}) is outside the table workspace "
-                    f"{self.scene.workspace_low}..{self.scene.workspace_high}")
+            return (
+                f"target ({target[0]:.3f}, {target[1]:.3f}) is outside the table workspace "
+                f"{self.scene.workspace_low}..{self.scene.workspace_high}"
+            )
         if not (0.0 <= target[2] <= self.config.max_target_height):
-            return (f"target height {target[2]:.3f} m is outside "
-                    f"0..{self.config.max_target_height} m above the table")
+            return (
+                f"target height {target[2]:.3f} m is outside "
+                f"0..{self.config.max_target_height} m above the table"
+            )
         return ""
 
-    def joint_goals(self, target, yaw: float | None = None,
-                    q_start: np.ndarray | None = None) -> tuple[dict[str, np.ndarray], str]:
+    def joint_goals(
+        self, target, yaw: float | None = None, q_start: np.ndarray | None = None
+    ) -> tuple[dict[str, np.ndarray], str]:
         """IK for the approach, grasp and transfer configurations of a block-top target.
 
         Returns (goals by phase name, "") or ({}, reason) when the target is invalid or IK
@@ -142,8 +152,7 @@ class PickAndDrop:
         q_bin, reason = self._solve(over_bin, None, q_above, "over the bin")
         if q_bin is None:
             return {}, reason
-        return {"approach": q_above, "descend": q_grasp, "lift": q_above,
-                "transfer": q_bin}, ""
+        return {"approach": q_above, "descend": q_grasp, "lift": q_above, "transfer": q_bin}, ""
 
     def _solve(self, position, yaw, seed, what) -> tuple[np.ndarray | None, str]:
         yaws = [None] if yaw is None else [yaw + k * math.pi / 2 for k in range(4)]
@@ -160,8 +169,13 @@ class PickAndDrop:
         return np.asarray(best[1], dtype=float), ""
 
     # ------------------------------------------------------------------ execution
-    def run(self, task_id: int, target, yaw: float | None = None,
-            on_phase: Callable[[str, int], None] | None = None) -> TaskResult:
+    def run(
+        self,
+        task_id: int,
+        target,
+        yaw: float | None = None,
+        on_phase: Callable[[str, int], None] | None = None,
+    ) -> TaskResult:
         """Pick the block whose top centre is ``target`` (3,) and drop it in the bin.
 
         ``on_phase(phase, replans_so_far)`` is called when each phase starts (feedback).
@@ -174,14 +188,19 @@ class PickAndDrop:
             if on_phase is not None and success:
                 on_phase("done", sum(m.replans for m in moves))
             return TaskResult(
-                task_id=int(task_id), success=success, goal_collision=goal_collision,
+                task_id=int(task_id),
+                success=success,
+                goal_collision=goal_collision,
                 replans=sum(m.replans for m in moves),
                 planning_failures=sum(m.planning_failures for m in moves),
                 ee_path_length=sum(m.ee_path_length for m in moves),
                 duration=robot.now() - t_start,
                 min_distance=min((m.min_distance for m in moves), default=math.inf),
                 contacts=sum(m.contacts for m in moves),
-                failed_phase="" if success else phase, message=message, moves=tuple(moves))
+                failed_phase="" if success else phase,
+                message=message,
+                moves=tuple(moves),
+            )
 
         goals, reason = self.joint_goals(target, yaw, robot.joint_positions())
         if not goals:
@@ -194,14 +213,19 @@ class PickAndDrop:
                 outcome = robot.gripper(close=(phase == "grasp"))
                 holding = outcome.holding
                 if not outcome.success or (phase == "grasp" and not outcome.holding):
-                    return self._abort(finish, phase, holding,
-                                       f"{phase} failed: {outcome.message or 'no block held'}")
+                    return self._abort(
+                        finish,
+                        phase,
+                        holding,
+                        f"{phase} failed: {outcome.message or 'no block held'}",
+                    )
                 continue
             move = self.executor.move_to(goals[phase])
             moves.append(move)
             if not move.success:
-                return self._abort(finish, phase, holding, f"{phase}: {move.message}",
-                                   move.goal_collision)
+                return self._abort(
+                    finish, phase, holding, f"{phase}: {move.message}", move.goal_collision
+                )
         return finish(True, "done", f"block {task_id} dropped in the bin")
 
     def _abort(self, finish, phase, holding, message, goal_collision=False) -> TaskResult:

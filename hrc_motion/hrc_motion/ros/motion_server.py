@@ -25,6 +25,7 @@ import threading
 
 import numpy as np
 import rclpy
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
@@ -72,6 +73,7 @@ class MotionServer(Node):
         for name, default in PARAMETERS.items():
             self.declare_parameter(name, default)
         value = {name: self.get_parameter(name).value for name in PARAMETERS}
+        self.add_on_set_parameters_callback(self._on_set_parameters)
         executor_config = ExecutorConfig(
             strategy=value["strategy"], lookahead=int(value["lookahead"]),
             replan_period=int(value["replan_period"]),
@@ -114,6 +116,13 @@ class MotionServer(Node):
             f"motion_server ready: strategy {executor_config.strategy}, planner "
             f"{self.stack_config.planner}, m={executor_config.lookahead}, "
             f"{value['control_rate']} Hz")
+
+    def _on_set_parameters(self, params) -> SetParametersResult:
+        # The executor is built once from the parameters; changing them live is refused.
+        names = ", ".join(p.name for p in params)
+        return SetParametersResult(
+            successful=False, reason=f"motion_server parameters are read at start ({names}): "
+                                     "restart the node to change them")
 
     # ------------------------------------------------------------------ subscriptions
     def _on_tasks(self, msg: TaskObjectArray) -> None:
