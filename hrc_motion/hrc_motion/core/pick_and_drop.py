@@ -21,7 +21,7 @@ import numpy as np
 from hrc_sim.core.scene import SceneConfig
 
 from .executor import Executor, MoveResult
-from .kinematics import solve_grasp_ik
+from .kinematics import grasp_pose, solve_grasp_ik
 
 PHASES: tuple[str, ...] = ("approach", "descend", "grasp", "lift", "transfer", "release", "done")
 
@@ -131,8 +131,8 @@ class PickAndDrop:
         """IK for the approach, grasp and transfer configurations of a block-top target.
 
         Returns (goals by phase name, "") or ({}, reason) when the target is invalid or IK
-        fails. ``yaw`` (radians) aligns the fingers with the block faces; the four equivalent
-        yaws of a cube are tried and the one closest to the seed kept.
+        fails. ``yaw`` (radians) aligns the fingers with the block faces (any of a cube's four
+        equivalent yaws, nearest the current hand yaw first).
         """
         error = self.target_error(target)
         if error:
@@ -155,18 +155,20 @@ class PickAndDrop:
         return {"approach": q_above, "descend": q_grasp, "lift": q_above, "transfer": q_bin}, ""
 
     def _solve(self, position, yaw, seed, what) -> tuple[np.ndarray | None, str]:
-        yaws = [None] if yaw is None else [yaw + k * math.pi / 2 for k in range(4)]
-        best = None
-        for candidate in yaws:
+        """IK for one pose; of a cube's four equivalent yaws the one nearest the seed's hand
+        yaw is tried first (least wrist rotation), the others only if it fails."""
+        candidates: list[float | None] = [None]
+        if yaw is not None:
+            candidates = [yaw + k * math.pi / 2 for k in range(4)]
+            if seed is not None:
+                hand_x = grasp_pose(seed)[:3, 0]
+                current = math.atan2(hand_x[1], hand_x[0])
+                candidates.sort(key=lambda c: abs(math.remainder(c - current, 2 * math.pi)))
+        for candidate in candidates:
             result = self.ik(position, yaw=candidate, q_seed=seed)
-            if not result.success:
-                continue
-            cost = 0.0 if seed is None else float(np.sum(np.abs(result.q - seed)))
-            if best is None or cost < best[0]:
-                best = (cost, result.q)
-        if best is None:
-            return None, f"IK failed for the {what} pose at {np.round(position, 3).tolist()}"
-        return np.asarray(best[1], dtype=float), ""
+            if result.success:
+                return np.asarray(result.q, dtype=float), ""
+        return None, f"IK failed for the {what} pose at {np.round(position, 3).tolist()}"
 
     # ------------------------------------------------------------------ execution
     def run(
