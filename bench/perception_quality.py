@@ -162,7 +162,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def run_loop(source: str, seed: int, num_to_pick: int, camera_rate: float,
-             domain_id: int, strategy: str) -> list:
+             domain_id: int, strategy: str, clock_mode: str) -> list:
     """One task_planner episode in a fresh sync-mode graph; its StepRecords."""
     sys.path.insert(0, str(ROOT / "launch_scripts"))
     sys.path.insert(0, str(ROOT / "tests"))
@@ -176,8 +176,8 @@ def run_loop(source: str, seed: int, num_to_pick: int, camera_rate: float,
     graph = Graph(Path(tempfile.mkdtemp(prefix=f"hrc_loop_{source}_")), domain_id=domain_id)
     try:
         graph.start("hrc_sim", "sim_node", params={
-            "clock_mode": "sync", "camera_rate": camera_rate if source == "perception" else 0.0,
-            "markers_rate": 0.0, "seed": seed})
+            "clock_mode": clock_mode, "markers_rate": 0.0, "seed": seed,
+            "camera_rate": camera_rate if source == "perception" else 0.0})
         motion = {"planner": "RRTConnect", "planning_iterations": 2000,
                   "latency_charge": "fixed"}
         if source == "perception":
@@ -195,7 +195,7 @@ def run_loop(source: str, seed: int, num_to_pick: int, camera_rate: float,
         exited = graph.wait_any_exit(timeout=1800.0)
         if exited is not planner or planner.poll() != 0:
             culprit = exited or planner
-            raise RuntimeError(f"{source} run failed ({culprit.label}):\n"
+            raise RuntimeError(f"{source} run did not finish ({culprit.label}):\n"
                                f"{culprit.log_text()[-2000:]}")
         peer.wait_for(lambda: len(records) >= 1, 10.0, "step records")
         return list(records)
@@ -208,11 +208,16 @@ def loop_main(args) -> None:
     started = time.perf_counter()
     runs = {}
     for index, source in enumerate(("sim", "perception")):
-        runs[source] = run_loop(source, args.loop_seed, args.num_to_pick, args.camera_rate,
-                                domain_id=180 + index, strategy=args.strategy)
+        try:
+            runs[source] = run_loop(source, args.loop_seed, args.num_to_pick, args.camera_rate,
+                                    domain_id=180 + index, strategy=args.strategy,
+                                    clock_mode=args.clock)
+        except (RuntimeError, AssertionError) as exc:
+            print(f"{source} run FAILED: {exc}")
+            runs[source] = []
     fields = ("task_id", "goal_collision", "achieved", "replans", "contacts")
     print(f"seed {args.loop_seed}, {args.strategy}, {args.num_to_pick} to pick, "
-          f"camera {args.camera_rate} Hz")
+          f"camera {args.camera_rate} Hz, {args.clock} clock")
     print(f"{'step':>4}  {'ground truth':<34}  {'perception in the loop':<34}  same")
     same = 0
     length = max(len(runs["sim"]), len(runs["perception"]))
@@ -233,7 +238,7 @@ def loop_main(args) -> None:
         print(f"{source}: {len(r)} steps, {sum(x.achieved for x in r)} picked, "
               f"{sum(x.goal_collision for x in r)} goal collisions, "
               f"{sum(x.contacts for x in r)} contacts, min distance "
-              f"{min(x.min_distance for x in r):.3f} m")
+              f"{min((x.min_distance for x in r), default=float('nan')):.3f} m")
     print(f"identical steps: {same}/{length} ({time.perf_counter() - started:.0f} s)")
 
 
@@ -245,6 +250,8 @@ def main() -> None:
     parser.add_argument("--loop-seed", type=int, default=7)
     parser.add_argument("--num-to-pick", type=int, default=3)
     parser.add_argument("--strategy", default="logical", help="task_planner strategy")
+    parser.add_argument("--clock", default="sync", choices=("sync", "realtime"),
+                        help="sim clock mode (sync: deterministic for a seed)")
     parser.add_argument("--camera-rate", type=float, default=2.0, help="Hz of sim time")
     args = parser.parse_args()
     if args.loop:
