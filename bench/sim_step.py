@@ -4,8 +4,9 @@
     steps, human motion, contact queries, distance), a camera render, a reset;
   * sim node tick (SimNode in this process, no subscribers): one tick with every topic
     published, camera off and camera rendered on the tick;
-  * realtime mode (sim_node process, real_time_factor 1 and 1000 = flat out): sim seconds per
-    wall second, measured from /clock in this process;
+  * realtime mode (sim_node process, real_time_factor 1 and 1000 = flat out; camera off, or
+    1 Hz rendered inline / by the camera worker process): sim seconds per wall second,
+    measured from /clock in this process;
   * sync mode (sim_node process) with a trivial controller here acknowledging every state
     (tick ack, or a one-point JointTrajectory): ticks per wall second.
 
@@ -110,11 +111,14 @@ def _spin_for(executor, seconds: float, until=lambda: False) -> None:
         executor.spin_once(timeout_sec=0.01)
 
 
-def bench_realtime(seconds: float, factor: float) -> tuple[str, str, str]:
+def bench_realtime(seconds: float, factor: float, camera: str = "off"
+                   ) -> tuple[str, str, str]:
+    """camera: "off", "worker" (1 Hz, child process) or "inline" (1 Hz, on the tick)."""
     domain = _domain()
+    params = {"real_time_factor": factor, "camera_rate": 0.0 if camera == "off" else 1.0,
+              "camera_worker": camera == "worker"}
     with tempfile.TemporaryDirectory() as logs, Graph(logs, domain_id=domain) as graph:
-        graph.start("hrc_sim", "sim_node", param_files=[str(CONFIG)],
-                    params={"real_time_factor": factor, "camera_rate": 0.0})
+        graph.start("hrc_sim", "sim_node", param_files=[str(CONFIG)], params=params)
         context, node, executor = _peer(domain)
         clocks: list[tuple[float, float]] = []
         node.create_subscription(Clock, "/clock", lambda m: clocks.append(
@@ -125,7 +129,8 @@ def bench_realtime(seconds: float, factor: float) -> tuple[str, str, str]:
         node.destroy_node()
         context.try_shutdown()
     (w0, s0), (w1, s1) = clocks[0], clocks[-1]
-    return (f"realtime mode, real_time_factor {factor:g}", f"{(s1 - s0) / (w1 - w0):.3g} x",
+    return (f"realtime mode, real_time_factor {factor:g}, camera {camera}",
+            f"{(s1 - s0) / (w1 - w0):.3g} x",
             f"{len(clocks) / (w1 - w0):.0f} ticks/s")
 
 
@@ -173,6 +178,8 @@ def main() -> None:
     np.set_printoptions(precision=3)
     rows = bench_core(args.ticks) + bench_node_tick(args.ticks)
     rows.append(bench_realtime(args.seconds, 1.0))
+    rows.append(bench_realtime(args.seconds, 1.0, camera="inline"))
+    rows.append(bench_realtime(args.seconds, 1.0, camera="worker"))
     rows.append(bench_realtime(args.seconds, 1000.0))
     rows.append(bench_sync(args.seconds, "ack"))
     rows.append(bench_sync(args.seconds, "trajectory"))

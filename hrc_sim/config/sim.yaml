@@ -17,6 +17,7 @@ sim_node:
       speed: 0.3                  # m/s, bound on hand speed
       static_positions: [0.9, -0.2, 0.9, 0.2]   # left x, y, right x, y (static model)
     camera_rate: 1.0              # Hz of sim time; 0 = no images
+    camera_worker: true           # realtime: render in a child process (ticks never stall)
     markers_rate: 5.0             # Hz of sim time; 0 = no markers
     sync:
       republish_period: 0.5       # wall s between re-publications while awaiting an ack

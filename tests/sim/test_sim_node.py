@@ -113,6 +113,9 @@ def test_realtime_node_publishes_everything_and_follows_a_trajectory(start_sim):
     assert (images[-1].width, images[-1].height, images[-1].encoding) == (640, 480, "rgb8")
     assert len(images[-1].data) == 640 * 480 * 3
     assert infos[-1].k[0] > 0 and infos[-1].header.stamp == images[-1].header.stamp
+    # Rendered off-loop, an image shows an earlier tick: its stamp is that tick's.
+    assert stamp(images[-1]) % round(PERIOD * 1e9) == 0
+    assert stamp(images[-1]) <= stamp(joints[-1])
     assert len(tasks[-1].objects) == 12 and len(arms[-1].capsules) == 4
     assert skeletons[-1].layout == "ZED_BODY_18" and len(skeletons[-1].keypoints) == 18
     assert {m.ns for m in markers[-1].markers} >= {"table", "bin", "blocks", "arms"}
@@ -129,10 +132,11 @@ def test_realtime_node_publishes_everything_and_follows_a_trajectory(start_sim):
 
 
 def test_sync_mode_advances_only_when_acknowledged_and_is_reproducible(start_sim):
-    ros_peer = start_sim({"clock_mode": "sync", "camera_rate": 0.0,
+    ros_peer = start_sim({"clock_mode": "sync", "camera_rate": 1.0,
                           "sync.republish_period": 0.1})
     node = ros_peer.node
     joints = ros_peer.collect(JointState, "/joint_states")
+    images = ros_peer.collect(Image, "/camera/image_raw")
     arms = ros_peer.collect(HumanArms, "/sim/human_arms")
     acks = node.create_publisher(Header, "/sim/tick_ack", 10)
     commands = node.create_publisher(JointTrajectory, "/arm_controller/joint_trajectory", 10)
@@ -173,6 +177,10 @@ def test_sync_mode_advances_only_when_acknowledged_and_is_reproducible(start_sim
     assert np.abs(first_q[-1] - first_q[0]).max() > 0.05  # the arm moved
     assert np.array_equal(first_q, second_q)
     assert np.array_equal(first_hands, second_hands)
+
+    # Sync mode renders on the tick: every image carries the stamp of a published state.
+    state_stamps = {stamp(m) for m in list(joints)}
+    assert images and all(stamp(i) in state_stamps for i in list(images))
 
     # The in-process twin: the same World calls give the same bits as the ROS run.
     with World() as twin:

@@ -71,6 +71,7 @@ from .human_motion import (
 from .layout import scatter_blocks
 from .markers import aruco_dictionary, write_block_assets
 from .panda import FINGER_MAX, Q_HOME, Q_MAX, Q_MIN, within_limits
+from .render_worker import VisualState
 from .safety import SafetyMonitor, SafetyStats
 from .scene import SceneConfig
 from .skeleton import DEFAULT_HAND_OFFSET
@@ -436,6 +437,25 @@ class World:
                 or (b.state == BlockState.ON_TABLE and b.position[2] > -0.05)]
 
     # ------------------------------------------------------------------------------ camera
+    def visual_state(self) -> VisualState:
+        """Poses of everything a camera sees (for a mirror World, see core/render_worker.py)."""
+        poses = {block_id: tuple(tuple(v) for v in self.pb.getBasePositionAndOrientation(body))
+                 for block_id, body in self._block_bodies.items()}
+        return VisualState(self.joint_positions(), self.finger_positions(), poses,
+                           self.hand_positions())
+
+    def show_visual_state(self, state: VisualState) -> None:
+        """Teleport robot, blocks and arms to ``state`` (rendering only: physics is not run)."""
+        self._require_episode()
+        for joint, value in zip(ARM_JOINTS + FINGER_JOINTS,
+                                (*state.joint_positions, *state.finger_positions), strict=True):
+            self.pb.resetJointState(self.robot_id, joint, float(value), 0.0)
+        for block_id, (position, orientation) in state.block_poses.items():
+            self.pb.resetBasePositionAndOrientation(self._block_bodies[block_id], position,
+                                                    orientation)
+        self._hands = np.array(state.hands, dtype=float)
+        self._place_arms()
+
     def render_camera(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(rgb (H, W, 3) uint8, K (3, 3), T_world_camera (4, 4)) of the overhead camera."""
         view, projection = self.camera.pybullet_matrices(self.pb)

@@ -5,7 +5,9 @@ Publishes (all stamped with sim time, the time it publishes on /clock):
   /sim/human_arms (HumanArms, ground truth), /human/skeleton (Skeleton, ZED_BODY_18),
   /sim/tasks (TaskObjectArray, every block with its state) every tick,
   /sim/markers (MarkerArray) at ``markers_rate`` and /camera/image_raw (rgb8) +
-  /camera/camera_info at ``camera_rate`` (Hz of sim time, 0 = off), /camera/pose (PoseStamped,
+  /camera/camera_info at ``camera_rate`` (Hz of sim time, 0 = off; in realtime mode rendered by a
+  child process unless ``camera_worker`` is false, so the image follows its stamp by the render
+  time), /camera/pose (PoseStamped,
   the optical frame in ``frame_id``; transient local).
 Subscribes /arm_controller/joint_trajectory (JointTrajectoryController semantics) and, in
 sync mode, /sim/tick_ack (std_msgs/Header). Serves /gripper/command and /sim/reset_episode.
@@ -47,6 +49,7 @@ from hrc_interfaces.srv import GripperCommand, ResetEpisode
 
 from ..core.arms import body18_keypoints
 from ..core.human_motion import HUMAN_MODELS
+from ..core.render_worker import CameraWorker
 from ..core.world import MAX_SEED, World
 from . import conversions as cv
 
@@ -56,7 +59,7 @@ PARAMETERS = {  # name: default (mirrored in config/sim.yaml)
     "seed": 0, "num_blocks": 12, "num_to_pick": 6,
     "human.model": "gaussian", "human.sigma": 0.08, "human.resample_period": 2.0,
     "human.speed": 0.3, "human.static_positions": [0.9, -0.2, 0.9, 0.2],
-    "camera_rate": 1.0, "markers_rate": 5.0,
+    "camera_rate": 1.0, "camera_worker": True, "markers_rate": 5.0,
     "sync.republish_period": 0.5, "sync.timeout": 0.0,
 }
 
@@ -80,6 +83,7 @@ class SimNodeConfig:
     human_speed: float
     static_positions: tuple[float, ...]
     camera_rate: float
+    camera_worker: bool
     markers_rate: float
     republish_period: float
     sync_timeout: float
@@ -93,7 +97,7 @@ class SimNodeConfig:
             int(v["num_blocks"]), int(v["num_to_pick"]), v["human.model"],
             float(v["human.sigma"]), float(v["human.resample_period"]), float(v["human.speed"]),
             tuple(float(x) for x in v["human.static_positions"]), float(v["camera_rate"]),
-            float(v["markers_rate"]), float(v["sync.republish_period"]),
+            bool(v["camera_worker"]), float(v["markers_rate"]), float(v["sync.republish_period"]),
             float(v["sync.timeout"]))
         if config.clock_mode not in ("realtime", "sync"):
             raise ValueError(f"clock_mode must be 'realtime' or 'sync', got {config.clock_mode}")
@@ -117,8 +121,11 @@ class SimNode(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         cfg = self.config
-        self.world = World(control_period=cfg.control_period, gui=cfg.gui,
-                           human_speed=cfg.human_speed)
+        world_kwargs = {"control_period": cfg.control_period, "human_speed": cfg.human_speed}
+        self.world = World(gui=cfg.gui, **world_kwargs)
+        # Realtime mode renders in a mirror World in a child process so ticks never stall.
+        self._camera_worker = (CameraWorker(world_kwargs) if cfg.clock_mode == "realtime"
+                               and cfg.camera_rate > 0 and cfg.camera_worker else None)
         self._period_ns = int(round(self.world.control_period * cv.NANO))
         self._ticks = 0  # ticks since node start: stamps are ticks * period
         self._episode_start_tick = 0
@@ -144,9 +151,10 @@ class SimNode(Node):
         self.create_service(GripperCommand, "/gripper/command", self._on_gripper)
         self.create_service(ResetEpisode, "/sim/reset_episode", self._on_reset)
 
-        self.world.reset(cfg.seed, cfg.num_blocks, cfg.human_model, sigma=cfg.sigma,
-                         resample_period=cfg.resample_period,
-                         static_positions=list(cfg.static_positions))
+        self._reset_world(dict(seed=cfg.seed, num_blocks=cfg.num_blocks,
+                               human_model=cfg.human_model, sigma=cfg.sigma,
+                               resample_period=cfg.resample_period,
+                               static_positions=list(cfg.static_positions)))
         self.camera_pose_pub.publish(cv.camera_pose_msg(self.world.camera.world_from_camera(),
                                                         0, cfg.frame_id))
         if cfg.clock_mode == "realtime":
@@ -169,6 +177,13 @@ class SimNode(Node):
         self.world.step_control_period()
         self._ticks += 1
         self._publish_state()
+        self._publish_worker_frame()
+
+    def _reset_world(self, kwargs: dict) -> None:
+        """World.reset(**kwargs) (raises ValueError untouched), mirrored to the camera worker."""
+        self.world.reset(**kwargs)
+        if self._camera_worker is not None:
+            self._camera_worker.reset(kwargs)
 
     def _acknowledged(self) -> None:
         if self.config.clock_mode == "sync" and self._awaiting_ack:
@@ -215,13 +230,33 @@ class SimNode(Node):
                 self._clear_markers = False
             if cfg.camera_rate > 0 and world.time >= self._next_camera - 1e-9:
                 self._next_camera = world.time + 1.0 / cfg.camera_rate
-                rgb, K, _ = world.render_camera()
-                self.image_pub.publish(cv.image_msg(rgb, stamp, cfg.camera_frame_id))
-                self.info_pub.publish(cv.camera_info_msg(K, rgb.shape[1], rgb.shape[0], stamp,
-                                                         cfg.camera_frame_id))
+                if self._camera_worker is not None:
+                    if not self._camera_worker.request(world.visual_state(), stamp):
+                        self.get_logger().warning("camera frame skipped: still rendering",
+                                                  throttle_duration_sec=5.0)
+                else:
+                    self._publish_image(world.render_camera()[0], stamp)
         if cfg.clock_mode == "sync" and not republish:
             self._awaiting_ack = True
             self._ack_wait_started = self._steady.now().nanoseconds
+
+    def _publish_image(self, rgb: np.ndarray, stamp: int) -> None:
+        frame = self.config.camera_frame_id
+        self.image_pub.publish(cv.image_msg(rgb, stamp, frame))
+        self.info_pub.publish(cv.camera_info_msg(self.world.camera.intrinsics(), rgb.shape[1],
+                                                 rgb.shape[0], stamp, frame))
+
+    def _publish_worker_frame(self) -> None:
+        if self._camera_worker is None:
+            return
+        try:
+            frame = self._camera_worker.poll()
+        except (EOFError, OSError) as exc:
+            self.get_logger().error(f"camera worker died ({exc}): rendering inline from now")
+            self._camera_worker = None
+            return
+        if frame is not None:
+            self._publish_image(frame[1], frame[0])
 
     # ------------------------------------------------------------------------- commands
     def _on_trajectory(self, msg: JointTrajectory) -> None:
@@ -277,11 +312,12 @@ class SimNode(Node):
             problem = "sigma and resample_period must be finite and >= 0 (0 = default)"
         if problem is None:
             try:
-                self.world.reset(
-                    int(request.seed), num_blocks, request.human_model or cfg.human_model,
+                self._reset_world(dict(
+                    seed=int(request.seed), num_blocks=num_blocks,
+                    human_model=request.human_model or cfg.human_model,
                     sigma=request.sigma or cfg.sigma,
                     resample_period=request.resample_period or cfg.resample_period,
-                    static_positions=static)
+                    static_positions=static))
             except ValueError as exc:
                 problem = str(exc)
         if problem is not None:
@@ -305,6 +341,8 @@ class SimNode(Node):
                                      "restart the node to change them")
 
     def destroy_node(self) -> None:
+        if self._camera_worker is not None:
+            self._camera_worker.close()
         self.world.close()
         super().destroy_node()
 
