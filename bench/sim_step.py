@@ -78,9 +78,10 @@ def bench_node_tick(ticks: int) -> list[tuple[str, str, str]]:
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=_domain())
     try:
-        for camera_rate, label in ((0.0, "camera off"), (30.0, "camera every tick")):
+        for camera_rate, label in ((0.0, "camera off"), (30.0, "camera rendered on every tick")):
             node = SimNode(context=context, parameter_overrides=[
-                Parameter("camera_rate", value=camera_rate), Parameter("markers_rate", value=5.0)])
+                Parameter("camera_rate", value=camera_rate), Parameter("markers_rate", value=5.0),
+                Parameter("camera_worker", value=False)])
             repeat = ticks if camera_rate == 0 else 15
             rows.append(row(f"sim node tick, all topics, {label}", timed(node._advance, repeat)))
             node.destroy_node()

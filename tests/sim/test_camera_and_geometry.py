@@ -92,3 +92,21 @@ def test_core_imports_no_ros():
                  for alias in node.names]
         names += [node.module or "" for node in ast.walk(tree) if isinstance(node, ast.ImportFrom)]
         assert not [n for n in names if n.split(".")[0] in ("rclpy", "hrc_interfaces")], path
+
+
+def test_camera_worker_renders_what_the_world_renders(world):
+    from hrc_sim.core.render_worker import CameraWorker
+
+    world.reset(6, human_model="gaussian")
+    for _ in range(20):
+        world.step_control_period()
+    worker = CameraWorker({})
+    try:
+        worker.reset({"seed": 6, "human_model": "gaussian"})
+        assert worker.request(world.visual_state(), tag=42)
+        assert not worker.request(world.visual_state(), tag=43)  # one frame at a time
+        tag, rgb = worker.wait(timeout=60)
+    finally:
+        worker.close()
+    assert tag == 42
+    assert np.array_equal(rgb, world.render_camera()[0])
