@@ -11,7 +11,7 @@ Public API (stable; hrc_motion, hrc_task_rl and the sim node code against it):
     world.joint_positions()        # (7,) rad; joint_velocities() (7,) rad/s
     world.finger_width()           # total gripper opening, metres (0..0.08)
     world.set_arm_targets(q)       # (7,) hold target from the next tick (cancels a trajectory)
-    world.follow_trajectory(times, positions, velocities=None)  # JTC semantics, replaces
+    world.follow_trajectory(times, positions, velocities=None, start_time=None)  # JTC, replaces
     world.trajectory_active()      # True until the running trajectory's last waypoint time
     world.step_control_period()    # advance physics one control period (+ human motion)
     world.human_arms()             # HumanArmsState stamped with world.time
@@ -23,11 +23,12 @@ Public API (stable; hrc_motion, hrc_task_rl and the sim node code against it):
     world.gripper_close()          # -> held block id or None
     world.held_block()             # -> id or None
     world.contacts_this_step()     # robot-arm contact pairs during the last tick
-    world.min_human_distance()     # smallest robot-arm distance during the last tick (m)
+    world.min_human_distance()     # robot-arm separation at the end of the last tick (m)
     world.safety                   # SafetyStats accumulated over the episode
     world.render_camera()          # (rgb (H, W, 3) uint8, K (3, 3), T_world_camera (4, 4))
     world.grasp_target_position()  # (3,) the Panda's grasp target (link 11) in the world
     world.set_joint_positions(q)   # teleport (tests, IK); also becomes the hold target
+    world.visual_state(), world.show_visual_state(state)  # poses for a mirror World
     world.client_id, world.robot_id, world.pb   # the PyBullet client (FK verification)
     world.close()
 
@@ -98,7 +99,7 @@ class World:
         gui: open the PyBullet GUI instead of DIRECT.
         physics_hz: physics steps per second.
         camera: the overhead camera (default CameraConfig()).
-        aruco_dictionary: cv2.aruco dictionary name for the block markers.
+        aruco_dictionary_name: cv2.aruco dictionary name for the block markers.
         hand_offset: wrist -> hand-sphere centre distance (metres, core/skeleton.py).
         human_speed: bound on the human hand speed (m/s) for the sampling models.
         grasp_tolerance_xy, grasp_tolerance_z: grasp acceptance (metres, see above).
