@@ -1,0 +1,266 @@
+"""`evaluate`: the paper's evaluation — N seeded runs x strategies x human models.
+
+Usage:
+  python launch_scripts/hrc_evaluate.py [--runs 20] [--mode graph|inprocess] [--out DIR] ...
+
+graph (default): one fresh ROS graph per (strategy, human model) — sim_node in sync mode,
+  motion_server, a task_planner with ``episodes:=N`` — every run recorded into one MCAP bag
+  (`OUT/bag`, hrc_bag.DEFAULT_TOPICS); the metrics are recomputed from that bag alone.
+inprocess: the same episodes on the in-process twin through hrc_task_rl.compare's
+  `evaluate_strategy` (no DDS; much faster; ``--jobs`` runs in parallel).
+
+Episode k of every (strategy, human model) uses seed ``--seed + k``. Outputs in OUT:
+episodes.csv, report.md (mean ± std, 95 % CI, Mann-Whitney U of ppo vs each baseline),
+bars_<model>.png (paper Figs. 8, 9), learning_curve.png (Fig. 7, from a training episodes.csv)
+and replanning_dilemma.png (Fig. 3, copied from bench/replanning_dilemma.py's output) when
+those inputs exist.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import shutil
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+from hrc_metrics import EpisodeMetrics, summarize
+from hrc_report import write_report
+
+ROOT = Path(__file__).resolve().parent.parent
+STRATEGIES = ("ppo", "random", "logical", "sequential")
+HUMAN_MODELS = ("gaussian", "uniform")
+
+
+def default_policy() -> Path:
+    from hrc_task_rl.policies import default_policy_path
+
+    return Path(default_policy_path())
+
+
+# --------------------------------------------------------------------------- in-process
+def _inprocess_job(strategy: str, human_model: str, seed: int, env_kwargs: dict,
+                   model: str | None) -> EpisodeMetrics:
+    """One episode on a fresh in-process env (a process-pool job)."""
+    from hrc_task_rl.compare import evaluate_strategy
+
+    (summary,) = evaluate_strategy(strategy, [seed], {**env_kwargs, "human_model": human_model},
+                                   model=model)
+    return EpisodeMetrics(
+        strategy=strategy, human_model=human_model, episode=-1, seed=summary.seed,
+        steps=summary.steps, achieved=summary.picked, failures=summary.failures,
+        replans=summary.replans, contacts=summary.contacts,
+        min_distance=float(summary.min_separation))
+
+
+def run_inprocess(jobs: list[tuple[str, str, int]], seed0: int, env_kwargs: dict,
+                  model: str | None, workers: int, progress) -> list[EpisodeMetrics]:
+    """Run (strategy, human_model, seed) jobs in-process; episodes numbered seed - seed0."""
+    results = []
+    if workers > 1:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            futures = [pool.submit(_inprocess_job, s, h, seed, env_kwargs,
+                                   model if s == "ppo" else None) for s, h, seed in jobs]
+            for future in as_completed(futures):
+                results.append(future.result())
+                progress.update(1)
+    else:
+        for s, h, seed in jobs:
+            results.append(_inprocess_job(s, h, seed, env_kwargs, model if s == "ppo" else None))
+            progress.update(1)
+    results = [EpisodeMetrics(**{**r.as_row(), "episode": r.seed - seed0}) for r in results]
+    order = {(s, h, seed): k for k, (s, h, seed) in enumerate(jobs)}
+    return sorted(results, key=lambda r: order[(r.strategy, r.human_model, r.seed)])
+
+
+# --------------------------------------------------------------------------- graph
+def run_graph(strategies: list[str], human_models: list[str], runs: int, seed0: int,
+              out_dir: Path, planner_params: dict, model: str | None, domain_id: int | None,
+              progress, perception: bool = False) -> tuple[list[EpisodeMetrics], Path]:
+    """Every (strategy, human model) through the live graph; metrics FROM THE BAG."""
+    from hrc_graph_run import GraphRun, bag_episodes
+
+    with GraphRun(out_dir, domain_id=domain_id, perception=perception) as run:
+        for human_model in human_models:
+            for strategy in strategies:
+                seen: set[int] = set()
+
+                def on_record(message, seen=seen):
+                    if message.episode not in seen:  # a new episode: the previous one ended
+                        if seen:
+                            progress.update(1)
+                        seen.add(message.episode)
+
+                params = dict(planner_params)
+                if strategy == "ppo" and model:
+                    params["model_path"] = model
+                code = run.run_planner(strategy, human_model, runs, seed0, params=params,
+                                       on_record=on_record)
+                if seen:
+                    progress.update(1)
+                progress.update(runs - len(seen))
+                if code != 0:
+                    raise RuntimeError(f"task_planner {strategy}/{human_model} exited with "
+                                       f"{code}; logs in {out_dir / 'logs'}")
+        if not run.wait_recorded(len(run.live_records)):
+            print(f"warning: the bag holds {run.recorder.counts} step records, "
+                  f"{len(run.live_records)} were received live", file=sys.stderr)
+    return bag_episodes(run.bag_path), run.bag_path
+
+
+# --------------------------------------------------------------------------- extras
+def learning_curve(training_csv: Path | None, out_dir: Path) -> Path | None:
+    if training_csv is None or not training_csv.exists():
+        return None
+    from hrc_task_rl.curves import load_episodes, plot
+
+    path = out_dir / "learning_curve.png"
+    plot(load_episodes(training_csv), path)
+    return path
+
+
+def summary_table(episodes: list[EpisodeMetrics]) -> str:
+    """Failures, replans, contacts and min separation per (human model, strategy)."""
+    header = (f"{'human model':<12}{'strategy':<12}{'n':>4}{'failures':>16}{'replans':>16}"
+              f"{'picked':>8}{'contacts':>10}{'min sep [m]':>13}")
+    lines = [header, "-" * len(header)]
+    stats = {m: {(s.human_model, s.strategy): s for s in summarize(episodes, m)}
+             for m in ("failures", "replans", "achieved", "contacts")}
+    for key in sorted(stats["failures"]):
+        f, r = stats["failures"][key], stats["replans"][key]
+        group = [e for e in episodes if (e.human_model, e.strategy) == key]
+        separation = min(e.min_distance for e in group)
+        lines.append(f"{key[0]:<12}{key[1]:<12}{f.n:>4}{f.mean:>9.2f} ±{f.std:>5.2f}"
+                     f"{r.mean:>9.2f} ±{r.std:>5.2f}{stats['achieved'][key].mean:>8.2f}"
+                     f"{sum(e.contacts for e in group):>10}"
+                     f"{separation if math.isfinite(separation) else math.inf:>13.3f}")
+    return "\n".join(lines)
+
+
+def make_progress(total: int, enabled: bool = True):
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="episode", disable=not enabled, file=sys.stderr,
+                dynamic_ncols=True)
+
+
+def parse_params(pairs: list[str]) -> dict:
+    """["max_steps=20", "goal_check=column"] -> typed dict (int, float, bool or str)."""
+    import yaml
+
+    out = {}
+    for pair in pairs:
+        key, sep, value = pair.partition("=")
+        if not sep:
+            raise argparse.ArgumentTypeError(f"expected key=value, got {pair!r}")
+        out[key] = yaml.safe_load(value)
+    return out
+
+
+def evaluate(options: argparse.Namespace) -> int:
+    out_dir: Path = options.out
+    out_dir.mkdir(parents=True, exist_ok=True)
+    notes: list[str] = []
+    strategies = list(options.strategies)
+    model = str(options.model) if options.model else str(default_policy())
+    if "ppo" in strategies and not Path(model).exists():
+        strategies.remove("ppo")
+        notes.append(f"ppo NOT evaluated: no policy file at {model} (train one, or pass --model)")
+        print("[evaluate] " + notes[-1], file=sys.stderr)
+    if not strategies:
+        print("[evaluate] nothing to evaluate", file=sys.stderr)
+        return 1
+    params = parse_params(options.param)
+    total = options.runs * len(strategies) * len(options.human_models)
+    started = time.monotonic()
+    progress = make_progress(total, not options.no_progress)
+    bag = None
+    try:
+        if options.mode == "inprocess":
+            env_kwargs = {k: params[k] for k in ("num_blocks", "num_to_pick", "max_steps",
+                                                 "goal_check", "occupied_hold") if k in params}
+            jobs = [(s, h, options.seed + k) for h in options.human_models for s in strategies
+                    for k in range(options.runs)]
+            episodes = run_inprocess(jobs, options.seed, env_kwargs, model, options.jobs,
+                                     progress)
+        else:
+            episodes, bag = run_graph(strategies, options.human_models, options.runs,
+                                      options.seed, out_dir, params, model, options.domain,
+                                      progress, perception=options.perception)
+    finally:
+        progress.close()
+    elapsed = time.monotonic() - started
+    paths = write_report(episodes, out_dir, reference="ppo",
+                         title=f"hrc evaluation ({options.mode})")
+    extras = []
+    curve = learning_curve(options.training_csv, out_dir)
+    if curve is not None:
+        extras.append(f"Learning curve of the training run {options.training_csv} (Fig. 7):"
+                      f"\n\n![learning curve]({curve.name})")
+    else:
+        notes.append(f"no learning curve: training log {options.training_csv} not found")
+    if options.dilemma_png is not None and options.dilemma_png.exists():
+        shutil.copyfile(options.dilemma_png, out_dir / "replanning_dilemma.png")
+        extras.append(f"Replanning dilemma (Fig. 3), from {options.dilemma_png}:\n\n"
+                      "![replanning dilemma](replanning_dilemma.png)")
+    else:
+        notes.append(f"no replanning-dilemma plot: {options.dilemma_png} not found "
+                     "(run bench/replanning_dilemma.py --out ...)")
+    command = " ".join(["python launch_scripts/hrc_evaluate.py", *options.argv])
+    header = [f"Command: `{command}`", "",
+              f"{options.runs} runs (seeds {options.seed}..{options.seed + options.runs - 1}) "
+              f"x {len(strategies)} strategies x {len(options.human_models)} human models, "
+              f"mode {options.mode}, planner parameters {params or 'defaults'}; "
+              f"{elapsed:.0f} s wall." + (f" Metrics recomputed from the bag {bag}." if bag
+                                           else ""),
+              "", *[f"- {n}" for n in notes], ""]
+    report = paths["report"].read_text().split("\n", 2)
+    paths["report"].write_text("\n".join([report[0], "", *header, report[2],
+                                          *[e + "\n" for e in extras]]))
+    print(summary_table(episodes))
+    print(f"\n[evaluate] {len(episodes)} episodes in {elapsed:.0f} s; report {paths['report']}, "
+          f"CSV {paths['csv']}" + (f", bag {bag}" if bag else ""))
+    for note in notes:
+        print(f"[evaluate] note: {note}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="evaluate", description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=20, help="episodes per strategy and model")
+    parser.add_argument("--strategies", nargs="+", choices=STRATEGIES, default=list(STRATEGIES))
+    parser.add_argument("--human-models", nargs="+", choices=HUMAN_MODELS,
+                        default=list(HUMAN_MODELS))
+    parser.add_argument("--seed", type=int, default=1000, help="episode k uses seed + k")
+    parser.add_argument("--mode", choices=("graph", "inprocess"), default="graph")
+    parser.add_argument("--out", type=Path, default=Path("out/evaluation"))
+    parser.add_argument("--model", type=Path, default=None,
+                        help="PPO zip (default: the shipped hrc_task_rl policy)")
+    parser.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
+                        help="task_planner parameter (graph) / env keyword (inprocess), "
+                             "e.g. --param num_to_pick=6 --param max_steps=20")
+    parser.add_argument("--jobs", type=int, default=1, help="in-process worker processes")
+    parser.add_argument("--domain", type=int, default=None,
+                        help="ROS_DOMAIN_ID of the graph (default: the environment's)")
+    parser.add_argument("--perception", action="store_true",
+                        help="graph mode: perception_node in the loop instead of ground truth")
+    parser.add_argument("--training-csv", type=Path, default=None,
+                        help="episodes.csv of a training run for the learning curve")
+    parser.add_argument("--dilemma-png", type=Path, default=ROOT / "out/replanning_dilemma.png")
+    parser.add_argument("--no-progress", action="store_true")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    options = build_parser().parse_args(argv)
+    options.argv = argv
+    if options.runs < 1:
+        build_parser().error("--runs must be >= 1")
+    return evaluate(options)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
