@@ -255,3 +255,14 @@ def test_bad_input_is_rejected_and_the_node_keeps_working(start_sim):
     poses = ros_peer.collect(PoseStamped, "/camera/pose", latched)
     ros_peer.wait_for(lambda: poses, 10, "latched camera pose")
     assert poses[-1].pose.position.z == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("params, word", [
+    ({"clock_mode": "warp"}, "clock_mode"),
+    ({"control_period": 0.01}, "control_period"),
+    ({"real_time_factor": 0.0}, "real_time_factor"),
+])
+def test_bad_parameters_exit_with_a_clear_message(ros_graph, params, word):
+    process = ros_graph.start("hrc_sim", "sim_node", param_files=[str(CONFIG)], params=params)
+    assert process.popen.wait(timeout=60) == 2
+    assert "bad configuration" in process.log_text() and word in process.log_text()

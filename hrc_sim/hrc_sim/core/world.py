@@ -226,6 +226,10 @@ class World:
         """(2,) finger joint positions, metres each."""
         return np.array([s[0] for s in self.pb.getJointStates(self.robot_id, FINGER_JOINTS)])
 
+    def finger_velocities(self) -> np.ndarray:
+        """(2,) finger joint velocities, m/s each."""
+        return np.array([s[1] for s in self.pb.getJointStates(self.robot_id, FINGER_JOINTS)])
+
     def finger_width(self) -> float:
         """Total gripper opening, metres."""
         return float(np.sum(self.finger_positions()))

@@ -28,6 +28,7 @@ Sim time is monotonic across episodes: a reset starts the new episode one tick l
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -212,10 +213,9 @@ class SimNode(Node):
     def _publish_state(self, republish: bool = False) -> None:
         world, cfg, stamp = self.world, self.config, self.stamp_ns
         self.clock_pub.publish(cv.clock_msg(stamp))
-        fingers = world.finger_positions()
-        self.joint_pub.publish(cv.joint_state_msg(stamp, world.joint_positions(),
-                                                  world.joint_velocities(), fingers,
-                                                  np.zeros(2)))
+        self.joint_pub.publish(cv.joint_state_msg(
+            stamp, world.joint_positions(), world.joint_velocities(), world.finger_positions(),
+            world.finger_velocities()))
         arms = world.human_arms()
         self.arms_pub.publish(cv.human_arms_msg(arms, stamp, cfg.frame_id))
         keypoints, confidences = body18_keypoints(world.arm_poses())
@@ -355,6 +355,9 @@ def main(args=None) -> None:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except ValueError as exc:  # a bad parameter: say which, exit 2 like a CLI usage error
+        rclpy.logging.get_logger("sim_node").fatal(f"bad configuration: {exc}")
+        sys.exit(2)
     finally:
         if node is not None:
             node.destroy_node()
