@@ -45,22 +45,42 @@ def start_graph(ros_graph, clock_mode: str) -> None:
 
 
 class Client:
-    """ExecuteTask client on the test peer, plus the task list and path markers seen.
+    """ExecuteTask client, plus the task list and path markers seen (on the test peer).
 
-    Created before the nodes start, so its subscriptions are known to the sim from its first
-    state on (a sync-mode sim publishes a state once, then only re-publishes while waiting).
+    The action client lives on a node of its own that only the test thread spins: an action
+    client spun by another thread can miss its goal/result responses (rclpy issue #1123, the
+    response is taken before the request is registered). Created before the graph starts, so
+    its subscriptions are known to the sim from its first state on (a sync-mode sim publishes
+    a state once, then only re-publishes while it waits).
     """
 
     def __init__(self, peer) -> None:
+        import rclpy
         from rclpy.action import ActionClient
+        from rclpy.executors import SingleThreadedExecutor
 
         self.peer = peer
         self.tasks = peer.collect(TaskObjectArray, "/sim/tasks")
         self.markers = peer.collect(MarkerArray, "/motion/path_markers")
-        self.action = ActionClient(peer.node, ExecuteTask, "/motion/execute_task")
+        self.node = rclpy.create_node("motion_test_client", context=peer.context)
+        self.executor = SingleThreadedExecutor(context=peer.context)
+        self.executor.add_node(self.node)
+        self.action = ActionClient(self.node, ExecuteTask, "/motion/execute_task")
+
+    def close(self) -> None:
+        self.action.destroy()
+        self.executor.shutdown()
+        self.node.destroy_node()
+
+    def spin_until(self, predicate, timeout: float, what: str) -> None:
+        deadline = time.monotonic() + timeout
+        while not predicate():
+            if time.monotonic() > deadline:
+                raise AssertionError(f"timed out after {timeout:.0f} s waiting for {what}")
+            self.executor.spin_once(timeout_sec=0.02)
 
     def wait_ready(self) -> Client:
-        assert self.action.wait_for_server(timeout_sec=60), "motion_server did not come up"
+        self.spin_until(self.action.server_is_ready, 60, "the motion_server action")
         self.peer.wait_for(lambda: self.tasks, 60, "/sim/tasks")
         return self
 
@@ -76,27 +96,25 @@ class Client:
         goal.target.x, goal.target.y, goal.target.z = (float(v) for v in target)
         callback = None if feedback is None else (lambda f: feedback.append(f.feedback))
         future = self.action.send_goal_async(goal, feedback_callback=callback)
-        self.peer.wait_for(future.done, 60, "goal response")
+        self.spin_until(future.done, 60, "goal response")
         return future.result()
 
     def result(self, handle, timeout: float = 120.0):
-        """Status and result; the request is repeated if its answer is lost (DDS under load
-        sometimes drops a first service response; the server keeps results)."""
-        deadline = time.monotonic() + timeout
-        while True:
-            future = handle.get_result_async()
-            try:
-                self.peer.wait_for(future.done, min(30.0, deadline - time.monotonic()),
-                                   "action result")
-                return future.result().status, future.result().result
-            except AssertionError:
-                if time.monotonic() >= deadline - 1.0:
-                    raise
+        future = handle.get_result_async()
+        self.spin_until(future.done, timeout, "action result")
+        return future.result().status, future.result().result
 
     def run(self, task_id: int, target, feedback: list | None = None):
         handle = self.send(task_id, target, feedback)
         assert handle.accepted
         return self.result(handle)
+
+
+@pytest.fixture
+def client(ros_peer):
+    motion_client = Client(ros_peer)
+    yield motion_client
+    motion_client.close()
 
 
 def top(obj: TaskObject):
@@ -106,8 +124,7 @@ def top(obj: TaskObject):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("clock_mode", ["realtime", "sync"])
-def test_task_completes_with_feedback(ros_graph, ros_peer, clock_mode):
-    client = Client(ros_peer)
+def test_task_completes_with_feedback(ros_graph, ros_peer, client, clock_mode):
     start_graph(ros_graph, clock_mode)
     client.wait_ready()
     block = client.clear_block()
@@ -116,7 +133,7 @@ def test_task_completes_with_feedback(ros_graph, ros_peer, clock_mode):
     assert status == GoalStatus.STATUS_SUCCEEDED, result.message
     assert result.success and not result.goal_collision
     assert result.replans == 0 and result.ee_path_length > 0.3 and result.duration > 1.0
-    ros_peer.wait_for(lambda: feedback and feedback[-1].phase == "done", 10, "done feedback")
+    client.spin_until(lambda: feedback and feedback[-1].phase == "done", 10, "done feedback")
     phases = [f.phase for f in feedback]
     assert phases == ["approach", "descend", "grasp", "lift", "transfer", "release", "done"]
     ros_peer.wait_for(lambda: any(
@@ -126,8 +143,7 @@ def test_task_completes_with_feedback(ros_graph, ros_peer, clock_mode):
 
 
 @pytest.mark.slow
-def test_bad_goals_are_refused_and_the_server_still_serves(ros_graph, ros_peer):
-    client = Client(ros_peer)
+def test_bad_goals_are_refused_and_the_server_still_serves(ros_graph, client):
     start_graph(ros_graph, "sync")
     client.wait_ready()
     block = client.clear_block()
@@ -144,19 +160,18 @@ def test_bad_goals_are_refused_and_the_server_still_serves(ros_graph, ros_peer):
 
 
 @pytest.mark.slow
-def test_second_goal_is_rejected_and_cancel_stops_the_task(ros_graph, ros_peer):
-    client = Client(ros_peer)
+def test_second_goal_is_rejected_and_cancel_stops_the_task(ros_graph, ros_peer, client):
     start_graph(ros_graph, "sync")
     client.wait_ready()
     block = client.clear_block()
     feedback = []
     running = client.send(block.id, top(block), feedback)
     assert running.accepted
-    ros_peer.wait_for(lambda: feedback, 30, "first feedback")
+    client.spin_until(lambda: feedback, 30, "first feedback")
     second = client.send(block.id, top(block))
     assert not second.accepted, "a second goal must be rejected while one runs"
     cancel = running.cancel_goal_async()
-    ros_peer.wait_for(cancel.done, 30, "cancel response")
+    client.spin_until(cancel.done, 30, "cancel response")
     status, result = client.result(running)
     assert status == GoalStatus.STATUS_CANCELED
     assert not result.success and "cancelled" in result.message
@@ -168,12 +183,11 @@ def test_second_goal_is_rejected_and_cancel_stops_the_task(ros_graph, ros_peer):
 
 
 @pytest.mark.slow
-def test_sync_mode_matches_the_in_process_run(ros_graph, ros_peer):
+def test_sync_mode_matches_the_in_process_run(ros_graph, client):
     """Same seed and goal: the ROS run in sync mode and the in-process run agree tick for tick."""
     from hrc_motion.core.stack import build_inprocess_stack
     from hrc_sim.core.world import World
 
-    client = Client(ros_peer)
     start_graph(ros_graph, "sync")
     client.wait_ready()
     block = client.clear_block()
