@@ -169,10 +169,11 @@ def run_loop(source: str, seed: int, num_to_pick: int, camera_rate: float,
     from conftest import RosPeer
     from hrc_graph import Graph
 
-    from hrc_interfaces.msg import StepRecord
+    from hrc_interfaces.msg import StepRecord, TaskObjectArray
 
     peer = RosPeer(domain_id, name="bench_peer")
     records = peer.collect(StepRecord, "/task_planner/steps")
+    tasks = peer.collect(TaskObjectArray, f"/{source}/tasks")
     graph = Graph(Path(tempfile.mkdtemp(prefix=f"hrc_loop_{source}_")), domain_id=domain_id)
     try:
         graph.start("hrc_sim", "sim_node", params={
@@ -189,6 +190,9 @@ def run_loop(source: str, seed: int, num_to_pick: int, camera_rate: float,
             graph.start("hrc_motion", "motion_server", params=motion,
                         remaps={"/perception/human_arms": "/sim/human_arms",
                                 "/perception/tasks": "/sim/tasks"})
+        # The motion server rejects goals until it has a task list; perception's first one
+        # comes with the first camera frame, so start the planner once lists flow.
+        peer.wait_for(lambda: len(tasks) >= 2, 120.0, f"/{source}/tasks")
         planner = graph.start("hrc_task_rl", "task_planner", params={
             "strategy": strategy, "episodes": 1, "seed": seed, "num_to_pick": num_to_pick,
             "max_steps": 2 * num_to_pick + 2, "source": source})
@@ -204,13 +208,27 @@ def run_loop(source: str, seed: int, num_to_pick: int, camera_rate: float,
         peer.close()
 
 
+def free_domain() -> int:
+    """A ROS domain in 200..232 (tests use 100..199) with no FastDDS port bound on this host."""
+    ports = set()
+    for table in (Path("/proc/net/udp"), Path("/proc/net/udp6")):
+        if table.exists():
+            for line in table.read_text().splitlines()[1:]:
+                ports.add(int(line.split()[1].rsplit(":", 1)[1], 16))
+    for domain in range(200, 233):
+        base = 7400 + 250 * domain
+        if not any(base <= port < base + 250 for port in ports):
+            return domain
+    raise RuntimeError("no free ROS domain in 200..232")
+
+
 def loop_main(args) -> None:
     started = time.perf_counter()
     runs = {}
-    for index, source in enumerate(("sim", "perception")):
+    for source in ("sim", "perception"):
         try:
             runs[source] = run_loop(source, args.loop_seed, args.num_to_pick, args.camera_rate,
-                                    domain_id=180 + index, strategy=args.strategy,
+                                    domain_id=free_domain(), strategy=args.strategy,
                                     clock_mode=args.clock)
         except (RuntimeError, AssertionError) as exc:
             print(f"{source} run FAILED: {exc}")

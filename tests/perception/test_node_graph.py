@@ -97,11 +97,11 @@ def test_tasks_and_arms_from_images_and_skeleton(node_under_test, ros_peer):
     clock = ros_peer.node.get_clock()
     stamps = []
 
-    def send_frame():
+    def send_frame():  # image before its info, like sim_node: the node holds the image back
         stamp = clock.now().to_msg()
         stamps.append(stamp)
-        pubs["info"].publish(camera_info(stamp))
         pubs["image"].publish(mono_image(stamp))
+        pubs["info"].publish(camera_info(stamp))
 
     publish_until(ros_peer, send_frame, lambda: tasks, 30, "/perception/tasks")
     msg = tasks[-1]

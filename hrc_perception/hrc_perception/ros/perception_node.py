@@ -110,6 +110,7 @@ class PerceptionNode(Node):
                            stale_after=p["arms.stale_after"]),
             parse_transform(p["skeleton.extrinsic"], "skeleton.extrinsic"))
         self._camera = None
+        self._pending_image: Image | None = None
         self._last_warning: dict[str, float] = {}
         self._camera_info_stamp: float | None = None
         self._camera_info_received = self.get_clock().now()
@@ -170,17 +171,24 @@ class PerceptionNode(Node):
             self._camera = conversions.camera_from_info(msg, self.robot_from_camera)
         except ValueError as exc:
             self._camera = None  # never localise with intrinsics we know to be wrong
+            self._pending_image = None
             self._warn("camera_info",
                        f"invalid CameraInfo dropped, images ignored until a valid one: {exc}")
             return
         self._camera_info_stamp = conversions.stamp_seconds(msg.header.stamp)
         self._camera_info_received = self.get_clock().now()
+        pending, self._pending_image = self._pending_image, None
+        # A driver publishes image and info of one frame back to back, in either order.
+        if pending is not None and pending.header.stamp == msg.header.stamp:
+            self._on_image(pending)
 
     def _on_image(self, msg: Image) -> None:
         camera = self._camera
         if camera is None:
+            self._pending_image = msg  # used if the CameraInfo of this very frame follows
             self._warn("no_camera_info",
-                       "image dropped: no valid CameraInfo on /camera/camera_info yet")
+                       "image held back: no valid CameraInfo on /camera/camera_info yet "
+                       "(processed only if the info of the same stamp arrives next)")
             return
         info_age = (self.get_clock().now() - self._camera_info_received).nanoseconds * 1e-9
         if info_age > self.max_info_age:
