@@ -80,6 +80,8 @@ class GraphRun:
         sim_params, motion_params: ``-p`` overrides on top of each package's config YAML.
         sim_remaps, sim_name, sim_namespace: how the sim is started (the swap test starts it
             as a third-party driver); the rest of the graph only sees standard topic names.
+        motion_remaps, planner_remaps: extra remaps of motion_server and task_planner (e.g.
+            the standard topics onto a driver's names).
         perception: run perception_node and feed the planner/motion server from it.
         topics: recorded topics (default hrc_bag.DEFAULT_TOPICS).
     """
@@ -87,11 +89,16 @@ class GraphRun:
     def __init__(self, out_dir: str | Path, domain_id: int | None = None,
                  sim_params: dict | None = None, motion_params: dict | None = None,
                  sim_remaps: dict[str, str] | None = None, sim_name: str = "sim_node",
-                 sim_namespace: str | None = None, perception: bool = False,
+                 sim_namespace: str | None = None, motion_remaps: dict[str, str] | None = None,
+                 planner_remaps: dict[str, str] | None = None, perception: bool = False,
                  topics: dict[str, str] | None = None) -> None:
         self.out_dir = Path(out_dir)
         self.bag_path = self.out_dir / "bag"
         self.perception = perception
+        ground_truth = {} if perception else {"/perception/human_arms": "/sim/human_arms",
+                                              "/perception/tasks": "/sim/tasks"}
+        self.motion_remaps = {**ground_truth, **(motion_remaps or {})}
+        self.planner_remaps = dict(planner_remaps or {})
         self.sim = {"name": sim_name, "namespace": sim_namespace, "remaps": sim_remaps,
                     "params": {**FAST_SIM, **(sim_params or {})}}
         self.motion_params = {**DETERMINISTIC_MOTION, **(motion_params or {})}
@@ -126,9 +133,7 @@ class GraphRun:
                          namespace=self.sim["namespace"], remaps=self.sim["remaps"],
                          param_files=package_config("hrc_sim", "sim.yaml"),
                          params=self.sim["params"], label=f"sim_node{suffix}")
-        remaps = None if self.perception else {"/perception/human_arms": "/sim/human_arms",
-                                               "/perception/tasks": "/sim/tasks"}
-        self.graph.start("hrc_motion", "motion_server", remaps=remaps,
+        self.graph.start("hrc_motion", "motion_server", remaps=self.motion_remaps,
                          param_files=package_config("hrc_motion", "motion.yaml"),
                          params=self.motion_params, label=f"motion_server{suffix}")
         if self.perception:
@@ -156,7 +161,8 @@ class GraphRun:
             self._on_record = on_record
         planner = self.graph.start(
             "hrc_task_rl", "task_planner", label=f"task_planner{suffix}",
-            param_files=package_config("hrc_task_rl", "task_planner.yaml"), params=planner_params)
+            param_files=package_config("hrc_task_rl", "task_planner.yaml"), params=planner_params,
+            remaps=self.planner_remaps)
         try:
             deadline = time.monotonic() + 120.0
             node = self._listener.node
