@@ -10,8 +10,10 @@ Strategies: ``re-rrt`` (replan only when one of the next m waypoints is occupied
 holds while planning; the latency is charged in sim time (measured planner wall time by
 default; ``--deterministic``: an iteration budget and a fixed charge).
 
-Prints a table (replans per reach, success, planning-failure ratio, end-effector path length,
-contacts, reach time) and writes a PNG.
+Prints a table (replans per reach, success, goal-collision rate, planning-failure ratio,
+end-effector path length and time of the successful reaches, contact events — all, and those
+while the robot moved (the rest are arms walking into a holding robot) — and the smallest
+separation) and writes a PNG.
 
     python bench/replanning_dilemma.py                 # quick: 8 seeds
     python bench/replanning_dilemma.py --full          # 30 seeds
@@ -29,7 +31,8 @@ from pathlib import Path
 
 import numpy as np
 from hrc_motion.core.kinematics import solve_grasp_ik
-from hrc_motion.core.stack import build_inprocess_stack, make_checker, stack_config
+from hrc_motion.core.robot_interface import InProcessRobot
+from hrc_motion.core.stack import build_stack, make_checker, stack_config
 from hrc_sim.core.human_motion import GaussianModel
 from hrc_sim.core.scene import SceneConfig
 from hrc_sim.core.world import World
@@ -53,6 +56,29 @@ class MidpathGaussian(GaussianModel):
 
     def _begin_episode(self, rng: np.random.Generator) -> None:
         self.mean = rng.uniform((0.40, -0.15), (0.60, 0.15))
+
+
+class ContactSplittingRobot(InProcessRobot):
+    """InProcessRobot that tells contacts with a moving robot from contacts with a still one.
+
+    A contact tick counts as "while moving" when the arm moved (> 1e-4 rad) or was commanded
+    to move during the tick; otherwise the human walked into a holding robot.
+    """
+
+    def __init__(self, world) -> None:
+        super().__init__(world)
+        self.moving_contacts = 0
+        self._was_in_contact = False
+
+    def tick(self) -> None:
+        before = self.joint_positions()
+        commanded = self._last_command if self._last_command is not None else before
+        super().tick()
+        in_contact = self.world.contacts_this_step() > 0
+        moving = max(np.max(np.abs(self.joint_positions() - before)),
+                     np.max(np.abs(commanded - before))) > 1e-4
+        self.moving_contacts += int(in_contact and moving and not self._was_in_contact)
+        self._was_in_contact = in_contact
 
 
 def human_model(scene: SceneConfig, args) -> MidpathGaussian:
@@ -92,6 +118,7 @@ def run_strategy(reaches, strategy: str, k: int, args, scene: SceneConfig) -> di
     """All reaches with one strategy; returns the aggregated figures."""
     world = World(scene)
     rows = []
+    moving_contacts = 0
     try:
         for reach in reaches:
             world.reset(reach.seed, num_blocks=0, human_motion=human_model(scene, args))
@@ -103,8 +130,10 @@ def run_strategy(reaches, strategy: str, k: int, args, scene: SceneConfig) -> di
             if args.deterministic:
                 motion.update(planning_iterations=args.iterations, latency_charge="fixed",
                               fixed_latency=args.fixed_latency)
-            stack = build_inprocess_stack(world, scene=scene, **motion)
+            robot = ContactSplittingRobot(world)
+            stack = build_stack(robot, stack_config(**motion), scene)
             rows.append(stack.executor.move_to(reach.q_goal))
+            moving_contacts += robot.moving_contacts
     finally:
         world.close()
     n = len(rows)
@@ -121,6 +150,7 @@ def run_strategy(reaches, strategy: str, k: int, args, scene: SceneConfig) -> di
                            if succeeded else math.nan),
         "reach_time": float(np.mean([r.duration for r in succeeded])) if succeeded else math.nan,
         "contacts": sum(r.contacts for r in rows),
+        "moving_contacts": moving_contacts,
         "min_distance": min(r.min_distance for r in rows),
     }
 
@@ -128,9 +158,10 @@ def run_strategy(reaches, strategy: str, k: int, args, scene: SceneConfig) -> di
 COLUMNS = (("strategy", "{:<11}"), ("reaches", "{:>7d}"), ("replans_per_reach", "{:>8.2f}"),
            ("success", "{:>7.2f}"), ("goal_collision", "{:>8.2f}"),
            ("planning_failure_ratio", "{:>8.3f}"), ("ee_path_length", "{:>8.3f}"),
-           ("reach_time", "{:>7.2f}"), ("contacts", "{:>8d}"), ("min_distance", "{:>8.3f}"))
+           ("reach_time", "{:>7.2f}"), ("contacts", "{:>8d}"), ("moving_contacts", "{:>8d}"),
+           ("min_distance", "{:>8.3f}"))
 HEADERS = ("strategy", "reaches", "replans", "success", "goal_col", "plan_fail", "ee_len_m",
-           "time_s", "contacts", "min_d_m")
+           "time_s", "contacts", "moving", "min_d_m")
 
 
 def print_table(results: list[dict]) -> None:
@@ -155,15 +186,19 @@ def plot(results: list[dict], path: Path, title: str) -> None:
               ("success", "success rate"),
               ("planning_failure_ratio", "planning-failure ratio"),
               ("ee_path_length", "end-effector path length (m)"))
-    fig, axes = plt.subplots(1, len(panels), figsize=(4 * len(panels), 3.6))
+    fig, axes = plt.subplots(1, len(panels) + 1, figsize=(4 * (len(panels) + 1), 3.6))
     for ax, (key, ylabel) in zip(axes, panels):
         ax.bar(names, [r[key] for r in results], color=colors)
         ax.set_ylabel(ylabel)
         ax.tick_params(axis="x", labelrotation=45)
     axes[1].set_ylim(0, 1.05)
-    for i, result in enumerate(results):
-        axes[1].annotate(f"{result['contacts']} contacts", (i, 0.02), ha="center",
-                         rotation=90, fontsize=8, color="white")
+    x = np.arange(len(results))
+    axes[-1].bar(x - 0.2, [r["contacts"] for r in results], 0.4, label="all", color="tab:red")
+    axes[-1].bar(x + 0.2, [r["moving_contacts"] for r in results], 0.4,
+                 label="robot moving", color="tab:orange")
+    axes[-1].set_xticks(x, names, rotation=45)
+    axes[-1].set_ylabel("robot-arm contact events")
+    axes[-1].legend(fontsize=8)
     fig.suptitle(title)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -107,7 +107,7 @@ def make_checker(
     return CheckerAdapter(CollisionModel(scene or SceneConfig(), inflation=config.inflation))
 
 
-def plan_function(planner: Planner, config: MotionStackConfig):
+def plan_function(planner: Planner):
     """`PlanFunction` over the OMPL planner (time or iteration budget from the config)."""
 
     def plan(start: np.ndarray, goal: np.ndarray) -> PlanOutcome:
@@ -171,7 +171,7 @@ def build_stack(
     executor = Executor(
         robot,
         checker,
-        plan_function(planner, config),
+        plan_function(planner),
         ee_position,
         config.executor,
         distance=checker.distance,
