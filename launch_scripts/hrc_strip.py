@@ -58,7 +58,8 @@ def draw_strip(bag: str | Path, out: str | Path, panels: int = 6, episode: int =
     begin, end = _episode_window(steps, episode, series["/joint_states"][0][0])
     scene = SceneConfig()
     figure, axes = plt.subplots(1, panels, figsize=(2.6 * panels, 3.0), squeeze=False)
-    for axis, stamp in zip(axes[0], np.linspace(begin, end, panels).astype(np.int64)):
+    stamps = [begin + (end - begin) * k // max(panels - 1, 1) for k in range(panels)]
+    for axis, stamp in zip(axes[0], stamps):
         (x0, y0), (x1, y1) = scene.workspace_low, scene.workspace_high
         axis.add_patch(plt.Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, ls="--", lw=0.8))
         (bx, by), (sx, sy, _) = scene.bin_center, scene.bin_size
