@@ -112,3 +112,21 @@ def test_ik_failure_is_reported(world):
     result = pick.run(blocks[0].id, top_of(blocks[0]), yaw=blocks[0].yaw)
     assert not result.success and "IK failed" in result.message
     assert result.moves == ()
+
+
+def test_carried_block_is_part_of_the_collision_check():
+    from hrc_motion.core.kinematics import solve_grasp_ik
+    from hrc_motion.core.stack import make_checker
+    from hrc_sim.core.arms import arms_state
+
+    checker = make_checker()
+    # Grasp target 11.5 cm above a hand sphere: the fingers clear it, a held cube would not.
+    q = solve_grasp_ik((0.45, 0.0, 0.215), yaw=0.0).q
+    checker.set_obstacles(arms_state(np.array([[0.45, 0.0], [0.70, 0.34]]), SCENE, 0.0))
+    assert checker.config_valid(q)
+    free_distance = checker.distance(q)
+    checker.set_payload(SCENE.block_size * math.sqrt(3) / 2)
+    assert not checker.config_valid(q)
+    assert checker.distance(q) < free_distance
+    checker.set_payload(0.0)
+    assert checker.config_valid(q)

@@ -185,6 +185,7 @@ class PickAndDrop:
         robot = self.executor.robot
         t_start = robot.now()
         moves: list[MoveResult] = []
+        self._carry(False)  # a task starts with an empty gripper
 
         def finish(success, phase, message, goal_collision=False) -> TaskResult:
             if on_phase is not None and success:
@@ -214,6 +215,7 @@ class PickAndDrop:
             if phase in ("grasp", "release"):
                 outcome = robot.gripper(close=(phase == "grasp"))
                 holding = outcome.holding
+                self._carry(holding)
                 if not outcome.success or (phase == "grasp" and not outcome.holding):
                     return self._abort(
                         finish,
@@ -230,7 +232,15 @@ class PickAndDrop:
                 )
         return finish(True, "done", f"block {task_id} dropped in the bin")
 
+    def _carry(self, holding: bool) -> None:
+        """Tell the collision checker (if it models payloads) whether a block is held."""
+        set_payload = getattr(self.executor.checker, "set_payload", None)
+        if set_payload is not None:
+            # The sphere enclosing a cube gripped at its centre: half its space diagonal.
+            set_payload(self.scene.block_size * math.sqrt(3) / 2 if holding else 0.0)
+
     def _abort(self, finish, phase, holding, message, goal_collision=False) -> TaskResult:
         if holding:
             self.executor.robot.gripper(close=False)
+        self._carry(False)
         return finish(False, phase, message, goal_collision)
