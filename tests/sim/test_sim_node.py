@@ -266,3 +266,40 @@ def test_bad_parameters_exit_with_a_clear_message(ros_graph, params, word):
     process = ros_graph.start("hrc_sim", "sim_node", param_files=[str(CONFIG)], params=params)
     assert process.popen.wait(timeout=60) == 2
     assert "bad configuration" in process.log_text() and word in process.log_text()
+
+
+def test_pick_and_drop_through_ros(start_sim, ik, world):
+    ros_peer = start_sim({"real_time_factor": 3.0, "camera_rate": 0.0, "human.model": "static"})
+    node = ros_peer.node
+    joints = ros_peer.collect(JointState, "/joint_states")
+    tasks = ros_peer.collect(TaskObjectArray, "/sim/tasks")
+    reset = node.create_client(ResetEpisode, "/sim/reset_episode")
+    gripper = node.create_client(GripperCommand, "/gripper/command")
+    commands = node.create_publisher(JointTrajectory, "/arm_controller/joint_trajectory", 10)
+    response = call(ros_peer, reset, ResetEpisode.Request(seed=3, human_model="static"))
+    assert response.success
+    # The in-process twin of the episode gives the block positions and the IK solutions.
+    block = world.reset(3, human_model="static")[0]
+    assert response.tasks[0].pose.position.x == pytest.approx(block.position[0], abs=1e-6)
+    above = ik(block.position + [0.0, 0.0, 0.15])
+    at = ik(block.position, above)
+    over_bin = ik(np.array([*world.scene.bin_center, 0.30]), above)
+
+    def go(q, seconds):
+        publish_until(ros_peer, commands, trajectory(q, seconds),
+                      lambda: np.abs(arm(joints[-1]) - q).max() < 2e-3, 30, "reaching a pose")
+
+    go(above, 1.5)
+    go(at, 1.0)
+    closed = call(ros_peer, gripper, GripperCommand.Request(command=GripperCommand.Request.CLOSE))
+    assert closed.success and closed.holding and closed.held_id == block.id
+    go(above, 1.0)
+    go(over_bin, 2.0)
+    opened = call(ros_peer, gripper, GripperCommand.Request(command=GripperCommand.Request.OPEN))
+    assert opened.success and not opened.holding and opened.held_id == -1
+
+    def in_bin() -> bool:
+        state = {o.id: o.state for o in tasks[-1].objects}
+        return state[block.id] == tasks[-1].objects[0].STATE_IN_BIN
+
+    ros_peer.wait_for(in_bin, 10, "the block in the bin on /sim/tasks")
