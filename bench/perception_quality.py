@@ -191,8 +191,10 @@ def run_loop(source: str, seed: int, num_to_pick: int, camera_rate: float,
                         remaps={"/perception/human_arms": "/sim/human_arms",
                                 "/perception/tasks": "/sim/tasks"})
         # The motion server rejects goals until it has a task list; perception's first one
-        # comes with the first camera frame, so start the planner once lists flow.
-        peer.wait_for(lambda: len(tasks) >= 2, 120.0, f"/{source}/tasks")
+        # comes with the first camera frame, so start the planner once lists flow. (A sync sim
+        # only advances once the planner sends goals: there, start it right away.)
+        if clock_mode == "realtime":
+            peer.wait_for(lambda: len(tasks) >= 2, 120.0, f"/{source}/tasks")
         planner = graph.start("hrc_task_rl", "task_planner", params={
             "strategy": strategy, "episodes": 1, "seed": seed, "num_to_pick": num_to_pick,
             "max_steps": 2 * num_to_pick + 2, "source": source})
