@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 import yaml
 from action_msgs.msg import GoalStatus
+from hrc_motion.core.pick_and_drop import PHASES
 from hrc_motion.ros.motion_server import PARAMETERS
 from visualization_msgs.msg import MarkerArray
 
@@ -133,9 +134,11 @@ def test_task_completes_with_feedback(ros_graph, ros_peer, client, clock_mode):
     assert status == GoalStatus.STATUS_SUCCEEDED, result.message
     assert result.success and not result.goal_collision
     assert result.replans == 0 and result.ee_path_length > 0.3 and result.duration > 1.0
-    client.spin_until(lambda: feedback and feedback[-1].phase == "done", 10, "done feedback")
     phases = [f.phase for f in feedback]
-    assert phases == ["approach", "descend", "grasp", "lift", "transfer", "release", "done"]
+    # "done" is published right before the result; rclpy's client drops feedback of a goal
+    # whose result it already has, so that last one may or may not be seen.
+    assert phases in (list(PHASES), list(PHASES[:-1])), phases
+    assert [f.replans for f in feedback] == [0] * len(feedback)
     ros_peer.wait_for(lambda: any(
         o.id == block.id and o.state == TaskObject.STATE_IN_BIN
         for o in client.tasks[-1].objects), 10, "block in the bin on /sim/tasks")
