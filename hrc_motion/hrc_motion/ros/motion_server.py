@@ -37,8 +37,7 @@ from hrc_interfaces.msg import TaskObjectArray
 
 from ..core.executor import ExecutorConfig
 from ..core.kinematics import GRASP_FRAME, forward_kinematics_batch
-from ..core.pick_and_drop import PickAndDrop
-from ..core.stack import MotionStackConfig, build_executor
+from ..core.stack import MotionStackConfig, build_stack
 from . import conversions
 from .ros_robot import RobotTimeout, RosRobot
 
@@ -100,10 +99,11 @@ class MotionServer(Node):
         self._cancel_requested = False
         self._blocks: dict = {}
         self._path_calls = 0
-        self.executor_core = build_executor(self.robot, self.stack_config,
-                                            should_stop=lambda: self._cancel_requested)
+        stack = build_stack(self.robot, self.stack_config,
+                            should_stop=lambda: self._cancel_requested)
+        self.executor_core = stack.executor
         self.executor_core.on_path = self._publish_path
-        self.pick_and_drop = PickAndDrop(self.executor_core)
+        self.pick_and_drop = stack.pick_and_drop
 
         self.marker_pub = self.create_publisher(MarkerArray, "/motion/path_markers", 10)
         self.create_subscription(TaskObjectArray, "/perception/tasks", self._on_tasks, 10,
