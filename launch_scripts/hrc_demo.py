@@ -25,7 +25,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="hrc_bringup.py --demo", description=__doc__.split(
         "\n")[0])
     parser.add_argument("--out", type=Path, default=ROOT / "out" / "demo")
-    parser.add_argument("--runs", type=int, default=2, help="episodes per strategy")
+    parser.add_argument("--runs", type=int, default=3, help="episodes per strategy")
     parser.add_argument("--seed", type=int, default=2000)
     parser.add_argument("--human-model", default="gaussian", choices=("gaussian", "uniform"))
     parser.add_argument("--domain", type=int, default=43, help="ROS_DOMAIN_ID of the demo graph")

@@ -172,6 +172,11 @@ def evaluate(options: argparse.Namespace) -> int:
     if not strategies:
         print("[evaluate] nothing to evaluate", file=sys.stderr)
         return 1
+    if "ppo" in strategies:
+        import hashlib
+
+        digest = hashlib.sha256(Path(model).read_bytes()).hexdigest()[:16]
+        notes.append(f"ppo policy {model} (sha256 {digest}...)")
     params = parse_params(options.param)
     total = options.runs * len(strategies) * len(options.human_models)
     started = time.monotonic()
