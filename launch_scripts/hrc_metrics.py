@@ -5,7 +5,8 @@ dict). Per episode (strategy, human model, episode number):
   * failures — the task failure count: steps whose task was not achieved (goal occupied at the
     action check, goal occupied during execution, or execution failed),
   * replans — replanning requests summed over the episode,
-  * contacts — robot-human contacts (simulation truth), min_distance — smallest separation,
+  * contacts — robot-human contacts (simulation truth), min_distance — smallest separation
+    (metres; inf when the robot never moved near an arm: StepRecords carry that as >= 1e9),
   * steps, achieved.
 Summaries give mean, standard deviation and a 95 % confidence interval per (strategy, model),
 and a two-sided Mann-Whitney U test of one strategy against each other one.
@@ -24,8 +25,17 @@ EPISODE_FIELDS = ("strategy", "human_model", "episode", "seed", "steps", "achiev
                   "replans", "contacts", "min_distance")
 
 
+# StepRecord.min_distance stands for "no measurement" (infinite) with this large finite value.
+FINITE_INF = 1e9
+
+
 def _get(record, name):
     return record[name] if isinstance(record, dict) else getattr(record, name)
+
+
+def _distance(record) -> float:
+    value = float(_get(record, "min_distance"))
+    return math.inf if value >= FINITE_INF else value
 
 
 @dataclass(frozen=True)
@@ -60,7 +70,7 @@ def episode_metrics(records: Iterable) -> list[EpisodeMetrics]:
             failures=len(steps) - achieved,
             replans=sum(int(_get(s, "replans")) for s in steps),
             contacts=sum(int(_get(s, "contacts")) for s in steps),
-            min_distance=min(float(_get(s, "min_distance")) for s in steps)))
+            min_distance=min(_distance(s) for s in steps)))
     return result
 
 
