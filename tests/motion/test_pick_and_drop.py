@@ -125,8 +125,8 @@ def test_carried_block_is_part_of_the_collision_check():
     checker.set_obstacles(arms_state(np.array([[0.45, 0.0], [0.70, 0.34]]), SCENE, 0.0))
     assert checker.config_valid(q)
     free_distance = checker.distance(q)
-    checker.set_payload(SCENE.block_size * math.sqrt(3) / 2)
+    checker.set_held_block(SCENE.block_size)
     assert not checker.config_valid(q)
     assert checker.distance(q) < free_distance
-    checker.set_payload(0.0)
+    checker.set_held_block(None)
     assert checker.config_valid(q)

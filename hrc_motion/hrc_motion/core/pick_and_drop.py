@@ -233,11 +233,10 @@ class PickAndDrop:
         return finish(True, "done", f"block {task_id} dropped in the bin")
 
     def _carry(self, holding: bool) -> None:
-        """Tell the collision checker (if it models payloads) whether a block is held."""
-        set_payload = getattr(self.executor.checker, "set_payload", None)
-        if set_payload is not None:
-            # The sphere enclosing a cube gripped at its centre: half its space diagonal.
-            set_payload(self.scene.block_size * math.sqrt(3) / 2 if holding else 0.0)
+        """Tell the collision checker (if it models the gripper) whether a block is held."""
+        set_held_block = getattr(self.executor.checker, "set_held_block", None)
+        if set_held_block is not None:
+            set_held_block(self.scene.block_size if holding else None)
 
     def _abort(self, finish, phase, holding, message, goal_collision=False) -> TaskResult:
         if holding:

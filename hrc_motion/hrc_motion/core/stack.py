@@ -16,11 +16,11 @@ from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
+from hrc_sim.core.panda import FINGER_MAX
 from hrc_sim.core.scene import SceneConfig
 from hrc_sim.core.types import HumanArmsState
 
-from .capsules import segment_distance
-from .collision import CollisionModel
+from .collision import CollisionModel, held_block_radius
 from .executor import Executor, ExecutorConfig, PlanOutcome
 from .kinematics import GRASP_FRAME, forward_kinematics_batch
 from .pick_and_drop import PickAndDrop, PickAndDropConfig
@@ -82,60 +82,34 @@ def stack_config(**kwargs: Any) -> MotionStackConfig:
 
 
 class CheckerAdapter:
-    """The collision model seen through the executor's `CollisionChecker` protocol (and the
-    planner's ``in_collision`` / ``path_in_collision``), plus the carried block.
-
-    While a block is held (`set_payload`), a sphere of ``payload_radius`` around the grasp
-    target (it encloses the cube gripped at its centre) must also keep ``inflation`` from
-    every human primitive; the link capsules alone would let the block touch an arm.
-    """
+    """The collision model seen through the executor's `CollisionChecker` protocol, plus the
+    gripper state (`set_held_block`) the pick-and-drop reports to it."""
 
     def __init__(self, model: CollisionModel) -> None:
         self.model = model
-        self.payload_radius = 0.0
 
-    def set_payload(self, radius: float) -> None:
-        """Carry a sphere of ``radius`` metres at the grasp target (0: nothing carried)."""
-        if not (np.isfinite(radius) and radius >= 0.0):
-            raise ValueError(f"payload radius must be finite and >= 0 m, got {radius}")
-        self.payload_radius = float(radius)
+    def set_held_block(self, block_size: float | None) -> None:
+        """A cube of ``block_size`` metres is held (its enclosing sphere at the grasp target is
+        checked, the finger capsules close on it), or None: nothing held, fingers open."""
+        if block_size is None:
+            self.model.set_held_object(None)
+            self.model.set_finger_opening(FINGER_MAX)
+        else:
+            self.model.set_held_object(held_block_radius(block_size))
+            self.model.set_finger_opening(min(block_size / 2, FINGER_MAX))
 
     def set_obstacles(self, arms: HumanArmsState) -> None:
         self.model.set_human_arms(arms)
 
-    def _payload_clearance(self, qs: np.ndarray) -> np.ndarray:
-        """(N,) metres between the carried sphere and the nearest human primitive."""
-        capsules = self.model.human_capsules
-        if self.payload_radius <= 0.0 or not capsules:
-            return np.full(len(qs), np.inf)
-        centres = forward_kinematics_batch(qs)[:, GRASP_FRAME, :3, 3][:, None, :]  # (N, 1, 3)
-        starts = np.stack([c.start for c in capsules])[None]  # (1, H, 3)
-        ends = np.stack([c.end for c in capsules])[None]
-        radii = np.array([c.radius for c in capsules])[None]
-        gaps = segment_distance(centres, centres, starts, ends) - radii - self.payload_radius
-        return gaps.min(axis=1)
+    def config_valid(self, q: np.ndarray) -> bool:
+        return not self.model.in_collision(q)
 
     def configs_valid(self, qs: np.ndarray) -> np.ndarray:
-        qs = np.asarray(qs, dtype=float).reshape(-1, 7)
-        valid = ~self.model.path_in_collision(qs)
-        if self.payload_radius > 0.0:
-            valid &= self._payload_clearance(qs) >= self.model.inflation
-        return valid
-
-    def config_valid(self, q: np.ndarray) -> bool:
-        return bool(self.configs_valid(q)[0])
-
-    # The planner's checker interface, on the same geometry (payload included).
-    def path_in_collision(self, qs: np.ndarray) -> np.ndarray:
-        return ~self.configs_valid(qs)
-
-    def in_collision(self, q: np.ndarray) -> bool:
-        return not self.config_valid(q)
+        return ~self.model.path_in_collision(qs)
 
     def distance(self, q: np.ndarray) -> float:
-        """Metres from the robot (and carried block) to the nearest human primitive."""
-        payload = float(self._payload_clearance(np.asarray(q, dtype=float).reshape(1, 7))[0])
-        return min(self.model.min_distance(q), payload)
+        """Metres from the robot (and a held block) to the nearest human primitive."""
+        return self.model.min_distance(q)
 
 
 def make_checker(
