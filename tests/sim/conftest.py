@@ -1,44 +1,16 @@
-"""Fixtures for the hrc_sim tests: one shared World, a small IK helper, a private ROS domain."""
+"""Fixtures for the hrc_sim tests: one shared World and a small IK helper.
+
+ROS domains come from the shared `domain_id` fixture (tests/conftest.py: lock-file claims).
+"""
 
 from __future__ import annotations
 
-import fcntl
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 import pytest
 from hrc_sim.core.panda import Q_HOME, Q_MAX, Q_MIN
 from hrc_sim.core.world import GRASP_TARGET_LINK, World
-
-# The shared fixtures draw ROS domains 100..199 from the pid alone, so concurrent pytest sessions
-# of several engineers can land on one domain (their nodes then meet ours, and discovery was
-# seen to fail outright); domains above 101 also reach into Linux's ephemeral port range. These
-# tests take domains 60..99 (never 42, the workspace default) under an exclusive lock file.
-_DOMAINS = [d for d in range(60, 100) if d != 42]
-
-
-@pytest.fixture
-def domain_id():
-    lock_dir = Path(tempfile.gettempdir()) / "hrc_ros_domains"
-    lock_dir.mkdir(exist_ok=True)
-    start = os.getpid() % len(_DOMAINS)
-    for k in range(len(_DOMAINS)):
-        domain = _DOMAINS[(start + k) % len(_DOMAINS)]
-        handle = open(lock_dir / f"{domain}.lock", "w")  # noqa: SIM115 - held while in use
-        try:
-            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            handle.close()
-            continue
-        try:
-            yield domain
-        finally:
-            fcntl.flock(handle, fcntl.LOCK_UN)
-            handle.close()
-        return
-    pytest.skip("no free ROS domain in 60..99")
 
 
 @pytest.fixture(scope="module")
