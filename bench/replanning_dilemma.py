@@ -61,8 +61,8 @@ class MidpathGaussian(GaussianModel):
 class ContactSplittingRobot(InProcessRobot):
     """InProcessRobot that tells contacts with a moving robot from contacts with a still one.
 
-    A contact tick counts as "while moving" when the arm moved (> 1e-4 rad) or was commanded
-    to move during the tick; otherwise the human walked into a holding robot.
+    A contact tick counts as "while moving" when a joint moved more than 1 mrad during the
+    tick; otherwise the human walked into a (practically) still robot.
     """
 
     def __init__(self, world) -> None:
@@ -72,11 +72,9 @@ class ContactSplittingRobot(InProcessRobot):
 
     def tick(self) -> None:
         before = self.joint_positions()
-        commanded = self._last_command if self._last_command is not None else before
         super().tick()
         in_contact = self.world.contacts_this_step() > 0
-        moving = max(np.max(np.abs(self.joint_positions() - before)),
-                     np.max(np.abs(commanded - before))) > 1e-4
+        moving = np.max(np.abs(self.joint_positions() - before)) > 1e-3
         self.moving_contacts += int(in_contact and moving and not self._was_in_contact)
         self._was_in_contact = in_contact
 

@@ -8,7 +8,8 @@ time, through a `RobotInterface` (in-process World or ROS: identical logic). Eac
    moves the robot).
 2. ``Collision_Check(q_M)``: the goal configuration is occupied -> stop and fail
    (``goal_collision``).
-3. Strategy ``re-rrt``: ``Collision_Check`` the next ``lookahead`` (m) waypoints. Any occupied ->
+3. Strategy ``re-rrt``: ``Collision_Check`` the next ``lookahead`` (m) waypoints (and the motion
+   through them at ``check_resolution``). Any occupied ->
    replan from the current state and count one replanning request. Otherwise follow: send the
    first waypoint and delete it.
    Strategy ``fixed-k``: replan after every ``replan_period`` (k) ticks of following,
@@ -110,6 +111,8 @@ class ExecutorConfig:
         speed_scale: fraction of the Panda's joint velocity limits used between waypoints.
         latency_charge: "measured" (planner wall time) or "fixed" (`fixed_latency`).
         fixed_latency: seconds charged per planning request when latency_charge == "fixed".
+        check_resolution: radians; the motion through the checked waypoints is also
+            checked at this per-joint spacing (waypoints alone could skip past an arm).
     """
 
     strategy: str = "re-rrt"
@@ -122,6 +125,7 @@ class ExecutorConfig:
     speed_scale: float = 0.5
     latency_charge: str = "measured"
     fixed_latency: float = 0.1
+    check_resolution: float = 0.02
 
     def __post_init__(self) -> None:
         if self.strategy not in STRATEGIES:
@@ -137,6 +141,8 @@ class ExecutorConfig:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"{name} must be finite and >= 0, got {value}")
+        if not (math.isfinite(self.check_resolution) and self.check_resolution > 0.0):
+            raise ValueError(f"check_resolution must be > 0 rad, got {self.check_resolution}")
         if not (0.0 < self.speed_scale <= 1.0):
             raise ValueError(f"speed_scale must be in (0, 1], got {self.speed_scale}")
 
@@ -304,18 +310,24 @@ class Executor:
                 self._tick(state)
                 continue
             if cfg.strategy == "re-rrt":
-                window = state.path[: cfg.lookahead]
-                if not np.all(self.checker.configs_valid(window)):
+                if not self._motion_free(state.path[: cfg.lookahead]):
                     self._request_plan(state, q_goal, counts_as_replan=True)
                     continue
             else:
                 if state.ticks_since_plan >= cfg.replan_period:
                     self._request_plan(state, q_goal, counts_as_replan=True)
                     continue
-                if not self.checker.config_valid(state.path[0]):
+                if not self._motion_free(state.path[:1]):
                     self._hold_tick(state)
                     continue
             self._follow_tick(state)
+
+    def _motion_free(self, window: np.ndarray) -> bool:
+        """Collision_Check of the (K, 7) upcoming waypoints and of the motion through them
+        from the current state, sampled every `check_resolution` rad (one batched call)."""
+        motion = np.vstack([self.robot.joint_positions(), window])
+        between = per_tick_waypoints(motion, np.full(7, self.config.check_resolution))
+        return bool(np.all(self.checker.configs_valid(np.vstack([window, between]))))
 
     # ------------------------------------------------------------------ tick kinds
     def _follow_tick(self, state: _MoveState) -> None:
