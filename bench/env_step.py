@@ -3,6 +3,7 @@
     python bench/env_step.py            # --quick: 12 steps of the in-process env
     python bench/env_step.py --full     # 60 steps, plus a cProfile breakdown
     python bench/env_step.py --env-kwargs '{"motion": {"planner": "RRTConnect"}}'
+    python bench/env_step.py --backend ros   # the same through sim_node + motion_server (DDS)
 
 Prints a table: steps, wall seconds, steps/s, step time percentiles, reset time, and (with
 --profile or --full) where the time goes by function (cumulative seconds).
@@ -11,6 +12,7 @@ Prints a table: steps, wall seconds, steps/s, step time percentiles, reset time,
 from __future__ import annotations
 
 import argparse
+import contextlib
 import cProfile
 import io
 import json
@@ -20,13 +22,61 @@ import time
 import numpy as np
 
 
-def run(env_id: str, env_kwargs: dict, steps: int, seed: int, strategy_name: str):
+@contextlib.contextmanager
+def ros_env(env_kwargs: dict):
+    """HrcRosEnv against a sim_node (sync clock) + motion_server graph of its own."""
+    import os
+    import sys
+    import tempfile
+    import threading
+    from pathlib import Path
+
+    import rclpy
+    from hrc_task_rl.ros.ros_env import HrcRosEnv
+    from rclpy.executors import MultiThreadedExecutor
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "launch_scripts"))
+    from hrc_graph import Graph
+
+    domain = 150 + os.getpid() % 40
+    with tempfile.TemporaryDirectory() as logs, Graph(logs, domain_id=domain) as graph:
+        graph.start("hrc_sim", "sim_node", params={
+            "clock_mode": "sync", "camera_rate": 0.0,
+            "markers_rate": 0.0})
+        graph.start("hrc_motion", "motion_server",
+                    remaps={"/perception/human_arms": "/sim/human_arms",
+                            "/perception/tasks": "/sim/tasks"})
+        context = rclpy.Context()
+        rclpy.init(context=context, domain_id=domain)
+        node = rclpy.create_node("bench_env_step", context=context)
+        executor = MultiThreadedExecutor(num_threads=4, context=context)
+        executor.add_node(node)
+        spinner = threading.Thread(target=executor.spin, daemon=True)
+        spinner.start()
+        try:
+            yield HrcRosEnv(node, timeout=60.0, **env_kwargs)
+        finally:
+            executor.shutdown(timeout_sec=2.0)
+            node.destroy_node()
+            rclpy.try_shutdown(context=context)
+            spinner.join(timeout=2.0)
+
+
+def run(env_id: str, env_kwargs: dict, steps: int, seed: int, strategy_name: str,
+        backend: str = "inproc"):
     import gymnasium as gym
-    from hrc_task_rl.core.strategies import make_strategy
 
     import hrc_task_rl  # noqa: F401  (registers the ids)
 
-    env = gym.make(env_id, **env_kwargs).unwrapped
+    if backend == "ros":
+        with ros_env(env_kwargs) as env:
+            return timed_steps(env, steps, seed, strategy_name)
+    return timed_steps(gym.make(env_id, **env_kwargs).unwrapped, steps, seed, strategy_name)
+
+
+def timed_steps(env, steps: int, seed: int, strategy_name: str):
+    from hrc_task_rl.core.strategies import make_strategy
+
     strategy = make_strategy(strategy_name, env.task.actions, env.goal_check, seed=seed)
     step_times, reset_times, executed = [], [], 0
     t0 = time.perf_counter()
@@ -62,6 +112,7 @@ def main() -> None:
     parser.add_argument("--strategy", default="random")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--profile", action="store_true")
+    parser.add_argument("--backend", choices=("inproc", "ros"), default="inproc")
     args = parser.parse_args()
     steps = args.steps or (60 if args.full else 12)
     profile = args.profile or args.full
@@ -70,11 +121,12 @@ def main() -> None:
     if profiler:
         profiler.enable()
     wall, step_times, reset_times, executed = run(args.env_id, args.env_kwargs, steps,
-                                                  args.seed, args.strategy)
+                                                  args.seed, args.strategy, args.backend)
     if profiler:
         profiler.disable()
 
-    print(f"env {args.env_id} {args.env_kwargs or ''}  strategy {args.strategy}  seed {args.seed}")
+    env_name = args.env_id if args.backend == "inproc" else "HrcRosEnv (sim sync mode)"
+    print(f"env {env_name} {args.env_kwargs or ''}  strategy {args.strategy}  seed {args.seed}")
     print(f"{'steps':>8}{'executed':>10}{'wall s':>9}{'steps/s':>9}{'step p50 s':>12}"
           f"{'step p90 s':>12}{'step max s':>12}{'reset s':>9}")
     print(f"{len(step_times):>8}{executed:>10}{wall:>9.2f}{len(step_times) / wall:>9.2f}"

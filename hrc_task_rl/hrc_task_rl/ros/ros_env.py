@@ -14,12 +14,13 @@ task/reward core is :class:`~hrc_task_rl.core.env.HrcEnv`'s; only the collaborat
 
 from __future__ import annotations
 
+import queue
 import threading
 
 from hrc_sim.core.scene import SceneConfig
 from hrc_sim.core.types import Block, HumanArmsState
 from rclpy.action import ActionClient
-from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
@@ -166,12 +167,37 @@ class RosTaskExecutor:
         self.block_size = float(block_size)
         self.timeout, self.task_timeout = float(timeout), float(task_timeout)
         self.action_name = action_name
+        # rclpy's ActionClient registers a request's future only after sending it, so a reply
+        # handled meanwhile by another executor thread is dropped (goal "never accepted").
+        # Requests are therefore issued from a guard-condition callback in the client's own
+        # mutually exclusive group: its replies cannot be handled before the call returns.
+        self._action_group = MutuallyExclusiveCallbackGroup()
         self._client = ActionClient(node, ExecuteTask, action_name,
-                                    callback_group=callback_group)
+                                    callback_group=self._action_group)
+        self._requests: queue.SimpleQueue = queue.SimpleQueue()
+        self._guard = node.create_guard_condition(self._issue_requests,
+                                                  callback_group=self._action_group)
         self._state = _Latest()  # latest /joint_states (seconds, stamp msg), sim time
         node.create_subscription(JointState, joint_states_topic, self._on_joint_state, 10,
                                  callback_group=callback_group)
         self._ack_pub = node.create_publisher(Header, tick_ack_topic, 10)
+
+    def _issue_requests(self) -> None:
+        while not self._requests.empty():
+            request, holder, issued = self._requests.get()
+            holder.append(request())
+            issued.set()
+
+    def _request(self, request):
+        """Run ``request()`` (returning a Future) in the executor; wait for the Future."""
+        holder: list = []
+        issued = threading.Event()
+        self._requests.put((request, holder, issued))
+        self._guard.trigger()
+        if not issued.wait(self.timeout):
+            raise TimeoutError(f"the node's executor did not run within {self.timeout:.0f} s "
+                               "(is the node being spun?)")
+        return holder[0]
 
     def missing(self) -> str | None:
         """What this executor still waits for (None when the action server is up)."""
@@ -183,15 +209,16 @@ class RosTaskExecutor:
             raise TimeoutError(f"action server {self.action_name} is not available after "
                                f"{self.timeout:.0f} s: is motion_server running?")
         goal = conversions.goal_msg(block, self.block_size)
-        handle = _wait_future(self._client.send_goal_async(goal), self.timeout,
-                              f"{self.action_name} (goal acceptance)")
+        handle = _wait_future(self._request(lambda: self._client.send_goal_async(goal)),
+                              self.timeout, f"{self.action_name} (goal acceptance)")
         if not handle.accepted:
             return TaskOutcome(achieved=False, message=f"{self.action_name} rejected the goal")
         try:
-            response = _wait_future(handle.get_result_async(), self.task_timeout,
+            response = _wait_future(self._request(handle.get_result_async),
+                                    self.task_timeout,
                                     f"{self.action_name} (result of task {block.id})")
         except TimeoutError:
-            handle.cancel_goal_async()
+            self._request(handle.cancel_goal_async)
             raise
         outcome = conversions.outcome_from_result(response.result)
         if outcome.achieved:
