@@ -27,6 +27,7 @@ perception_node:
       gone_after_frames: 3
       hidden_max_age: 0.0           # s a block hidden under an arm is kept; 0 = forever
       occlusion_margin: 0.01        # m added to arm radii when explaining a miss
+      republish_period: 1.0         # wall s: re-send the latest list (its own stamp) if no frame
     skeleton:
       extrinsic: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]   # T_robot_skeleton (ZED camera frame)
       frame_id: ""                  # expected Skeleton header frame ("" accepts any)

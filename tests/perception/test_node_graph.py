@@ -134,19 +134,38 @@ def test_tasks_and_arms_from_images_and_skeleton(node_under_test, ros_peer):
     assert proc.is_running()
     assert ros_peer.node.count_publishers("/perception/debug_image") == 0  # off by default
 
+    # With no new frame the latest list is re-sent unchanged, with its own stamp (every frame
+    # sent has a distinct stamp, so two messages sharing one means a re-send).
+    def resent():
+        seen = {}
+        for m in list(tasks):
+            stamp = (m.header.stamp.sec, m.header.stamp.nanosec)
+            if stamp in seen:
+                return seen[stamp], m
+            seen[stamp] = m
+        return None
+
+    ros_peer.wait_for(resent, 10, "a re-sent task list")
+    first, again = resent()
+    assert first.objects == again.objects
+
     # A reset empties the task list: the next frame without blocks publishes none.
     reply = ros_peer.call(ros_peer.node.create_client(Trigger, "/perception/reset"),
                           Trigger.Request())
     assert reply.success
-    count = len(tasks)
+    empty_stamps = []
 
     def send_empty_frame():
-        stamp = clock.now().to_msg()
-        pubs["info"].publish(camera_info(stamp))
-        pubs["image"].publish(mono_image(stamp, blocks=[]))
+        empty_stamps.append(clock.now().to_msg())
+        pubs["info"].publish(camera_info(empty_stamps[-1]))
+        pubs["image"].publish(mono_image(empty_stamps[-1], blocks=[]))
 
-    publish_until(ros_peer, send_empty_frame, lambda: len(tasks) > count, 15, "tasks after reset")
-    assert tasks[-1].objects == []
+    def after_reset():
+        return [m for m in list(tasks)
+                if any(same_stamp(m.header.stamp, s) for s in empty_stamps)]
+
+    publish_until(ros_peer, send_empty_frame, after_reset, 15, "tasks after reset")
+    assert all(m.objects == [] for m in after_reset())
 
 
 def test_debug_image_when_enabled(ros_graph, ros_peer):

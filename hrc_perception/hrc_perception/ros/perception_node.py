@@ -2,8 +2,10 @@
 
 Subscribes ``/camera/image_raw`` + ``/camera/camera_info`` (the latest valid CameraInfo is used
 for each image) and ``/human/skeleton`` (hrc_interfaces/Skeleton, ZED_BODY_18). Publishes
-``/perception/tasks`` (stamp = the image's), ``/perception/human_arms`` (source PERCEPTION,
-stamp = the skeleton's, or the oldest reused arm's) and, if ``debug_image.enabled``,
+``/perception/tasks`` (stamp = the image's; the latest list is re-sent unchanged every
+``tasks.republish_period`` wall seconds while no frame comes), ``/perception/human_arms``
+(source PERCEPTION, stamp = the skeleton's, or the oldest reused arm's) and, if
+``debug_image.enabled``,
 ``/perception/debug_image``. Bad input is dropped with a throttled warning; nothing is
 published for it, so consumers see their data age instead of stale data stamped as new.
 Parameters: see config/perception.yaml (every one declared here with the same default).
@@ -19,6 +21,7 @@ import cv2
 import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped
+from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -59,6 +62,7 @@ PARAMETERS = {
     "tasks.gone_after_frames": 3,
     "tasks.hidden_max_age": 0.0,
     "tasks.occlusion_margin": 0.01,
+    "tasks.republish_period": 1.0,
     "skeleton.extrinsic": IDENTITY_POSE,
     "skeleton.frame_id": "",
     "arms.forearm_radius": 0.045,
@@ -130,6 +134,14 @@ class PerceptionNode(Node):
         self.create_subscription(CameraInfo, "/camera/camera_info", self._on_camera_info,
                                  sensor_qos)
         self.create_subscription(Skeleton, "/human/skeleton", self._on_skeleton, 10)
+        # The task list is a state: re-send the latest (with its own, older stamp) while no new
+        # frame comes, so a subscriber that joined late (or a paused sync sim) still gets it.
+        self._last_tasks_msg: TaskObjectArray | None = None
+        self._last_tasks_sent = 0.0
+        self._republish_period = float(p["tasks.republish_period"])
+        if self._republish_period > 0:
+            self.create_timer(self._republish_period, self._republish_tasks,
+                              clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f"perception_node up: frame '{self.frame_id}', markers "
                                f"{p['markers.dictionary']} {p['markers.marker_length']} m")
 
@@ -148,6 +160,7 @@ class PerceptionNode(Node):
         """Forget every block and arm (call at an episode reset: the layout changed)."""
         self.blocks.reset()
         self.arms.reset()
+        self._last_tasks_msg = None  # never re-send the previous episode's list
         response.success, response.message = True, "task list and arms cleared"
         return response
 
@@ -214,12 +227,21 @@ class PerceptionNode(Node):
         for block_id, reason in frame.markers.rejected:
             self._warn("marker_rejected", f"marker {block_id} rejected: {reason}")
         remaining = [b for b in frame.tracked if b.status != TrackStatus.GONE]
-        self.tasks_pub.publish(conversions.task_objects_msg(remaining, msg.header.stamp,
-                                                            self.frame_id))
+        self._publish_tasks(conversions.task_objects_msg(remaining, msg.header.stamp,
+                                                         self.frame_id))
         if self.debug_pub is not None:
             self.debug_pub.publish(conversions.image_msg(
                 self._debug_image(image, camera, frame), Header(stamp=msg.header.stamp,
                                                                 frame_id=msg.header.frame_id)))
+
+    def _publish_tasks(self, msg: TaskObjectArray) -> None:
+        self.tasks_pub.publish(msg)
+        self._last_tasks_msg, self._last_tasks_sent = msg, time.monotonic()
+
+    def _republish_tasks(self) -> None:
+        if (self._last_tasks_msg is not None
+                and time.monotonic() - self._last_tasks_sent >= self._republish_period):
+            self._publish_tasks(self._last_tasks_msg)
 
     def _debug_image(self, image: np.ndarray, camera, frame) -> np.ndarray:
         canvas = cv2.cvtColor(image, cv2.COLOR_GRAY2BGR) if image.ndim == 2 else image.copy()
