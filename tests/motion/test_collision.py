@@ -205,6 +205,41 @@ def test_min_distance_matches_fcl_when_apart():
     assert checked > 50
 
 
+def test_batched_min_distances_equal_single_ones():
+    model = CollisionModel(inflation=0.02)
+    samples = list(random_scene_samples(200, seed=8))
+    for index, (q, arms) in enumerate(samples[:40]):
+        model.set_human_arms(arms)
+        model.set_held_object(0.05 if index % 2 else None)
+        qs = np.array([q] + [other for other, _ in samples[index + 1:index + 20]])
+        batched = model.min_distances(qs)
+        assert batched.shape == (len(qs),)
+        np.testing.assert_allclose(batched, [model.min_distance(other) for other in qs])
+    model.set_human_arms(())
+    assert np.all(np.isinf(model.min_distances(np.array([Q_HOME, Q_HOME]))))
+
+
+def test_exact_checker_follows_every_arms_update_although_built_lazily():
+    # The FCL scene is only rebuilt on an exact query: interleave updates and queries, skip
+    # queries for some updates, and demand the exact answer of the latest arms every time.
+    model = CollisionModel(inflation=0.02)
+    samples = list(random_scene_samples(400, seed=9))
+    checked = 0
+    for index, (q, arms) in enumerate(samples):
+        model.set_human_arms(arms)
+        if index % 3 == 0:
+            continue  # an update no exact query sees
+        assert model.in_collision_exact(q) == model.in_collision(q)
+        fast = model.min_distance(q)
+        if fast > 1e-3:
+            assert model.min_distance_exact(q) == pytest.approx(fast, abs=1e-5)
+        checked += 1
+    model.set_human_arms(())
+    assert model.min_distance_exact(Q_HOME) == float("inf")
+    assert not model.in_collision_exact(Q_HOME)
+    assert checked > 200
+
+
 def arms_across_the_table() -> tuple[Capsule, ...]:
     """Both forearms lying along x at y = ±0.1 over the workspace, hands towards the robot."""
     arms = []

@@ -14,8 +14,9 @@ Two checkers answer the same question on the same geometry:
   planner's path), ``edge_valid`` (a whole straight joint-space edge in one call),
   ``min_distance``;
 - exact, python-fcl (the paper's Collision_Check): ``in_collision_exact``,
-  ``min_distance_exact``. (``fcl.distance`` with a Halfspace segfaults in 0.7.0.11, so the
-  table is a large box here.)
+  ``min_distance_exact``; its FCL objects are built lazily, on the first exact query after
+  ``set_human_arms`` (the fast path never pays for them). (``fcl.distance`` with a Halfspace
+  segfaults in 0.7.0.11, so the table is a large box here.)
 
 API
 ---
@@ -33,8 +34,9 @@ against arms and bin); then
 - ``model.path_self_collision(qs (N, 7)) -> (N,) bool``: the arm's own capsules (links >= 3
   joints apart) overlap; not part of the checks above unless ``path_in_collision(...,
   self_collision=True)`` (the planner's edges),
-- ``model.min_distance(q) -> float``: metres of clearance between the robot capsules and the
-  human primitives, inflation NOT subtracted (inf with no human; negative = penetration).
+- ``model.min_distance(q) -> float`` (batched: ``min_distances(qs) -> (N,)``): metres of
+  clearance between the robot capsules and the human primitives, inflation NOT subtracted
+  (inf with no human; negative = penetration).
 """
 
 from __future__ import annotations
@@ -186,7 +188,9 @@ class CollisionModel:
         self._human_reach = (
             0.5 * np.linalg.norm(self._human_end - self._human_start, axis=-1) + self._human_radius
         )
-        self._exact.set_human_arms(capsules, self.inflation)
+        # The FCL scene is rebuilt only when the exact checker is next asked (building its
+        # objects costs ~1 ms, and the executor replaces the arms every control tick).
+        self._exact_stale = True
 
     def set_finger_opening(self, opening: float) -> None:
         """Place the finger capsules at ``opening`` m per finger (0 closed .. FINGER_MAX).
@@ -404,24 +408,37 @@ class CollisionModel:
 
     def min_distance(self, q) -> float:
         """Metres of clearance between robot and human primitives (inflation not subtracted)."""
+        return float(self.min_distances(q)[0])
+
+    def min_distances(self, qs) -> np.ndarray:
+        """(N,) ``min_distance`` of the (N, 7) configurations, metres, one batched call."""
+        qs = np.asarray(qs, dtype=np.float64).reshape(-1, 7)
         if not self.human_capsules:
-            return float("inf")
-        segments, grasp = _segments_and_grasp(np.asarray(q, dtype=np.float64), self.finger_opening)
-        clearance = float(self._human_clearance(segments).min())
+            return np.full(len(qs), np.inf)
+        segments, grasp = _segments_and_grasp(qs, self.finger_opening)
+        clearance = self._human_clearance(segments).min(axis=(1, 2))
         if self.held_radius is not None:
             point = grasp[:, None]
             axis = segment_distance(point, point, self._human_start, self._human_end)
-            clearance = min(clearance, float((axis - self._human_radius).min()) - self.held_radius)
+            held = (axis - self._human_radius).min(axis=1) - self.held_radius
+            clearance = np.minimum(clearance, held)
         return clearance
 
     # ---------------------------------------------------------------- exact path (FCL)
+    def _exact_scene(self) -> FclScene:
+        """The FCL scene with the current human primitives (built lazily, see set_human_arms)."""
+        if self._exact_stale:
+            self._exact.set_human_arms(self.human_capsules, self.inflation)
+            self._exact_stale = False
+        return self._exact
+
     def in_collision_exact(self, q) -> bool:
         """FCL answer for the (7,) configuration on the same geometry as ``in_collision``."""
-        return self._exact.in_collision(q)
+        return self._exact_scene().in_collision(q)
 
     def min_distance_exact(self, q) -> float:
         """FCL clearance to the human primitives, metres (inflation not subtracted).
 
         FCL reports -1 for touching shapes, so this is -1 (not a depth) on contact.
         """
-        return self._exact.min_distance(q)
+        return self._exact_scene().min_distance(q)
