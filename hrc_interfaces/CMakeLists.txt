@@ -14,6 +14,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/TaskObject.msg"
   "msg/TaskObjectArray.msg"
   "msg/StepRecord.msg"
+  "msg/SimSafety.msg"
   "srv/ResetEpisode.srv"
   "srv/GripperCommand.srv"
   "action/ExecuteTask.action"
