@@ -134,3 +134,18 @@ def test_camera_messages():
                   [2 * (qx * qy + qz * qw), 1 - 2 * (qx**2 + qz**2), 2 * (qy * qz - qx * qw)],
                   [2 * (qx * qz - qy * qw), 2 * (qy * qz + qx * qw), 1 - 2 * (qx**2 + qy**2)]])
     assert np.allclose(R, T[:3, :3], atol=1e-9)
+
+
+def test_sim_safety_message_carries_tick_and_episode_truth():
+    from hrc_sim.core.safety import SafetyStats
+
+    episode = SafetyStats(contact_ticks=5, contact_events=2, min_distance=-0.004)
+    msg = cv.sim_safety_msg(3, 0.125, episode, 2_533_333_333, "world")
+    assert msg.header.stamp == Time(sec=2, nanosec=533_333_333)
+    assert msg.header.frame_id == "world"
+    assert (msg.tick_contacts, msg.episode_contacts, msg.episode_contact_ticks) == (3, 2, 5)
+    assert msg.tick_min_distance == 0.125 and msg.episode_min_distance == -0.004
+    # Nothing within the distance horizon, and no tick yet: inf travels as inf.
+    far = cv.sim_safety_msg(0, math.inf, SafetyStats(), 0, "world")
+    assert far.tick_contacts == far.episode_contacts == far.episode_contact_ticks == 0
+    assert math.isinf(far.tick_min_distance) and math.isinf(far.episode_min_distance)

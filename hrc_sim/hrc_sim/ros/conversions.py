@@ -17,11 +17,19 @@ from std_msgs.msg import ColorRGBA, Header
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import Marker, MarkerArray
 
-from hrc_interfaces.msg import ArmCapsule, HumanArms, Skeleton, TaskObject, TaskObjectArray
+from hrc_interfaces.msg import (
+    ArmCapsule,
+    HumanArms,
+    SimSafety,
+    Skeleton,
+    TaskObject,
+    TaskObjectArray,
+)
 
 from ..core.arms import segment_pose
 from ..core.bodies import BIN_WALL
 from ..core.panda import ARM_JOINT_NAMES, FINGER_JOINT_NAMES, Q_MAX, Q_MIN
+from ..core.safety import SafetyStats
 from ..core.scene import SceneConfig
 from ..core.skeleton import LAYOUT_BODY_18
 from ..core.trajectory import validate_waypoints
@@ -113,6 +121,18 @@ def skeleton_msg(keypoints: np.ndarray, confidences: np.ndarray, stamp_ns: int,
     return Skeleton(header=header(stamp_ns, frame_id), layout=LAYOUT_BODY_18,
                     keypoints=[_point(k) for k in keypoints],
                     confidences=[float(c) for c in confidences])
+
+
+# --------------------------------------------------------------------------------- safety
+def sim_safety_msg(tick_contacts: int, tick_min_distance: float, episode: SafetyStats,
+                   stamp_ns: int, frame_id: str) -> SimSafety:
+    """SimSafety of one tick: ``World.contacts_this_step()``, ``World.min_human_distance()``
+    (metres, inf beyond the horizon) and the episode's ``World.safety`` accumulators."""
+    return SimSafety(header=header(stamp_ns, frame_id), tick_contacts=int(tick_contacts),
+                     episode_contacts=int(episode.contact_events),
+                     episode_contact_ticks=int(episode.contact_ticks),
+                     tick_min_distance=float(tick_min_distance),
+                     episode_min_distance=float(episode.min_distance))
 
 
 # --------------------------------------------------------------------------------- blocks

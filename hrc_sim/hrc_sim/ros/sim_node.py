@@ -3,7 +3,8 @@
 Publishes (all stamped with sim time, the time it publishes on /clock):
   /joint_states (sensor_msgs/JointState, panda_joint1..7 + 2 fingers) and /clock every tick,
   /sim/human_arms (HumanArms, ground truth), /human/skeleton (Skeleton, ZED_BODY_18),
-  /sim/tasks (TaskObjectArray, every block with its state) every tick,
+  /sim/tasks (TaskObjectArray, every block with its state) and /sim/safety (SimSafety: the
+  PyBullet robot-human contacts and separation of the tick and the episode) every tick,
   /sim/markers (MarkerArray) at ``markers_rate`` and /camera/image_raw (rgb8) +
   /camera/camera_info at ``camera_rate`` (Hz of sim time, 0 = off; in realtime mode rendered by a
   child process unless ``camera_worker`` is false, so the image follows its stamp by the render
@@ -45,7 +46,7 @@ from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
-from hrc_interfaces.msg import HumanArms, Skeleton, TaskObjectArray
+from hrc_interfaces.msg import HumanArms, SimSafety, Skeleton, TaskObjectArray
 from hrc_interfaces.srv import GripperCommand, ResetEpisode
 
 from ..core.arms import body18_keypoints
@@ -142,6 +143,7 @@ class SimNode(Node):
         self.arms_pub = self.create_publisher(HumanArms, "/sim/human_arms", 10)
         self.skeleton_pub = self.create_publisher(Skeleton, "/human/skeleton", 10)
         self.tasks_pub = self.create_publisher(TaskObjectArray, "/sim/tasks", 10)
+        self.safety_pub = self.create_publisher(SimSafety, "/sim/safety", 10)
         self.markers_pub = self.create_publisher(MarkerArray, "/sim/markers", 1)
         self.image_pub = self.create_publisher(Image, "/camera/image_raw", 2)
         self.info_pub = self.create_publisher(CameraInfo, "/camera/camera_info", 2)
@@ -213,6 +215,11 @@ class SimNode(Node):
     def _publish_state(self, republish: bool = False) -> None:
         world, cfg, stamp = self.world, self.config, self.stamp_ns
         self.clock_pub.publish(cv.clock_msg(stamp))
+        # Before /joint_states: a controller that wakes on the joint state of a tick then
+        # (almost always) already holds that tick's safety truth.
+        self.safety_pub.publish(cv.sim_safety_msg(
+            world.contacts_this_step(), world.min_human_distance(), world.safety, stamp,
+            cfg.frame_id))
         self.joint_pub.publish(cv.joint_state_msg(
             stamp, world.joint_positions(), world.joint_velocities(), world.finger_positions(),
             world.finger_velocities()))
