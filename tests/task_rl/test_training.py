@@ -69,3 +69,16 @@ def test_learning_curves_from_episodes_csv(tmp_path):
     np.testing.assert_allclose(moving_average(np.array([1.0, 3.0, 5.0]), 2), [1, 2, 4])
     plot(columns, tmp_path / "curves.png")
     assert (tmp_path / "curves.png").stat().st_size > 1000
+
+
+def test_shipped_policy_loads_and_acts_on_the_observation_space():
+    from hrc_task_rl.policies import default_policy_path
+
+    env = make_scripted_env()
+    env.reset(seed=0)
+    strategy = PpoStrategy(default_policy_path())
+    assert strategy.model.observation_space == env.observation_space
+    assert strategy.model.action_space == env.action_space
+    first = strategy.act(env.planner_view())
+    assert first.shape == (2,) and np.all(np.abs(first) <= 1)
+    np.testing.assert_array_equal(strategy.act(env.planner_view()), first)  # deterministic
