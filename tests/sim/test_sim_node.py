@@ -303,3 +303,69 @@ def test_pick_and_drop_through_ros(start_sim, ik, world):
         return state[block.id] == tasks[-1].objects[0].STATE_IN_BIN
 
     ros_peer.wait_for(in_bin, 10, "the block in the bin on /sim/tasks")
+
+
+def test_sim_safety_reports_a_forced_contact_like_the_in_process_world(start_sim, ik, world):
+    """/sim/safety every tick of a sync run, equal to the in-process World's truth; a
+    trajectory driven into the right hand is a contact."""
+    from hrc_interfaces.msg import SimSafety
+
+    ros_peer = start_sim({"clock_mode": "sync", "camera_rate": 0.0, "markers_rate": 0.0,
+                          "sync.republish_period": 0.1})
+    node = ros_peer.node
+    joints = ros_peer.collect(JointState, "/joint_states")
+    safety = ros_peer.collect(SimSafety, "/sim/safety")
+    acks = node.create_publisher(Header, "/sim/tick_ack", 10)
+    commands = node.create_publisher(JointTrajectory, "/arm_controller/joint_trajectory", 10)
+    reset = node.create_client(ResetEpisode, "/sim/reset_episode")
+    hands = [0.9, -0.2, 0.5, 0.0]  # right hand sphere at (0.5, 0, 0.1)
+    response = call(ros_peer, reset, ResetEpisode.Request(seed=3, human_model="static",
+                                                          static_positions=hands))
+    assert response.success, response.message
+    world.reset(3, human_model="static", static_positions=hands)
+    q_contact = ik(np.array([0.5, 0.0, 0.1]))
+    for publisher in (acks, commands):
+        ros_peer.wait_for(lambda p=publisher: p.get_subscription_count() > 0, 10, "ack sub")
+
+    def tick_truth(stamp_ns: int):
+        return next((m for m in reversed(safety) if stamp(m) == stamp_ns), None)
+
+    ros_peer.wait_for(lambda: joints and stamp(joints[-1]) > 0 and tick_truth(stamp(joints[-1])),
+                      10, "post-reset state and its safety truth")
+    trace = []
+    for k in range(60):
+        current = stamp(joints[-1])
+        ros_peer.wait_for(lambda c=current: tick_truth(c), 10, f"safety of tick {k}")
+        m = tick_truth(current)
+        trace.append((m.tick_contacts, m.tick_min_distance, m.episode_contacts,
+                      m.episode_contact_ticks, m.episode_min_distance))
+        message = trajectory(q_contact, 1.5) if k == 0 else Header(stamp=joints[-1].header.stamp)
+        publish_until(ros_peer, commands if k == 0 else acks, message,
+                      lambda c=current: stamp(joints[-1]) > c, 10, f"tick {k + 1}")
+    assert any(t[0] > 0 for t in trace), "the arm never touched the hand"
+    assert trace[-1][2] >= 1 and trace[-1][3] >= 1 and trace[-1][4] <= 0.0
+
+    with World() as twin:
+        twin.reset(3, human_model="static", static_positions=hands)
+        for k in range(60):
+            truth = twin.safety
+            assert trace[k] == (twin.contacts_this_step(), twin.min_human_distance(),
+                                truth.contact_events, truth.contact_ticks,
+                                truth.min_distance), k
+            if k == 0:
+                twin.follow_trajectory([1.5], [q_contact])
+            twin.step_control_period()
+
+
+def test_sim_safety_every_tick_in_realtime_mode(start_sim):
+    from hrc_interfaces.msg import SimSafety
+
+    ros_peer = start_sim({"real_time_factor": 2.0, "camera_rate": 0.0})
+    joints = ros_peer.collect(JointState, "/joint_states")
+    safety = ros_peer.collect(SimSafety, "/sim/safety")
+    ros_peer.wait_for(lambda: len(joints) >= 30 and len(safety) >= 30, 30, "30 ticks")
+    joint_stamps = [stamp(m) for m in list(joints)[:-5]]
+    safety_stamps = {stamp(m) for m in list(safety)}
+    assert set(joint_stamps) <= safety_stamps
+    assert all(math.isinf(m.episode_min_distance) or m.episode_min_distance <= m.tick_min_distance
+               for m in list(safety))
