@@ -186,6 +186,66 @@ def test_stale_data_forever_means_holding_until_timeout(world):
     assert np.max(np.abs(world.joint_positions() - Q_START)) < 1e-3
 
 
+# A slow planner (3 s charged) keeps the robot holding at the start while a hand, first
+# still, walks onto its gripper and stays there, or comes near and withdraws.
+ONTO_GRIPPER = [[0.45, -0.25], [0.70, 0.34]]
+NEAR_GRIPPER = [[0.52, -0.27], [0.70, 0.34]]
+HAND_ONTO = script((0.0, CLEAR), (0.3, CLEAR), (1.5, ONTO_GRIPPER), (100.0, ONTO_GRIPPER))
+HAND_NEAR = script((0.0, CLEAR), (0.3, CLEAR), (1.2, NEAR_GRIPPER), (1.8, NEAR_GRIPPER),
+                   (2.4, CLEAR), (100.0, CLEAR))
+
+
+def slow_planner_stack(retreat: bool) -> MotionStackConfig:
+    return MotionStackConfig(planning_iterations=3000, seed=3, executor=ExecutorConfig(
+        latency_charge="fixed", fixed_latency=3.0, max_duration=8.0, retreat=retreat))
+
+
+def test_without_retreat_a_hand_walks_into_the_holding_robot(world):
+    result, robot = run_move(world, HAND_ONTO, stack=slow_planner_stack(retreat=False))
+    assert result.contacts >= 1 or result.min_distance < 0.0
+    assert result.retreat_ticks == 0
+    assert_no_rejected_waypoint(robot, slow_planner_stack(False))
+
+
+def test_retreat_keeps_clearance_from_a_hand_walking_into_the_holding_robot(world):
+    stack = slow_planner_stack(retreat=True)
+    result, robot = run_move(world, HAND_ONTO, stack=stack)
+    assert result.contacts == 0 and result.min_distance > 0.0
+    assert result.retreat_ticks > 0
+    assert_no_rejected_waypoint(robot, stack)  # retreat steps included
+    assert result.success, result.message  # around the hand, once the plan is in
+
+
+def test_a_retreat_is_not_a_replanning_request(world):
+    # The hand comes near and withdraws while the robot waits for its plan: it retreats and
+    # then follows the plan it has, with no replanning request, like the robot that holds.
+    results = {}
+    for retreat in (False, True):
+        results[retreat], robot = run_move(world, HAND_NEAR, stack=slow_planner_stack(retreat))
+        assert_no_rejected_waypoint(robot, slow_planner_stack(retreat))
+    held, retreated = results[False], results[True]
+    assert retreated.success and held.success
+    assert retreated.retreat_ticks > 0
+    assert retreated.replans == held.replans == 0
+    assert retreated.plan_requests == held.plan_requests == 1
+    assert retreated.min_distance > held.min_distance
+
+
+def test_stale_data_means_holding_even_when_a_hand_comes(world):
+    # The observation is frozen and stale from the start: the robot never moves, no retreat.
+    result, robot = run_move(world, HAND_ONTO, StaleRobot, stack=slow_planner_stack(True),
+                             t0=0.0, t1=99.0, lag=1.0)
+    assert result.retreat_ticks == 0 and result.plan_requests == 0
+    assert robot.sent == []
+
+
+def test_retreat_is_reproducible(world):
+    first, _ = run_move(world, HAND_ONTO, stack=slow_planner_stack(True))
+    second, _ = run_move(world, HAND_ONTO, stack=slow_planner_stack(True))
+    assert (first.retreat_ticks, first.ticks, first.min_distance) == (
+        second.retreat_ticks, second.ticks, second.min_distance)
+
+
 def test_fixed_k_replans_regardless_of_the_scene(world):
     stack = MotionStackConfig(planning_iterations=3000, seed=3, executor=ExecutorConfig(
         strategy="fixed-k", replan_period=5, latency_charge="fixed", max_duration=8.0))
@@ -217,7 +277,9 @@ def test_checker_sees_the_scripted_geometry():
 
 @pytest.mark.parametrize("bad", [dict(strategy="sometimes"), dict(lookahead=0),
                                  dict(replan_period=0), dict(max_obstacle_age=float("nan")),
-                                 dict(speed_scale=0.0), dict(latency_charge="free")])
+                                 dict(speed_scale=0.0), dict(latency_charge="free"),
+                                 dict(retreat_margin=-0.01), dict(retreat_speed_scale=1.5),
+                                 dict(retreat_random_candidates=-1)])
 def test_config_rejects_bad_values(bad):
     with pytest.raises(ValueError):
         ExecutorConfig(**bad)

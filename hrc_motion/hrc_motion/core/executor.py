@@ -17,7 +17,16 @@ time, through a `RobotInterface` (in-process World or ROS: identical logic). Eac
    k shorter than the latency would never move); between replans follow — but the next
    waypoint is still checked and the robot holds instead of sending one the checker rejects
    (the safety rule holds for every strategy).
-4. The move succeeds when the path is used up and the robot is within ``goal_tolerance`` of the
+4. **Retreat** (beyond the paper; ``retreat``, on by default): whenever step 1-3 would hold
+   the robot on *fresh* data (planning latency, a blocked waypoint, an arm inside the
+   inflated robot) and the robot's clearance to the human arms is below ``retreat_margin``,
+   it takes one tick's joint step that maximises the clearance instead (see retreat.py: only
+   to a configuration, through a motion, the checker accepts; within joint position and
+   velocity limits). A retreat is not a replanning request; the path is kept and a straight
+   connector back to its next waypoint is put in front of it, so the following ticks check
+   (and, if it is occupied, replan around) the way back like any other waypoint. Stale data
+   never moves the robot: no retreat then. ``MoveResult.retreat_ticks`` counts them.
+5. The move succeeds when the path is used up and the robot is within ``goal_tolerance`` of the
    goal; it fails on timeout (``max_duration`` seconds of robot time).
 
 Planning latency is charged in robot time: while planning the robot holds, and after a
@@ -46,12 +55,14 @@ import numpy as np
 from hrc_sim.core.panda import QD_MAX
 from hrc_sim.core.types import HumanArmsState
 
+from .retreat import ClearanceFunction, choose_retreat, retreat_candidates
 from .robot_interface import RobotInterface, SafetySample
 
 logger = logging.getLogger(__name__)
 
 STRATEGIES = ("re-rrt", "fixed-k")
 LATENCY_CHARGES = ("measured", "fixed")
+_TRAIL_LENGTH = 8  # measured configurations kept for retreating along the travelled path
 
 
 class CollisionChecker(Protocol):
@@ -113,6 +124,13 @@ class ExecutorConfig:
         fixed_latency: seconds charged per planning request when latency_charge == "fixed".
         check_resolution: radians; the motion through the checked waypoints is also
             checked at this per-joint spacing (waypoints alone could skip past an arm).
+        retreat: evade instead of holding when an arm comes closer than `retreat_margin`
+            (module doc, step 4); needs a clearance function.
+        retreat_margin: metres of robot-human clearance (inflation not subtracted) below
+            which a holding robot retreats; keep it above the checker's inflation.
+        retreat_speed_scale: fraction of the joint velocity limits one retreat step uses.
+        retreat_random_candidates: random step directions tried besides the fixed ones.
+        retreat_seed: seed of those directions (re-seeded at every move: reproducible).
     """
 
     strategy: str = "re-rrt"
@@ -126,6 +144,11 @@ class ExecutorConfig:
     latency_charge: str = "measured"
     fixed_latency: float = 0.1
     check_resolution: float = 0.02
+    retreat: bool = True
+    retreat_margin: float = 0.06
+    retreat_speed_scale: float = 1.0
+    retreat_random_candidates: int = 16
+    retreat_seed: int = 0
 
     def __post_init__(self) -> None:
         if self.strategy not in STRATEGIES:
@@ -143,8 +166,18 @@ class ExecutorConfig:
                 raise ValueError(f"{name} must be finite and >= 0, got {value}")
         if not (math.isfinite(self.check_resolution) and self.check_resolution > 0.0):
             raise ValueError(f"check_resolution must be > 0 rad, got {self.check_resolution}")
-        if not (0.0 < self.speed_scale <= 1.0):
-            raise ValueError(f"speed_scale must be in (0, 1], got {self.speed_scale}")
+        for name in ("speed_scale", "retreat_speed_scale"):
+            if not (0.0 < getattr(self, name) <= 1.0):
+                raise ValueError(f"{name} must be in (0, 1], got {getattr(self, name)}")
+        if not (math.isfinite(self.retreat_margin) and self.retreat_margin >= 0.0):
+            raise ValueError(
+                f"retreat_margin must be finite and >= 0 m, got {self.retreat_margin}"
+            )
+        if int(self.retreat_random_candidates) != self.retreat_random_candidates or (
+            self.retreat_random_candidates < 0
+        ):
+            raise ValueError("retreat_random_candidates must be an integer >= 0, got "
+                             f"{self.retreat_random_candidates}")
 
 
 @dataclass(frozen=True)
@@ -166,6 +199,8 @@ class MoveResult:
         hold_ticks: ticks spent holding (planning latency, stale data, blocked waypoint).
         stale_ticks: ticks held because the human-arm data was missing or stale.
         message: short reason ("reached", "goal occupied by a human arm", "timeout ...").
+        retreat_ticks: ticks spent retreating from an arm instead of holding (not in
+            `hold_ticks`; not replanning requests).
     """
 
     success: bool
@@ -181,6 +216,7 @@ class MoveResult:
     hold_ticks: int
     stale_ticks: int
     message: str
+    retreat_ticks: int = 0
 
 
 def per_tick_waypoints(path: np.ndarray, max_step: np.ndarray) -> np.ndarray:
@@ -212,8 +248,17 @@ def per_tick_waypoints(path: np.ndarray, max_step: np.ndarray) -> np.ndarray:
 class _MoveState:
     """Book-keeping of one move (mutable, private to the executor)."""
 
-    def __init__(self, robot: RobotInterface, ee_position: EePositionFunction) -> None:
+    def __init__(
+        self, robot: RobotInterface, ee_position: EePositionFunction, q_goal: np.ndarray,
+        rng: np.random.Generator,
+    ) -> None:
         self.t_start = robot.now()
+        self.q_goal = q_goal
+        self.rng = rng
+        self.retreat_ticks = 0
+        # Waypoints at the head of `path` that lead back to it after a retreat.
+        self.connector = 0
+        self.trail: list[np.ndarray] = []  # recent measured configurations, oldest first
         self.replans = self.plan_requests = self.planning_failures = 0
         self.ticks = self.hold_ticks = self.stale_ticks = self.contacts = 0
         self.min_distance = math.inf
@@ -238,6 +283,8 @@ class Executor:
         distance: robot-human separation of a configuration; used for `min_distance` and
             `contacts` only when the robot cannot measure them (`tick_safety()` is None).
         should_stop: polled every tick; True aborts the move (action cancel).
+        clearance: batched robot-human clearance (N, 7) -> (N,) metres for the retreat (see
+            retreat.py); without it no retreat happens.
     """
 
     def __init__(
@@ -249,6 +296,7 @@ class Executor:
         config: ExecutorConfig | None = None,
         distance: DistanceFunction | None = None,
         should_stop: Callable[[], bool] | None = None,
+        clearance: ClearanceFunction | None = None,
     ) -> None:
         self.robot = robot
         self.checker = checker
@@ -257,7 +305,9 @@ class Executor:
         self.config = config or ExecutorConfig()
         self.distance = distance
         self.should_stop = should_stop or (lambda: False)
+        self.clearance = clearance
         self.max_step = QD_MAX * self.config.speed_scale * robot.control_period
+        self.retreat_step = QD_MAX * self.config.retreat_speed_scale * robot.control_period
         # Called after every tick with the current (K, 7) remaining path (for visualisation).
         self.on_path: Callable[[np.ndarray], None] | None = None
 
@@ -266,7 +316,8 @@ class Executor:
         """Drive the robot to the (7,) goal configuration (radians). Never raises on failure."""
         q_goal = np.asarray(q_goal, dtype=float).reshape(7)
         cfg = self.config
-        state = _MoveState(self.robot, self.ee_position)
+        state = _MoveState(self.robot, self.ee_position, q_goal,
+                           np.random.default_rng(cfg.retreat_seed))
         self.robot.forget_command()
         # Without human arms an invalid goal is the table's or the bin's fault, not a human's.
         self.checker.set_obstacles(HumanArmsState(self.robot.now(), ()))
@@ -282,7 +333,7 @@ class Executor:
             # abs(): an observation "from the future" (a clock that restarted) is no better.
             if arms is None or abs(self.robot.now() - arms.stamp) > cfg.max_obstacle_age:
                 state.stale_ticks += 1
-                self._hold_tick(state)
+                self._hold_tick(state, fresh=False)
                 continue
             self.checker.set_obstacles(arms)
             if not self.checker.config_valid(q_goal):
@@ -292,7 +343,7 @@ class Executor:
                 # A human arm reached into the (inflated) robot: no plan can start here and
                 # moving is unsafe, so hold until it withdraws (not a replanning request).
                 state.engulfed_ticks += 1
-                self._hold_tick(state)
+                self._hold_tick(state, fresh=True)
                 continue
             if state.path is None:
                 self._request_plan(state, q_goal, counts_as_replan=False)
@@ -318,7 +369,7 @@ class Executor:
                     self._request_plan(state, q_goal, counts_as_replan=True)
                     continue
                 if not self._motion_free(state.path[:1]):
-                    self._hold_tick(state)
+                    self._hold_tick(state, fresh=True)
                     continue
             self._follow_tick(state)
 
@@ -333,13 +384,55 @@ class Executor:
     def _follow_tick(self, state: _MoveState) -> None:
         self.robot.send(state.path[0])
         state.path = state.path[1:]
+        state.connector = max(0, state.connector - 1)
         state.ticks_since_plan += 1
         self._tick(state)
 
-    def _hold_tick(self, state: _MoveState) -> None:
+    def _hold_tick(self, state: _MoveState, fresh: bool) -> None:
+        """Hold for one tick, or retreat instead when ``fresh`` (the checker holds this
+        tick's arms, not stale ones) and an arm is closer than ``retreat_margin``."""
+        if fresh and self._retreat_tick(state):
+            return
         self.robot.hold()
         state.hold_ticks += 1
         self._tick(state)
+
+    def _latency_tick(self, state: _MoveState) -> None:
+        """A tick of planning latency: hold, or retreat on a fresh observation."""
+        arms = self.robot.human_arms()
+        fresh = arms is not None and (
+            abs(self.robot.now() - arms.stamp) <= self.config.max_obstacle_age
+        )
+        if fresh and self.config.retreat:
+            self.checker.set_obstacles(arms)
+        self._hold_tick(state, fresh=fresh)
+
+    def _retreat_tick(self, state: _MoveState) -> bool:
+        """One retreat step (module doc, step 4) if needed and possible; False: hold."""
+        cfg = self.config
+        if not cfg.retreat or self.clearance is None:
+            return False
+        q_now = self.robot.joint_positions()
+        if float(self.clearance(q_now[None])[0]) >= cfg.retreat_margin:
+            return False
+        steps = retreat_candidates(q_now, self.retreat_step, state.rng,
+                                   cfg.retreat_random_candidates, np.array(state.trail[:-1]))
+        target, _ = choose_retreat(q_now, steps, self.checker.configs_valid, self.clearance,
+                                   cfg.check_resolution)
+        if target is None:
+            return False
+        self.robot.send(target)
+        state.retreat_ticks += 1
+        if state.path is not None:
+            # Keep the plan; put a straight way back to its next waypoint in front of it.
+            resume = state.path[state.connector:]
+            if len(resume) == 0:  # converging at the goal: head back to it
+                resume = state.q_goal[None]
+            connector = per_tick_waypoints(np.vstack([target, resume[0]]), self.max_step)[:-1]
+            state.path = np.vstack([connector, resume])
+            state.connector = len(connector)
+        self._tick(state)
+        return True
 
     def _tick(self, state: _MoveState) -> None:
         self.robot.tick()
@@ -348,6 +441,7 @@ class Executor:
         ee = np.asarray(self.ee_position(q), dtype=float)
         state.ee_length += float(np.linalg.norm(ee - state.ee_last))
         state.ee_last = ee
+        state.trail = (state.trail + [q])[-_TRAIL_LENGTH:]
         sample = self.robot.tick_safety()
         if sample is None and self.distance is not None:
             separation = float(self.distance(q))
@@ -380,6 +474,7 @@ class Executor:
             path = np.asarray(outcome.path, dtype=float)
             # The planner starts at q_now; waypoint 0 is the current state, not a target.
             state.path = per_tick_waypoints(np.vstack([q_now, path[1:]]), self.max_step)
+            state.connector = 0
         else:
             state.planning_failures += 1
             logger.debug("planning failed: %s", outcome.message)
@@ -390,13 +485,13 @@ class Executor:
             period = self.robot.control_period
             ticks = max(1, math.ceil(self.config.fixed_latency / period - 1e-6))
             for _ in range(ticks):
-                self._hold_tick(state)
+                self._latency_tick(state)
         else:
             # Measured: hold until the planner's wall time has passed on the robot clock (a
             # free-running sim already advanced while we planned).
-            self._hold_tick(state)
+            self._latency_tick(state)
             while self.robot.now() < t_request + wall - 1e-9:
-                self._hold_tick(state)
+                self._latency_tick(state)
 
     def _finish(
         self, state: _MoveState, success: bool, goal_collision: bool, message: str
@@ -415,4 +510,5 @@ class Executor:
             hold_ticks=state.hold_ticks,
             stale_ticks=state.stale_ticks,
             message=message,
+            retreat_ticks=state.retreat_ticks,
         )

@@ -111,6 +111,13 @@ class CheckerAdapter:
         """Metres from the robot (and a held block) to the nearest human primitive."""
         return self.model.min_distance(q)
 
+    def clearances(self, qs: np.ndarray) -> np.ndarray:
+        """(N,) metres from the robot (and a held block) to the nearest human primitive for
+        (N, 7) configurations; -inf where the arm collides with itself (the executor's
+        retreat must never pick such a configuration, and `configs_valid` does not see it)."""
+        qs = np.asarray(qs, dtype=float).reshape(-1, 7)
+        return np.where(self.model.path_self_collision(qs), -np.inf, self.model.min_distances(qs))
+
 
 def make_checker(
     config: MotionStackConfig | None = None, scene: SceneConfig | None = None
@@ -189,6 +196,7 @@ def build_stack(
         config.executor,
         distance=checker.distance,
         should_stop=should_stop,
+        clearance=checker.clearances,
     )
     pick = PickAndDrop(executor, scene, config.pick_and_drop)
     return MotionStack(robot, checker, planner, executor, pick, config)

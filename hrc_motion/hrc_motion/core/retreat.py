@@ -1,0 +1,103 @@
+"""Retreat (evasion) step of the executor: move away from a human arm instead of holding.
+
+Beyond the paper. Algorithm 1 holds the robot while it plans, while its next waypoints are
+blocked and while an arm reaches into it; holding is safe against a static human only — a
+human arm keeps moving and walks into the still robot. When the robot would hold on fresh
+data and its clearance to the human arms is below the executor's ``retreat_margin``, it takes
+one control tick's joint step that maximises the clearance instead (`choose_retreat`).
+
+A step is only ever taken to a configuration the collision checker accepts, through a motion
+it accepts (sampled at the executor's ``check_resolution``, one batched call — the standard
+the executor applies to its own waypoints), within the joint position limits and one tick's
+joint velocity limit, and only if every sampled configuration of the motion is farther from
+the arms than the start; otherwise the robot holds as before. When an arm has already reached
+into the inflated robot (the start is rejected), the way out necessarily crosses the inflated
+band between the samples, but never comes closer to the arm than the robot already is.
+
+Candidates (`retreat_candidates`), all one tick's step at most ``max_step`` per joint:
+each joint alone in both directions; back along the recently travelled path; towards the home
+pose (up and back from the table); and ``random_count`` random directions (seeded).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+from hrc_sim.core.panda import Q_HOME, Q_MAX, Q_MIN
+
+# (N, 7) configurations -> (N,) metres to the nearest human primitive (inflation not
+# subtracted; <= 0: contact; -inf or less than now: a configuration not worth taking).
+ClearanceFunction = Callable[[np.ndarray], np.ndarray]
+# (N, 7) configurations -> (N,) bool, True when the collision checker accepts them.
+ValidityFunction = Callable[[np.ndarray], np.ndarray]
+
+_LIMIT_SLACK = 1e-3  # radians kept from the joint limits (the world rejects waypoints beyond)
+
+
+def _scaled_to_step(direction: np.ndarray, max_step: np.ndarray) -> np.ndarray:
+    """(C, 7) directions scaled so the largest joint uses its whole (7,) ``max_step``."""
+    ratio = np.max(np.abs(direction) / max_step, axis=-1, keepdims=True)
+    return np.divide(direction, ratio, out=np.zeros_like(direction), where=ratio > 1e-12)
+
+
+def retreat_candidates(
+    q_now: np.ndarray,
+    max_step: np.ndarray,
+    rng: np.random.Generator,
+    random_count: int,
+    trail: np.ndarray | None = None,
+) -> np.ndarray:
+    """(C, 7) candidate steps (radians, |step_j| <= max_step_j) from the (7,) ``q_now``.
+
+    ``trail``: (T, 7) recently measured configurations, oldest first; the step back towards
+    each of them is a candidate (retracing the travelled path is free of the arms that were
+    there then, and often still).
+    """
+    axis = np.diag(max_step)
+    directions = [axis, -axis, _scaled_to_step((Q_HOME - q_now)[None], max_step)]
+    if trail is not None and len(trail):
+        directions.append(_scaled_to_step(np.asarray(trail, dtype=float) - q_now, max_step))
+    if random_count:
+        directions.append(_scaled_to_step(rng.normal(size=(random_count, 7)), max_step))
+    steps = np.vstack(directions)
+    return steps[np.max(np.abs(steps), axis=1) > 1e-9]
+
+
+def choose_retreat(
+    q_now: np.ndarray,
+    steps: np.ndarray,
+    configs_valid: ValidityFunction,
+    clearance: ClearanceFunction,
+    resolution: float,
+) -> tuple[np.ndarray | None, float]:
+    """The best retreat target from ``q_now`` among ``q_now + steps``, or None.
+
+    A candidate qualifies when its target stays within the joint limits and every
+    configuration of its straight motion after ``q_now`` (sampled at most ``resolution`` rad
+    apart per joint, target included) is accepted by ``configs_valid``. Its score is the
+    smallest clearance along that motion; the best score wins if it beats the clearance at
+    ``q_now`` (otherwise holding is at least as good). One batched call of each function.
+
+    Returns:
+        ((7,) target or None, the winner's clearance in metres or -inf).
+    """
+    q_now = np.asarray(q_now, dtype=float)
+    targets = np.clip(q_now + steps, Q_MIN + _LIMIT_SLACK, Q_MAX - _LIMIT_SLACK)
+    moves = targets - q_now
+    moving = np.max(np.abs(moves), axis=1) > 1e-9
+    targets, moves = targets[moving], moves[moving]
+    if len(targets) == 0:
+        return None, -np.inf
+    samples_per_move = max(1, int(np.ceil(np.max(np.abs(moves)) / resolution)))
+    fractions = np.arange(1, samples_per_move + 1) / samples_per_move  # target last
+    samples = q_now + fractions[None, :, None] * moves[:, None, :]  # (C, S, 7)
+    flat = samples.reshape(-1, 7)
+    valid = np.asarray(configs_valid(flat), dtype=bool).reshape(len(targets), -1).all(axis=1)
+    both = np.asarray(clearance(np.vstack([q_now[None], flat])), dtype=float)
+    current, along = both[0], both[1:].reshape(len(targets), -1).min(axis=1)
+    score = np.where(valid, along, -np.inf)
+    best = int(np.argmax(score))
+    if not np.isfinite(score[best]) or score[best] <= current:
+        return None, -np.inf
+    return targets[best], float(score[best])

@@ -1,0 +1,81 @@
+"""Retreat step selection (retreat.py) against the real collision model."""
+
+from __future__ import annotations
+
+import numpy as np
+from hrc_motion.core.collision import CollisionModel
+from hrc_motion.core.kinematics import solve_grasp_ik
+from hrc_motion.core.retreat import choose_retreat, retreat_candidates
+from hrc_sim.core.arms import arms_state
+from hrc_sim.core.panda import Q_MAX, Q_MIN, QD_MAX
+from hrc_sim.core.scene import SceneConfig
+
+SCENE = SceneConfig()
+STEP = QD_MAX / 30.0
+Q_GRASP = solve_grasp_ik((0.45, -0.25, 0.15), yaw=0.0).q
+
+
+def model_with_hand_at(hand_xy, inflation=0.02) -> CollisionModel:
+    model = CollisionModel(SCENE, inflation=inflation)
+    model.set_human_arms(arms_state(np.array([hand_xy, [0.70, 0.34]]), SCENE, 0.0))
+    return model
+
+
+def choose(model, q, rng_seed=0):
+    steps = retreat_candidates(q, STEP, np.random.default_rng(rng_seed), 16)
+    valid = lambda qs: ~model.path_in_collision(qs)  # noqa: E731
+    return choose_retreat(q, steps, valid, model.min_distances, 0.02)
+
+
+def test_candidates_stay_within_one_tick_of_velocity_limits():
+    trail = np.array([Q_GRASP - 0.5, Q_GRASP + 0.001])
+    steps = retreat_candidates(Q_GRASP, STEP, np.random.default_rng(1), 16, trail)
+    assert len(steps) == 14 + 1 + 2 + 16
+    assert np.all(np.abs(steps) <= STEP + 1e-12)
+    assert np.all(np.max(np.abs(steps) / STEP, axis=1) > 0.999)  # each uses a full step
+
+
+def test_retreat_from_a_free_configuration_moves_through_free_ones_only():
+    model = model_with_hand_at([0.54, -0.28])
+    before = model.min_distance(Q_GRASP)
+    assert 0.02 < before < 0.06 and not model.in_collision(Q_GRASP)
+    target, score = choose(model, Q_GRASP)
+    assert target is not None
+    assert model.min_distance(target) >= score > before
+    assert model.edge_valid(Q_GRASP, target, resolution=0.005)
+    assert np.all(np.abs(target - Q_GRASP) <= STEP + 1e-12)
+
+
+def test_retreat_from_inside_the_inflated_zone_moves_out_never_closer():
+    # An arm reached into the inflated robot (the start is rejected): the target is free and
+    # every configuration on the way is farther from the arm than the start.
+    model = model_with_hand_at([0.52, -0.27])
+    before = model.min_distance(Q_GRASP)
+    assert before > 0.0 and model.in_collision(Q_GRASP)
+    target, score = choose(model, Q_GRASP)
+    assert target is not None and not model.in_collision(target)
+    fractions = np.linspace(0.0, 1.0, 60)[1:, None]
+    assert np.all(model.min_distances(Q_GRASP + fractions * (target - Q_GRASP)) > before)
+
+
+def test_no_retreat_without_a_human_or_when_nothing_improves():
+    model = CollisionModel(SCENE)
+    target, score = choose(model, Q_GRASP)  # clearance inf everywhere: nothing beats it
+    assert target is None and score == -np.inf
+
+
+def test_retreat_never_leaves_the_joint_limits():
+    model = model_with_hand_at([0.52, -0.27])
+    q = np.clip(Q_GRASP, Q_MIN + 1e-4, Q_MAX - 1e-4)
+    q[3] = Q_MAX[3] - 1e-4  # elbow at its limit
+    target, _ = choose(model, q)
+    if target is not None:
+        assert np.all(target >= Q_MIN) and np.all(target <= Q_MAX)
+
+
+def test_retreat_rejects_every_candidate_the_checker_rejects():
+    model = model_with_hand_at([0.52, -0.27])
+    target, _ = choose_retreat(Q_GRASP, retreat_candidates(Q_GRASP, STEP,
+                                                            np.random.default_rng(0), 16),
+                               lambda qs: np.zeros(len(qs), bool), model.min_distances, 0.02)
+    assert target is None
