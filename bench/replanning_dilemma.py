@@ -13,7 +13,9 @@ default; ``--deterministic``: an iteration budget and a fixed charge).
 Prints a table (replans per reach, success, goal-collision rate, planning-failure ratio,
 end-effector path length and time of the successful reaches, contact events — all, and those
 while the robot moved (the rest are arms walking into a holding robot) — and the smallest
-separation) and writes a PNG.
+separation, and the executor's retreat ticks per reach) and writes a PNG. The executor retreats
+from an arm closer than its retreat margin instead of holding (beyond the paper; ``--no-retreat``
+gives the paper's hold-only behaviour).
 
     python bench/replanning_dilemma.py                 # quick: 8 seeds
     python bench/replanning_dilemma.py --full          # 30 seeds
@@ -124,7 +126,7 @@ def run_strategy(reaches, strategy: str, k: int, args, scene: SceneConfig) -> di
             motion = dict(strategy=strategy, replan_period=max(k, 1), lookahead=args.lookahead,
                           planner=args.planner, planning_time=args.planning_time,
                           inflation=args.inflation, seed=reach.seed + 1,
-                          max_duration=args.max_duration)
+                          max_duration=args.max_duration, retreat=not args.no_retreat)
             if args.deterministic:
                 motion.update(planning_iterations=args.iterations, latency_charge="fixed",
                               fixed_latency=args.fixed_latency)
@@ -150,6 +152,7 @@ def run_strategy(reaches, strategy: str, k: int, args, scene: SceneConfig) -> di
         "contacts": sum(r.contacts for r in rows),
         "moving_contacts": moving_contacts,
         "min_distance": min(r.min_distance for r in rows),
+        "retreat_ticks": sum(r.retreat_ticks for r in rows) / n,
     }
 
 
@@ -157,9 +160,9 @@ COLUMNS = (("strategy", "{:<11}"), ("reaches", "{:>7d}"), ("replans_per_reach", 
            ("success", "{:>7.2f}"), ("goal_collision", "{:>8.2f}"),
            ("planning_failure_ratio", "{:>8.3f}"), ("ee_path_length", "{:>8.3f}"),
            ("reach_time", "{:>7.2f}"), ("contacts", "{:>8d}"), ("moving_contacts", "{:>8d}"),
-           ("min_distance", "{:>8.3f}"))
+           ("min_distance", "{:>8.3f}"), ("retreat_ticks", "{:>7.1f}"))
 HEADERS = ("strategy", "reaches", "replans", "success", "goal_col", "plan_fail", "ee_len_m",
-           "time_s", "contacts", "moving", "min_d_m")
+           "time_s", "contacts", "moving", "min_d_m", "retreat")
 
 
 def print_table(results: list[dict]) -> None:
@@ -222,12 +225,15 @@ def main(argv=None) -> int:
     parser.add_argument("--resample-period", type=float, default=1.0, help="s between targets")
     parser.add_argument("--human-speed", type=float, default=0.3, help="hand speed, m/s")
     parser.add_argument("--max-duration", type=float, default=15.0, help="s per reach")
+    parser.add_argument("--no-retreat", action="store_true",
+                        help="hold instead of retreating from a near arm (as published)")
     args = parser.parse_args(argv)
 
     count = args.seeds or (30 if args.full else 8)
     scene = SceneConfig()
     reaches = make_reaches(range(count), scene, args)
     print(f"{len(reaches)} reaches, planner {args.planner}, "
+          + ("hold only (no retreat), " if args.no_retreat else "retreat on, ")
           + (f"{args.iterations} iterations, {args.fixed_latency} s charged per request"
              if args.deterministic else f"{args.planning_time} s budget, measured latency"))
     results = []
