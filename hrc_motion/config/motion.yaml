@@ -14,6 +14,8 @@ motion_server:
     fixed_latency: 0.1        # s charged per planning request when latency_charge is fixed
     max_duration: 20.0        # s of robot time per move before it fails
     speed_scale: 0.5          # fraction of the Panda's joint velocity limits
+    retreat: true             # evade a near arm instead of holding (beyond the paper)
+    retreat_margin: 0.06      # m of clearance below which a holding robot retreats
     seed: 1                   # planner random seed (>= 1)
     frame_id: world           # frame of the path markers
     state_timeout: 5.0        # wall s without a new /joint_states before a task fails

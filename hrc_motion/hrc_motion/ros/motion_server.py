@@ -56,6 +56,8 @@ PARAMETERS: dict[str, object] = {
     "fixed_latency": 0.1,
     "max_duration": 20.0,
     "speed_scale": 0.5,
+    "retreat": True,
+    "retreat_margin": 0.06,
     "seed": 1,
     "frame_id": "world",
     "state_timeout": 5.0,
@@ -79,7 +81,8 @@ class MotionServer(Node):
             max_obstacle_age=float(value["max_obstacle_age"]),
             max_duration=float(value["max_duration"]), speed_scale=float(value["speed_scale"]),
             latency_charge=value["latency_charge"],
-            fixed_latency=float(value["fixed_latency"]))
+            fixed_latency=float(value["fixed_latency"]),
+            retreat=bool(value["retreat"]), retreat_margin=float(value["retreat_margin"]))
         self.stack_config = MotionStackConfig(
             planner=value["planner"], planning_time=float(value["planning_time"]),
             planning_iterations=int(value["planning_iterations"]),
