@@ -220,3 +220,45 @@ def test_sync_mode_matches_the_in_process_run(ros_graph, client):
 
 def top_of_block(block):
     return np.asarray(block.position) + np.array([0.0, 0.0, BLOCK / 2])
+
+
+def test_sync_result_reports_the_sim_safety_truth(ros_graph, ros_peer, client):
+    """Over ROS the result's contacts and min_distance are the sim's /sim/safety truth of the
+    task's ticks, not the motion server's capsule model."""
+    from sensor_msgs.msg import JointState
+
+    from hrc_interfaces.msg import SimSafety
+
+    safety = ros_peer.collect(SimSafety, "/sim/safety")
+    joints = ros_peer.collect(JointState, "/joint_states")
+    start_graph(ros_graph, "sync")
+    client.wait_ready()
+    block = client.clear_block()
+
+    def stamp(msg) -> int:
+        return msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+
+    def safety_up_to_latest_state() -> bool:
+        return bool(joints) and any(stamp(m) == stamp(joints[-1]) for m in list(safety))
+
+    # A sync sim waits on its current state until the task's first command: that is t_start.
+    ros_peer.wait_for(safety_up_to_latest_state, 30, "safety truth of the initial state")
+    t_start = stamp(joints[-1])
+    status, result = client.run(block.id, top(block))
+    assert status == GoalStatus.STATUS_SUCCEEDED, result.message
+    ros_peer.wait_for(safety_up_to_latest_state, 30, "safety truth of the final state")
+    t_end = stamp(joints[-1])
+    task = {stamp(m): m for m in list(safety) if t_start < stamp(m) <= t_end}
+    period_ns = round(1e9 / PARAMETERS["control_rate"])
+    assert sorted(task) == list(range(t_start + period_ns, t_end + 1, period_ns)), \
+        "a /sim/safety tick of the task is missing"
+    assert result.duration == pytest.approx(len(task) / PARAMETERS["control_rate"], abs=1e-6)
+    truth_min = min(m.tick_min_distance for m in task.values())
+    assert math.isfinite(truth_min) and truth_min > 0.0
+    assert result.min_distance == truth_min  # bit-identical: the sim's number, not the model's
+    in_contact = [m.tick_contacts > 0 for m in sorted(task.values(), key=stamp)]
+    rising_edges = sum(now and not before for before, now in zip([False] + in_contact[:-1],
+                                                                  in_contact, strict=True))
+    assert result.contacts == rising_edges == 0
+    last = task[t_end]
+    assert last.episode_contacts == 0 and last.episode_min_distance <= truth_min

@@ -6,7 +6,12 @@
 - commands: ``/arm_controller/joint_trajectory`` (trajectory_msgs/JointTrajectory), one point per
   control tick reaching the waypoint after one control period (JointTrajectoryController
   semantics: each new trajectory replaces the running one);
-- gripper: the ``/gripper/command`` service (hrc_interfaces/GripperCommand).
+- gripper: the ``/gripper/command`` service (hrc_interfaces/GripperCommand);
+- safety truth: ``/sim/safety`` (hrc_interfaces/SimSafety, the simulator's PyBullet contacts and
+  separation per tick; node parameter ``safety_topic``, "" = off). While it is published,
+  `tick_safety()` reports it, so ExecuteTask results carry the sim's contacts and minimum
+  separation exactly as the in-process robot does (World truth). A real robot has no such
+  topic: `tick_safety()` is None and the executor falls back to its model distance.
 
 Robot time (`now()`) is the stamp of the latest JointState: sim time with the sim, ROS time
 on a real robot — the clock the HumanArms stamps use too, so the staleness test compares like
@@ -29,6 +34,8 @@ events set by those callbacks, never spin themselves.
 
 from __future__ import annotations
 
+import collections
+import math
 import threading
 
 import numpy as np
@@ -37,7 +44,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory
 
-from hrc_interfaces.msg import HumanArms
+from hrc_interfaces.msg import HumanArms, SimSafety
 from hrc_interfaces.srv import GripperCommand
 
 from ..core.robot_interface import GripperOutcome, SafetySample
@@ -57,12 +64,17 @@ class RosRobot:
         callback_group: group of the subscriptions and the gripper client.
         state_timeout: wall seconds `tick()` waits for a newer JointState before raising.
         gripper_timeout: wall seconds a gripper call may take before raising.
-        arms_wait: wall seconds `tick()` waits for human arms as new as the joint state.
+        arms_wait: wall seconds `tick()` waits for human arms (and, once the safety topic
+            has been seen, the safety truth) as new as the joint state.
+        safety_topic: SimSafety topic ("" = none). None: the node's parameter
+            ``safety_topic`` when the node declares one, else "/sim/safety".
     """
+
+    SAFETY_HISTORY = 256  # SimSafety ticks kept (8.5 s at 30 Hz): covers any single tick()
 
     def __init__(self, node, control_period: float, callback_group=None,
                  state_timeout: float = 5.0, gripper_timeout: float = 15.0,
-                 arms_wait: float = 0.1) -> None:
+                 arms_wait: float = 0.1, safety_topic: str | None = None) -> None:
         if not control_period > 0.0:
             raise ValueError(f"control_period must be > 0 s, got {control_period}")
         self._node = node
@@ -87,6 +99,17 @@ class RosRobot:
                                  callback_group=callback_group)
         self._gripper_client = node.create_client(GripperCommand, "/gripper/command",
                                                   callback_group=callback_group)
+        # Safety truth: (stamp s, tick min distance m, contact during the tick), oldest first.
+        self._safety_ticks: collections.deque = collections.deque(maxlen=self.SAFETY_HISTORY)
+        self._safety_counted_until = -np.inf  # stamp of the last tick already reported
+        self._last_safety: SafetySample | None = None
+        if safety_topic is None:
+            safety_topic = (str(node.get_parameter("safety_topic").value)
+                            if node.has_parameter("safety_topic") else "/sim/safety")
+        self.safety_topic = safety_topic
+        if safety_topic:
+            node.create_subscription(SimSafety, safety_topic, self._on_sim_safety, 10,
+                                     callback_group=callback_group)
 
     # ------------------------------------------------------------------ callbacks
     def _on_joint_state(self, msg: JointState) -> None:
@@ -113,6 +136,22 @@ class RosRobot:
             return
         with self._condition:
             self._arms = arms
+            self._condition.notify_all()
+
+    def _on_sim_safety(self, msg: SimSafety) -> None:
+        stamp = conversions.stamp_seconds(msg.header.stamp)
+        if math.isnan(msg.tick_min_distance) or not math.isfinite(stamp):
+            self.dropped_messages += 1
+            self._node.get_logger().warning("dropping sim safety: NaN distance or bad stamp",
+                                            throttle_duration_sec=5.0)
+            return
+        with self._condition:
+            if self._safety_ticks and stamp <= self._safety_ticks[-1][0]:
+                if stamp == self._safety_ticks[-1][0]:
+                    return  # a sync sim re-publishing the state it waits on
+                self._safety_ticks.clear()  # the sim restarted: its clock went back
+            self._safety_ticks.append((stamp, float(msg.tick_min_distance),
+                                       msg.tick_contacts > 0))
             self._condition.notify_all()
 
     # ------------------------------------------------------------------ RobotInterface
@@ -153,6 +192,8 @@ class RosRobot:
     def forget_command(self) -> None:
         self._last_command = None
         self._pending = None
+        with self._condition:  # a move starts: safety truth counts from the current state on
+            self._safety_counted_until = self._stamp
 
     def tick(self) -> None:
         with self._condition:
@@ -172,9 +213,35 @@ class RosRobot:
             target = self._stamp - 0.5 * self._period
             self._condition.wait_for(
                 lambda: self._arms is not None and self._arms.stamp >= target, self._arms_wait)
+            if self._safety_ticks:  # the sim publishes safety truth: wait for this tick's
+                self._condition.wait_for(
+                    lambda: self._safety_ticks[-1][0] >= target, self._arms_wait)
+            self._last_safety = self._collect_safety(start)
+
+    def _collect_safety(self, start: float) -> SafetySample | None:
+        """The sim's safety truth of the ticks since the last report (lock held), or None.
+
+        In sync mode that is exactly the tick just waited for; in realtime mode every sim tick
+        since the previous report within the move, so no contact between two controller
+        ticks is missed.
+        """
+        if self._safety_counted_until > start:
+            self._safety_counted_until = start  # the robot clock went back (restart)
+        ticks = [(distance, contact) for stamp, distance, contact in self._safety_ticks
+                 if self._safety_counted_until < stamp <= self._stamp]
+        if not ticks:
+            if self._safety_ticks:
+                self._node.get_logger().warning(
+                    "no sim safety truth for this tick: using the model distance",
+                    throttle_duration_sec=5.0)
+            return None
+        self._safety_counted_until = self._stamp
+        return SafetySample(min(d for d, _ in ticks), any(c for _, c in ticks))
 
     def tick_safety(self) -> SafetySample | None:
-        return None  # no contact truth over ROS: the executor uses its distance function
+        """The sim's truth over the last tick (min separation, contact), None without it."""
+        with self._condition:
+            return self._last_safety
 
     def gripper(self, close: bool, width: float = 0.0) -> GripperOutcome:
         """Call /gripper/command; a lost response is retried (open/close are idempotent)."""
