@@ -163,6 +163,8 @@ def evaluate(options: argparse.Namespace) -> int:
     out_dir: Path = options.out
     out_dir.mkdir(parents=True, exist_ok=True)
     notes: list[str] = []
+    if options.from_bags:
+        return report_from_bags(options, out_dir)
     strategies = list(options.strategies)
     model = str(options.model) if options.model else str(default_policy())
     if "ppo" in strategies and not Path(model).exists():
@@ -197,8 +199,39 @@ def evaluate(options: argparse.Namespace) -> int:
     finally:
         progress.close()
     elapsed = time.monotonic() - started
+    summary = (f"{options.runs} runs (seeds {options.seed}..{options.seed + options.runs - 1}) "
+               f"x {len(strategies)} strategies x {len(options.human_models)} human models, "
+               f"mode {options.mode}, planner parameters {params or 'defaults'}; "
+               f"{elapsed:.0f} s wall." + (f" Metrics recomputed from the bag {bag}." if bag
+                                            else ""))
+    write_outputs(options, out_dir, episodes, summary, notes)
+    print(f"\n[evaluate] {len(episodes)} episodes in {elapsed:.0f} s"
+          + (f"; bag {bag}" if bag else ""))
+    return 0
+
+
+def report_from_bags(options: argparse.Namespace, out_dir: Path) -> int:
+    """Recompute every episode's metrics from recorded bags alone and write the outputs."""
+    from hrc_graph_run import bag_episodes
+
+    episodes = [e for bag in options.from_bags for e in bag_episodes(bag)]
+    if not episodes:
+        print(f"[evaluate] no StepRecords in {options.from_bags}", file=sys.stderr)
+        return 1
+    keys = sorted({(e.human_model, e.strategy) for e in episodes})
+    summary = (f"{len(episodes)} episodes of {len(keys)} (human model, strategy) pairs, "
+               "metrics recomputed from the bags " + ", ".join(map(str, options.from_bags))
+               + ".")
+    write_outputs(options, out_dir, episodes, summary, [])
+    return 0
+
+
+def write_outputs(options: argparse.Namespace, out_dir: Path, episodes: list[EpisodeMetrics],
+                  summary: str, notes: list[str]) -> None:
+    """CSV, report (command, summary, notes, tables, figures) and the optional figures."""
     paths = write_report(episodes, out_dir, reference="ppo",
-                         title=f"hrc evaluation ({options.mode})")
+                         title="hrc evaluation" + ("" if options.from_bags
+                                                   else f" ({options.mode})"))
     extras = []
     curve = learning_curve(options.training_csv, out_dir)
     if curve is not None:
@@ -214,22 +247,14 @@ def evaluate(options: argparse.Namespace) -> int:
         notes.append(f"no replanning-dilemma plot: {options.dilemma_png} not found "
                      "(run bench/replanning_dilemma.py --out ...)")
     command = " ".join(["python launch_scripts/hrc_evaluate.py", *options.argv])
-    header = [f"Command: `{command}`", "",
-              f"{options.runs} runs (seeds {options.seed}..{options.seed + options.runs - 1}) "
-              f"x {len(strategies)} strategies x {len(options.human_models)} human models, "
-              f"mode {options.mode}, planner parameters {params or 'defaults'}; "
-              f"{elapsed:.0f} s wall." + (f" Metrics recomputed from the bag {bag}." if bag
-                                           else ""),
-              "", *[f"- {n}" for n in notes], ""]
+    header = [f"Command: `{command}`", "", summary, "", *[f"- {n}" for n in notes], ""]
     report = paths["report"].read_text().split("\n", 2)
     paths["report"].write_text("\n".join([report[0], "", *header, report[2],
                                           *[e + "\n" for e in extras]]))
     print(summary_table(episodes))
-    print(f"\n[evaluate] {len(episodes)} episodes in {elapsed:.0f} s; report {paths['report']}, "
-          f"CSV {paths['csv']}" + (f", bag {bag}" if bag else ""))
+    print(f"\n[evaluate] report {paths['report']}, CSV {paths['csv']}")
     for note in notes:
         print(f"[evaluate] note: {note}")
-    return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -254,6 +279,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--training-csv", type=Path, default=None,
                         help="episodes.csv of a training run for the learning curve")
     parser.add_argument("--dilemma-png", type=Path, default=ROOT / "out/replanning_dilemma.png")
+    parser.add_argument("--from-bags", type=Path, nargs="+", default=None, metavar="BAG",
+                        help="run nothing: recompute the metrics from these bags and report")
     parser.add_argument("--no-progress", action="store_true")
     return parser
 
