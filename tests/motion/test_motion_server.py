@@ -262,3 +262,74 @@ def test_sync_result_reports_the_sim_safety_truth(ros_graph, ros_peer, client):
     assert result.contacts == rising_edges == 0
     last = task[t_end]
     assert last.episode_contacts == 0 and last.episode_min_distance <= truth_min
+
+
+class _SimReplyingToAcks:
+    """Stands in for the ack publisher of a RosRobot: each acknowledgement is answered, in the
+    same thread, with the next sim ticks' /sim/safety messages (delivered only when the
+    robot's node subscribes to /sim/safety, as DDS would) and then their joint state."""
+
+    def __init__(self, robot, node, period_ns: int) -> None:
+        self.robot, self.period_ns, self.now_ns = robot, period_ns, 0
+        self.subscribed = "/sim/safety" in [sub.topic_name for sub in node.subscriptions]
+        self.replies: list = []  # per ack: [(tick_contacts, tick_min_distance), ...]
+
+    def publish(self, _msg) -> None:
+        for contacts, distance in self.replies.pop(0):
+            self.now_ns += self.period_ns
+            if distance is not None and self.subscribed:
+                self.robot._on_sim_safety(self.safety(self.now_ns, contacts, distance))
+        self.robot._on_joint_state(self.joint_state(self.now_ns))
+
+    @staticmethod
+    def time(ns: int):
+        from builtin_interfaces.msg import Time
+
+        return Time(sec=ns // 10**9, nanosec=ns % 10**9)
+
+    def safety(self, ns: int, contacts: int, distance: float):
+        from hrc_interfaces.msg import SimSafety
+
+        msg = SimSafety(tick_contacts=contacts, tick_min_distance=distance)
+        msg.header.stamp = self.time(ns)
+        return msg
+
+    def joint_state(self, ns: int):
+        from hrc_sim.core.panda import ARM_JOINT_NAMES, Q_HOME
+        from sensor_msgs.msg import JointState
+
+        msg = JointState(name=list(ARM_JOINT_NAMES), position=[float(v) for v in Q_HOME])
+        msg.header.stamp = self.time(ns)
+        return msg
+
+
+@pytest.mark.parametrize("safety_topic", [None, "/sim/safety", ""])  # None: default
+def test_ros_robot_tick_safety_from_sim_truth(ros_peer, safety_topic):
+    """Per tick: every sim tick since the last report (realtime may step several), a re-
+    published tick once, None for a tick without truth or with the topic off ("")."""
+    import rclpy
+    from hrc_motion.ros.ros_robot import RosRobot
+
+    node = rclpy.create_node("ros_robot_safety_test", context=ros_peer.context)
+    try:
+        robot = RosRobot(node, 1.0 / 30.0, state_timeout=1.0, arms_wait=0.0,
+                         safety_topic=safety_topic)
+        sim = _SimReplyingToAcks(robot, node, round(1e9 / 30.0))
+        robot._ack_pub = sim
+        robot._on_joint_state(sim.joint_state(0))
+        robot.forget_command()  # a move starts at t = 0
+        sim.replies = [[(0, 0.30)], [(2, -0.01), (0, 0.05)], [(0, 0.20)], [(0, None)]]
+        samples = []
+        for _ in range(4):
+            robot.tick()
+            samples.append(robot.tick_safety())
+            if len(samples) == 3 and sim.subscribed:  # a sync sim re-publishing its state
+                robot._on_sim_safety(sim.safety(sim.now_ns, 1, 0.0))
+        got = [None if s is None else (s.min_distance, s.in_contact) for s in samples]
+        if safety_topic != "":
+            assert sim.subscribed and robot.safety_topic == "/sim/safety"
+            assert got == [(0.30, False), (-0.01, True), (0.20, False), None]
+        else:  # off (a real robot): no subscription, no truth; the executor uses its model
+            assert not sim.subscribed and got == [None] * 4
+    finally:
+        node.destroy_node()
