@@ -2,12 +2,17 @@
 
 from __future__ import annotations
 
+import gymnasium as gym
 import numpy as np
 import pytest
+from gymnasium.utils.env_checker import check_env
 from hrc_sim.core.world import World
 from hrc_task_rl.core.grid import WorkspaceGrid
 from hrc_task_rl.core.inproc import WorldTaskView
 from hrc_task_rl.ros.ros_env import HrcRosEnv
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+import hrc_task_rl
 
 pytestmark = pytest.mark.graph
 
@@ -46,3 +51,23 @@ def test_hold_advances_the_sync_sim_by_acknowledging_ticks(ros_graph, ros_peer):
     state = env.executor._state.value[0]
     assert state >= before + 0.5 - 1e-6
     assert env.world.human_arms().stamp > before  # the human moved on with the clock
+
+
+@pytest.mark.slow
+def test_ros_env_passes_the_env_checkers(ros_graph, ros_peer):
+    ros_graph.start("hrc_sim", "sim_node",
+                    params={"clock_mode": "sync", "camera_rate": 0.0, "markers_rate": 0.0})
+    ros_graph.start("hrc_motion", "motion_server",
+                    params={"planner": "RRTConnect", "planning_iterations": 2000,
+                            "latency_charge": "fixed"},
+                    remaps={"/perception/human_arms": "/sim/human_arms",
+                            "/perception/tasks": "/sim/tasks"})
+    assert hrc_task_rl.ROS_ENV_IDS == ("HrcTaskRos-v0",)
+    env = gym.make("HrcTaskRos-v0", node=ros_peer.node, num_to_pick=1, max_steps=2,
+                   timeout=60.0).unwrapped
+    assert isinstance(env, HrcRosEnv)
+    # gymnasium's checker re-makes an env from its spec, deep-copying the kwargs; a Node cannot
+    # be copied (and a second env on the graph would be a second client), so check this one.
+    env.spec = None
+    check_env(env, skip_render_check=True)
+    sb3_check_env(env, warn=False)
