@@ -216,6 +216,10 @@ def test_sync_mode_matches_the_in_process_run(ros_graph, client):
     assert over_ros.replans == in_process.replans
     assert over_ros.duration == pytest.approx(in_process.duration, abs=1e-6)
     assert over_ros.ee_path_length == pytest.approx(in_process.ee_path_length, abs=1e-6)
+    # Safety truth: /sim/safety over ROS, the World in-process, on the same ticks (seen to
+    # differ in the last bit, like the durations above).
+    assert over_ros.min_distance == pytest.approx(in_process.min_distance, abs=1e-9)
+    assert over_ros.contacts == in_process.contacts
 
 
 def top_of_block(block):
