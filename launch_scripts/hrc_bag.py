@@ -26,6 +26,7 @@ DEFAULT_TOPICS: dict[str, str] = {
     "/sim/human_arms": "hrc_interfaces/msg/HumanArms",
     "/perception/tasks": "hrc_interfaces/msg/TaskObjectArray",
     "/sim/tasks": "hrc_interfaces/msg/TaskObjectArray",
+    "/sim/safety": "hrc_interfaces/msg/SimSafety",
     "/task_planner/steps": "hrc_interfaces/msg/StepRecord",
 }
 

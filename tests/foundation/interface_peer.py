@@ -20,6 +20,7 @@ from hrc_interfaces.action import ExecuteTask
 from hrc_interfaces.msg import (
     ArmCapsule,
     HumanArms,
+    SimSafety,
     Skeleton,
     StepRecord,
     TaskObject,
@@ -27,7 +28,8 @@ from hrc_interfaces.msg import (
 )
 from hrc_interfaces.srv import GripperCommand, ResetEpisode
 
-MESSAGE_TYPES = (ArmCapsule, HumanArms, Skeleton, StepRecord, TaskObject, TaskObjectArray)
+MESSAGE_TYPES = (ArmCapsule, HumanArms, SimSafety, Skeleton, StepRecord, TaskObject,
+                 TaskObjectArray)
 RELIABLE = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE)
 
 

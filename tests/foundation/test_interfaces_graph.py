@@ -23,6 +23,7 @@ def sample_messages():
     from hrc_interfaces.msg import (
         ArmCapsule,
         HumanArms,
+        SimSafety,
         Skeleton,
         StepRecord,
         TaskObject,
@@ -46,7 +47,11 @@ def sample_messages():
     record = StepRecord(episode=3, step=5, seed=77, strategy="ppo", human_model="gaussian",
                         action_x=0.45, action_y=-0.12, task_id=4, goal_collision=True,
                         achieved=False, replans=2, reward=-1.5, min_distance=0.031, contacts=0)
-    return [capsule, arms, skeleton, task, tasks, record]
+    safety = SimSafety(tick_contacts=2, episode_contacts=1, episode_contact_ticks=3,
+                       tick_min_distance=-0.002, episode_min_distance=float("inf"))
+    safety.header.stamp = Time(sec=4, nanosec=33_333_333)
+    safety.header.frame_id = "world"
+    return [capsule, arms, skeleton, task, tasks, record, safety]
 
 
 def test_every_message_type_service_and_action_cross_process(shm_guard, ros_graph, ros_peer):
