@@ -163,8 +163,11 @@ def evaluate(options: argparse.Namespace) -> int:
     out_dir: Path = options.out
     out_dir.mkdir(parents=True, exist_ok=True)
     notes: list[str] = []
-    if options.from_bags:
-        return report_from_bags(options, out_dir)
+    if options.training_csv is None:  # the training log shipped beside the policy
+        beside = default_policy().with_name(default_policy().stem + "_episodes.csv")
+        options.training_csv = beside if beside.exists() else None
+    if options.from_bags or options.from_csv:
+        return report_from_records(options, out_dir)
     strategies = list(options.strategies)
     model = str(options.model) if options.model else str(default_policy())
     if "ppo" in strategies and not Path(model).exists():
@@ -210,18 +213,32 @@ def evaluate(options: argparse.Namespace) -> int:
     return 0
 
 
-def report_from_bags(options: argparse.Namespace, out_dir: Path) -> int:
-    """Recompute every episode's metrics from recorded bags alone and write the outputs."""
-    from hrc_graph_run import bag_episodes
+def report_from_records(options: argparse.Namespace, out_dir: Path) -> int:
+    """Report on episodes recomputed from recorded bags alone and/or read from episodes CSVs.
 
-    episodes = [e for bag in options.from_bags for e in bag_episodes(bag)]
+    A (strategy, human model) pair found in several sources is taken from the last one (so
+    a re-run of one strategy replaces it).
+    """
+    from hrc_graph_run import bag_episodes
+    from hrc_report import read_csv
+
+    sources = [(str(b), bag_episodes(b)) for b in options.from_bags or []]
+    sources += [(str(c), read_csv(c)) for c in options.from_csv or []]
+    latest: dict[tuple, str] = {}
+    for name, rows in sources:
+        for e in rows:
+            latest[(e.strategy, e.human_model)] = name
+    episodes = [e for name, rows in sources for e in rows
+                if latest[(e.strategy, e.human_model)] == name]
     if not episodes:
-        print(f"[evaluate] no StepRecords in {options.from_bags}", file=sys.stderr)
+        print("[evaluate] no episodes in the given bags/CSVs", file=sys.stderr)
         return 1
-    keys = sorted({(e.human_model, e.strategy) for e in episodes})
-    summary = (f"{len(episodes)} episodes of {len(keys)} (human model, strategy) pairs, "
-               "metrics recomputed from the bags " + ", ".join(map(str, options.from_bags))
-               + ".")
+    origin = {}
+    for (strategy, model), name in sorted(latest.items()):
+        origin.setdefault(name, []).append(f"{strategy}/{model}")
+    summary = (f"{len(episodes)} episodes; " + "; ".join(
+        f"{', '.join(pairs)} from {name}" for name, pairs in origin.items())
+        + (" (metrics recomputed from the bags)." if options.from_bags else "."))
     write_outputs(options, out_dir, episodes, summary, [])
     return 0
 
@@ -230,7 +247,7 @@ def write_outputs(options: argparse.Namespace, out_dir: Path, episodes: list[Epi
                   summary: str, notes: list[str]) -> None:
     """CSV, report (command, summary, notes, tables, figures) and the optional figures."""
     paths = write_report(episodes, out_dir, reference="ppo",
-                         title="hrc evaluation" + ("" if options.from_bags
+                         title="hrc evaluation" + ("" if options.from_bags or options.from_csv
                                                    else f" ({options.mode})"))
     extras = []
     curve = learning_curve(options.training_csv, out_dir)
@@ -277,10 +294,13 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--perception", action="store_true",
                         help="graph mode: perception_node in the loop instead of ground truth")
     parser.add_argument("--training-csv", type=Path, default=None,
-                        help="episodes.csv of a training run for the learning curve")
+                        help="episodes.csv of a training run for the learning curve (default: "
+                             "<policy>_episodes.csv beside the shipped policy)")
     parser.add_argument("--dilemma-png", type=Path, default=ROOT / "out/replanning_dilemma.png")
     parser.add_argument("--from-bags", type=Path, nargs="+", default=None, metavar="BAG",
                         help="run nothing: recompute the metrics from these bags and report")
+    parser.add_argument("--from-csv", type=Path, nargs="+", default=None, metavar="CSV",
+                        help="run nothing: report on these episodes.csv files (with --from-bags)")
     parser.add_argument("--no-progress", action="store_true")
     return parser
 

@@ -72,3 +72,7 @@ def test_graph_evaluation_metrics_come_from_the_bag(shm_guard, domain_id, tmp_pa
     assert [(e.strategy, e.seed) for e in episodes] == [("random", 5), ("sequential", 5)]
     assert (out / "bag" / "metadata.yaml").exists()
     assert "Metrics recomputed from the bag" in (out / "report.md").read_text()
+    # The report can be rebuilt from the bag alone, with the same episodes.
+    again = tmp_path / "again"
+    assert evaluate(["--from-bags", str(out / "bag"), "--out", str(again)]) == 0
+    assert read_csv(again / "episodes.csv") == episodes
