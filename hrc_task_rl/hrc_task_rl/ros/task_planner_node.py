@@ -14,6 +14,7 @@ import sys
 import threading
 
 import rclpy
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.task import Future
@@ -63,6 +64,7 @@ class TaskPlannerNode(Node):
         if params["episodes"] < 0 or params["seed"] < 0:
             raise ValueError("episodes and seed must be >= 0")
         self.params = params
+        self.add_on_set_parameters_callback(self._on_set_parameters)
         human_params = {k: params[k] for k in ("sigma", "resample_period") if params[k] > 0}
 
         self.env = HrcRosEnv(
@@ -85,6 +87,14 @@ class TaskPlannerNode(Node):
         # runs the callbacks that set them; daemon, so a stop never waits for a long task.
         self._stop = threading.Event()
         self._worker = threading.Thread(target=self._run, name="episodes", daemon=True)
+
+    def _on_set_parameters(self, parameters) -> SetParametersResult:
+        # Every parameter shapes the env and strategy built at start: changing one mid-run
+        # would silently desynchronise them, so changes are refused with the reason.
+        names = ", ".join(p.name for p in parameters)
+        return SetParametersResult(
+            successful=False,
+            reason=f"task_planner parameters are read at start ({names}): restart the node")
 
     def start(self) -> None:
         """Start the episode loop (call once the node is added to a spinning executor)."""
