@@ -77,3 +77,19 @@ def test_same_seed_same_actions_same_outcomes():
         finally:
             env.close()
     assert outcomes[0] == outcomes[1]
+
+
+def test_compare_cli_writes_rows_and_a_table(tmp_path, capsys):
+    import csv
+
+    from hrc_task_rl.compare import main
+
+    out = tmp_path / "eval.csv"
+    assert main(["--strategies", "random", "logical", "--episodes", "1", "--seed", "3",
+                 "--env-kwargs", '{"num_to_pick": 1, "max_steps": 2}', "--csv", str(out)]) == 0
+    table = capsys.readouterr().out
+    assert "random" in table and "logical" in table and "failures" in table
+    with out.open() as handle:
+        rows = list(csv.DictReader(handle))
+    assert [r["strategy"] for r in rows] == ["random", "logical"]
+    assert all(r["seed"] == "3" and 1 <= int(r["steps"]) <= 2 for r in rows)
