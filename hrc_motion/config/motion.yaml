@@ -21,3 +21,4 @@ motion_server:
     state_timeout: 5.0        # wall s without a new /joint_states before a task fails
     arms_wait: 0.25           # wall s a tick waits for human arms as new as the joint state
     marker_every: 5           # publish the path marker every this many control ticks
+    safety_topic: /sim/safety # SimSafety truth for result contacts / min distance; "" = off

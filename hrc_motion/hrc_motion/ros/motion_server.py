@@ -63,6 +63,9 @@ PARAMETERS: dict[str, object] = {
     "state_timeout": 5.0,
     "arms_wait": 0.25,
     "marker_every": 5,
+    # SimSafety truth (hrc_sim's /sim/safety) for result contacts/min distance; "" = off
+    # (a real robot: the collision model's distance is used).
+    "safety_topic": "/sim/safety",
 }
 
 
@@ -96,7 +99,8 @@ class MotionServer(Node):
         self.group = ReentrantCallbackGroup()
         self.robot = RosRobot(self, 1.0 / float(value["control_rate"]), self.group,
                               state_timeout=float(value["state_timeout"]),
-                              arms_wait=float(value["arms_wait"]))
+                              arms_wait=float(value["arms_wait"]),
+                              safety_topic=str(value["safety_topic"]))
         self._goal_lock = threading.Lock()
         self._busy = False
         self._cancel_requested = False
