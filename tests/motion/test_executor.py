@@ -7,6 +7,11 @@ human arms follow a scripted ReplayModel (a jump = two samples 1 ms apart).
 
 from __future__ import annotations
 
+import argparse
+import importlib.util
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 from hrc_motion.core.executor import ExecutorConfig, MoveResult, per_tick_waypoints
@@ -293,3 +298,34 @@ def test_per_tick_waypoints_respect_the_speed_limit():
     assert np.all(steps <= max_step + 1e-12)
     np.testing.assert_array_equal(waypoints[-1], Q_GOAL)
     assert per_tick_waypoints(np.array([Q_START, Q_START]), max_step).shape == (0, 7)
+
+
+def _replanning_dilemma_bench():
+    """bench/replanning_dilemma.py as a module (its seeded scenes, not its runner)."""
+    path = Path(__file__).resolve().parents[2] / "bench" / "replanning_dilemma.py"
+    spec = importlib.util.spec_from_file_location("replanning_dilemma", path)
+    module = sys.modules.setdefault("replanning_dilemma", importlib.util.module_from_spec(spec))
+    spec.loader.exec_module(module)  # its dataclasses need it in sys.modules
+    return module
+
+
+@pytest.mark.parametrize("seed", [7, 10])
+def test_bench_seeds_where_an_arm_walked_into_the_holding_robot(world, seed):
+    # bench/replanning_dilemma.py --deterministic, re-RRT*: on these seeds a Gaussian arm
+    # walked into the robot while it held (2 contacts in 19 reaches); retreating avoids both.
+    bench = _replanning_dilemma_bench()
+    args = argparse.Namespace(
+        sigma=0.08, resample_period=1.0, human_speed=0.3, inflation=0.02)
+    (reach,) = bench.make_reaches([seed], SCENE, args)
+    results = {}
+    for retreat in (False, True):
+        world.reset(seed, num_blocks=0, human_motion=bench.human_model(SCENE, args))
+        world.set_joint_positions(reach.q_start)
+        stack = MotionStackConfig(planning_iterations=2000, seed=seed + 1, executor=ExecutorConfig(
+            latency_charge="fixed", fixed_latency=0.25, max_duration=15.0, retreat=retreat))
+        robot = RecordingRobot(world)
+        results[retreat] = build_executor(robot, stack).move_to(reach.q_goal)
+        assert_no_rejected_waypoint(robot, stack)
+    assert results[False].contacts >= 1  # the bug this guards against
+    assert results[True].contacts == 0 and results[True].min_distance > 0.0
+    assert results[True].retreat_ticks > 0 and results[True].success
