@@ -139,6 +139,22 @@ def summary_table(episodes: list[EpisodeMetrics]) -> str:
     return "\n".join(lines)
 
 
+def code_version() -> str:
+    """The git commit the evaluation ran on, and the package files modified since."""
+    import subprocess
+
+    def git(*args: str) -> str:
+        result = subprocess.run(["git", "-C", str(ROOT), *args], capture_output=True,
+                                text=True, check=False)
+        return result.stdout.strip()
+
+    head = git("rev-parse", "--short", "HEAD") or "unknown"
+    dirty = [line[3:] for line in git("status", "--porcelain", "--untracked-files=no",
+                                      "--", "hrc_sim", "hrc_motion", "hrc_task_rl",
+                                      "hrc_perception").splitlines()]
+    return f"code: commit {head}" + (f", modified: {', '.join(dirty)}" if dirty else "")
+
+
 def make_progress(total: int, enabled: bool = True):
     from tqdm import tqdm
 
@@ -177,6 +193,7 @@ def evaluate(options: argparse.Namespace) -> int:
     if not strategies:
         print("[evaluate] nothing to evaluate", file=sys.stderr)
         return 1
+    notes.append(code_version())
     if "ppo" in strategies:
         import hashlib
 
