@@ -149,9 +149,9 @@ def code_version() -> str:
         return result.stdout.strip()
 
     head = git("rev-parse", "--short", "HEAD") or "unknown"
-    dirty = [line[3:] for line in git("status", "--porcelain", "--untracked-files=no",
-                                      "--", "hrc_sim", "hrc_motion", "hrc_task_rl",
-                                      "hrc_perception").splitlines()]
+    status = git("status", "--porcelain", "--untracked-files=no", "--", "hrc_sim",
+                 "hrc_motion", "hrc_task_rl", "hrc_perception")
+    dirty = [line.split(maxsplit=1)[1] for line in status.splitlines()]
     return f"code: commit {head}" + (f", modified: {', '.join(dirty)}" if dirty else "")
 
 
