@@ -55,13 +55,17 @@ import numpy as np
 from hrc_sim.core.panda import QD_MAX
 from hrc_sim.core.types import HumanArmsState
 
+from .executor_config import LATENCY_CHARGES, STRATEGIES, ExecutorConfig, MoveResult
 from .retreat import ClearanceFunction, choose_retreat, retreat_candidates
 from .robot_interface import RobotInterface, SafetySample
 
+__all__ = [
+    "LATENCY_CHARGES", "STRATEGIES", "CollisionChecker", "Executor", "ExecutorConfig",
+    "MoveResult", "PlanOutcome", "per_tick_waypoints",
+]
+
 logger = logging.getLogger(__name__)
 
-STRATEGIES = ("re-rrt", "fixed-k")
-LATENCY_CHARGES = ("measured", "fixed")
 _TRAIL_LENGTH = 8  # measured configurations kept for retreating along the travelled path
 
 
@@ -105,118 +109,6 @@ PlanFunction = Callable[[np.ndarray, np.ndarray], PlanOutcome]
 EePositionFunction = Callable[[np.ndarray], np.ndarray]
 # (7,) configuration -> metres to the nearest human-arm primitive (<= 0: contact).
 DistanceFunction = Callable[[np.ndarray], float]
-
-
-@dataclass(frozen=True)
-class ExecutorConfig:
-    """Parameters of the executor (all times in robot seconds).
-
-    Attributes:
-        strategy: "re-rrt" (Algorithm 1) or "fixed-k" (replan every `replan_period` ticks).
-        lookahead: m, the number of upcoming waypoints checked each tick (>= 1).
-        replan_period: k, ticks between two replans of the fixed-k strategy (>= 1).
-        max_obstacle_age: human-arm data older than this (s) means hold.
-        max_duration: a move that has not reached its goal after this long fails (s).
-        goal_tolerance: max |joint error| (rad) at which the goal counts as reached.
-        settle_ticks: ticks the robot may take to converge once the path is used up.
-        speed_scale: fraction of the Panda's joint velocity limits used between waypoints.
-        latency_charge: "measured" (planner wall time) or "fixed" (`fixed_latency`).
-        fixed_latency: seconds charged per planning request when latency_charge == "fixed".
-        check_resolution: radians; the motion through the checked waypoints is also
-            checked at this per-joint spacing (waypoints alone could skip past an arm).
-        retreat: evade instead of holding when an arm comes closer than `retreat_margin`
-            (module doc, step 4); needs a clearance function.
-        retreat_margin: metres of robot-human clearance (inflation not subtracted) below
-            which a holding robot retreats; keep it above the checker's inflation.
-        retreat_speed_scale: fraction of the joint velocity limits one retreat step uses.
-        retreat_random_candidates: random step directions tried besides the fixed ones.
-        retreat_seed: seed of those directions (re-seeded at every move: reproducible).
-    """
-
-    strategy: str = "re-rrt"
-    lookahead: int = 10
-    replan_period: int = 5
-    max_obstacle_age: float = 0.5
-    max_duration: float = 20.0
-    goal_tolerance: float = 0.01
-    settle_ticks: int = 30
-    speed_scale: float = 0.5
-    latency_charge: str = "measured"
-    fixed_latency: float = 0.1
-    check_resolution: float = 0.02
-    retreat: bool = True
-    retreat_margin: float = 0.06
-    retreat_speed_scale: float = 1.0
-    retreat_random_candidates: int = 16
-    retreat_seed: int = 0
-
-    def __post_init__(self) -> None:
-        if self.strategy not in STRATEGIES:
-            raise ValueError(f"strategy must be one of {STRATEGIES}, got {self.strategy!r}")
-        if self.latency_charge not in LATENCY_CHARGES:
-            raise ValueError(
-                f"latency_charge must be one of {LATENCY_CHARGES}, got {self.latency_charge!r}"
-            )
-        for name in ("lookahead", "replan_period", "settle_ticks"):
-            if int(getattr(self, name)) != getattr(self, name) or getattr(self, name) < 1:
-                raise ValueError(f"{name} must be an integer >= 1, got {getattr(self, name)}")
-        for name in ("max_obstacle_age", "max_duration", "goal_tolerance", "fixed_latency"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0.0):
-                raise ValueError(f"{name} must be finite and >= 0, got {value}")
-        if not (math.isfinite(self.check_resolution) and self.check_resolution > 0.0):
-            raise ValueError(f"check_resolution must be > 0 rad, got {self.check_resolution}")
-        for name in ("speed_scale", "retreat_speed_scale"):
-            if not (0.0 < getattr(self, name) <= 1.0):
-                raise ValueError(f"{name} must be in (0, 1], got {getattr(self, name)}")
-        if not (math.isfinite(self.retreat_margin) and self.retreat_margin >= 0.0):
-            raise ValueError(
-                f"retreat_margin must be finite and >= 0 m, got {self.retreat_margin}"
-            )
-        if int(self.retreat_random_candidates) != self.retreat_random_candidates or (
-            self.retreat_random_candidates < 0
-        ):
-            raise ValueError("retreat_random_candidates must be an integer >= 0, got "
-                             f"{self.retreat_random_candidates}")
-
-
-@dataclass(frozen=True)
-class MoveResult:
-    """Outcome of one `Executor.move_to`.
-
-    Attributes:
-        success: the goal configuration was reached.
-        goal_collision: failed because the goal configuration was occupied by a human arm.
-        replans: replanning requests (the initial plan is not one).
-        plan_requests: all planning requests, initial ones included.
-        planning_failures: requests that returned no path.
-        ee_path_length: end-effector path length over the move, metres (measured states).
-        duration: robot time from start to end of the move, seconds.
-        min_distance: smallest robot-human separation seen, metres (inf if never measured).
-        contacts: robot-human contact events during the move (a tick in contact after a
-            contact-free one).
-        ticks: control ticks spent.
-        hold_ticks: ticks spent holding (planning latency, stale data, blocked waypoint).
-        stale_ticks: ticks held because the human-arm data was missing or stale.
-        message: short reason ("reached", "goal occupied by a human arm", "timeout ...").
-        retreat_ticks: ticks spent retreating from an arm instead of holding (not in
-            `hold_ticks`; not replanning requests).
-    """
-
-    success: bool
-    goal_collision: bool
-    replans: int
-    plan_requests: int
-    planning_failures: int
-    ee_path_length: float
-    duration: float
-    min_distance: float
-    contacts: int
-    ticks: int
-    hold_ticks: int
-    stale_ticks: int
-    message: str
-    retreat_ticks: int = 0
 
 
 def per_tick_waypoints(path: np.ndarray, max_step: np.ndarray) -> np.ndarray:
