@@ -79,3 +79,23 @@ def test_retreat_rejects_every_candidate_the_checker_rejects():
                                                             np.random.default_rng(0), 16),
                                lambda qs: np.zeros(len(qs), bool), model.min_distances, 0.02)
     assert target is None
+
+
+def test_deep_in_the_inflated_zone_only_the_escape_rule_finds_a_way_out():
+    # 9 mm from the hand (inflation 20 mm): no one-tick step has every sample accepted, but
+    # with the way checked against table and bin only, a target the checker accepts exists,
+    # reached through configurations each farther from the hand than the start.
+    model = model_with_hand_at([0.505, -0.26])
+    before = model.min_distance(Q_GRASP)
+    assert 0.0 < before < 0.01
+    assert choose(model, Q_GRASP)[0] is None
+    static = CollisionModel(SCENE)
+    steps = retreat_candidates(Q_GRASP, STEP, np.random.default_rng(0), 16)
+    target, _ = choose_retreat(Q_GRASP, steps, lambda qs: ~model.path_in_collision(qs),
+                               model.min_distances, 0.02,
+                               way_valid=lambda qs: ~static.path_in_collision(qs))
+    assert target is not None and not model.in_collision(target)
+    fractions = np.linspace(0.0, 1.0, 60)[1:, None]
+    way = Q_GRASP + fractions * (target - Q_GRASP)
+    assert np.all(model.min_distances(way) > before)
+    assert not static.path_in_collision(way).any()

@@ -202,6 +202,7 @@ class Executor:
         self.retreat_step = QD_MAX * self.config.retreat_speed_scale * robot.control_period
         # Called after every tick with the current (K, 7) remaining path (for visualisation).
         self.on_path: Callable[[np.ndarray], None] | None = None
+        self._arms = HumanArmsState(0.0, ())  # the arms the checker holds now
 
     # ------------------------------------------------------------------ one move
     def move_to(self, q_goal: np.ndarray) -> MoveResult:
@@ -212,7 +213,7 @@ class Executor:
                            np.random.default_rng(cfg.retreat_seed))
         self.robot.forget_command()
         # Without human arms an invalid goal is the table's or the bin's fault, not a human's.
-        self.checker.set_obstacles(HumanArmsState(self.robot.now(), ()))
+        self._set_arms(HumanArmsState(self.robot.now(), ()))
         if not self.checker.config_valid(q_goal):
             return self._finish(state, False, False,
                                 "goal configuration collides with the table or the bin")
@@ -227,7 +228,7 @@ class Executor:
                 state.stale_ticks += 1
                 self._hold_tick(state, fresh=False)
                 continue
-            self.checker.set_obstacles(arms)
+            self._set_arms(arms)
             if not self.checker.config_valid(q_goal):
                 self.robot.hold()
                 return self._finish(state, False, True, "goal occupied by a human arm")
@@ -296,8 +297,21 @@ class Executor:
             abs(self.robot.now() - arms.stamp) <= self.config.max_obstacle_age
         )
         if fresh and self.config.retreat:
-            self.checker.set_obstacles(arms)
+            self._set_arms(arms)
         self._hold_tick(state, fresh=fresh)
+
+    def _set_arms(self, arms: HumanArmsState) -> None:
+        self._arms = arms
+        self.checker.set_obstacles(arms)
+
+    def _static_valid(self, qs: np.ndarray) -> np.ndarray:
+        """(N,) validity of (N, 7) configurations against the table and the bin only."""
+        arms = self._arms
+        self.checker.set_obstacles(HumanArmsState(arms.stamp, ()))
+        try:
+            return np.asarray(self.checker.configs_valid(qs), dtype=bool)
+        finally:
+            self.checker.set_obstacles(arms)
 
     def _retreat_tick(self, state: _MoveState) -> bool:
         """One retreat step (module doc, step 4) if needed and possible; False: hold."""
@@ -309,8 +323,12 @@ class Executor:
             return False
         steps = retreat_candidates(q_now, self.retreat_step, state.rng,
                                    cfg.retreat_random_candidates, np.array(state.trail[:-1]))
+        # From a rejected start (an arm inside the inflated robot) only the target must be
+        # accepted; the way there only has to avoid the table and the bin (retreat.py).
+        escape = not self.checker.config_valid(q_now)
         target, _ = choose_retreat(q_now, steps, self.checker.configs_valid, self.clearance,
-                                   cfg.check_resolution)
+                                   cfg.check_resolution,
+                                   way_valid=self._static_valid if escape else None)
         if target is None:
             return False
         self.robot.send(target)

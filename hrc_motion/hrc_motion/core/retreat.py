@@ -12,7 +12,8 @@ the executor applies to its own waypoints), within the joint position limits and
 joint velocity limit, and only if every sampled configuration of the motion is farther from
 the arms than the start; otherwise the robot holds as before. When an arm has already reached
 into the inflated robot (the start is rejected), the way out necessarily crosses the inflated
-band between the samples, but never comes closer to the arm than the robot already is.
+band: then the configurations on the way (not the target, which the checker must accept) are
+only required to be free of the table and the bin and farther from the arm than the start.
 
 Candidates (`retreat_candidates`), all one tick's step at most ``max_step`` per joint:
 each joint alone in both directions; back along the recently travelled path; towards the home
@@ -70,6 +71,7 @@ def choose_retreat(
     configs_valid: ValidityFunction,
     clearance: ClearanceFunction,
     resolution: float,
+    way_valid: ValidityFunction | None = None,
 ) -> tuple[np.ndarray | None, float]:
     """The best retreat target from ``q_now`` among ``q_now + steps``, or None.
 
@@ -78,6 +80,8 @@ def choose_retreat(
     apart per joint, target included) is accepted by ``configs_valid``. Its score is the
     smallest clearance along that motion; the best score wins if it beats the clearance at
     ``q_now`` (otherwise holding is at least as good). One batched call of each function.
+    ``way_valid``: given, it replaces ``configs_valid`` for the configurations before the
+    target (the escape from a rejected start, module doc).
 
     Returns:
         ((7,) target or None, the winner's clearance in metres or -inf).
@@ -93,7 +97,13 @@ def choose_retreat(
     fractions = np.arange(1, samples_per_move + 1) / samples_per_move  # target last
     samples = q_now + fractions[None, :, None] * moves[:, None, :]  # (C, S, 7)
     flat = samples.reshape(-1, 7)
-    valid = np.asarray(configs_valid(flat), dtype=bool).reshape(len(targets), -1).all(axis=1)
+    if way_valid is None:
+        valid = np.asarray(configs_valid(flat), dtype=bool).reshape(len(targets), -1)
+    else:
+        way = np.asarray(way_valid(samples[:, :-1].reshape(-1, 7)), dtype=bool)
+        valid = np.hstack([way.reshape(len(targets), -1),
+                           np.asarray(configs_valid(targets), dtype=bool)[:, None]])
+    valid = valid.all(axis=1)
     both = np.asarray(clearance(np.vstack([q_now[None], flat])), dtype=float)
     current, along = both[0], both[1:].reshape(len(targets), -1).min(axis=1)
     score = np.where(valid, along, -np.inf)
