@@ -329,3 +329,16 @@ def test_bench_seeds_where_an_arm_walked_into_the_holding_robot(world, seed):
     assert results[False].contacts >= 1  # the bug this guards against
     assert results[True].contacts == 0 and results[True].min_distance > 0.0
     assert results[True].retreat_ticks > 0 and results[True].success
+
+
+def test_hold_clips_a_measured_configuration_just_past_a_limit():
+    """A joint measured 0.4 mrad past its limit is held at the limit, not commanded past it."""
+    from hrc_motion.core.robot_interface import hold_configuration
+    from hrc_sim.core.panda import Q_HOME, Q_MIN, within_limits
+
+    measured = np.array(Q_HOME)
+    measured[6] = Q_MIN[6] - 4e-4
+    held = hold_configuration(measured)
+    assert within_limits(held)
+    assert held[6] == Q_MIN[6]
+    np.testing.assert_array_equal(held[:6], measured[:6])

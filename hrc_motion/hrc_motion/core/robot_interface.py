@@ -18,8 +18,17 @@ from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
 import numpy as np
+from hrc_sim.core.panda import Q_MAX, Q_MIN
 from hrc_sim.core.types import HumanArmsState
 
+
+def hold_configuration(measured: np.ndarray) -> np.ndarray:
+    """The configuration to hold at: the measured one, clipped to the official joint limits.
+
+    Position control can leave a joint a fraction of a milliradian past its limit (seen: joint 7
+    0.4 mrad below Q_MIN); commanding that measured value back is rejected by the controller.
+    """
+    return np.clip(np.asarray(measured, dtype=float), Q_MIN, Q_MAX)
 
 @dataclass(frozen=True)
 class GripperOutcome:
@@ -150,7 +159,8 @@ class InProcessRobot:
     def hold(self) -> None:
         if self._last_command is not None and self.now() < self._command_time:
             self._last_command = None  # the world was reset since: hold where the arm is
-        self.send(self.joint_positions() if self._last_command is None else self._last_command)
+        self.send(hold_configuration(self.joint_positions()) if self._last_command is None
+                  else self._last_command)
 
     def forget_command(self) -> None:
         self._last_command = None

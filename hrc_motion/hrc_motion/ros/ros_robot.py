@@ -47,7 +47,7 @@ from trajectory_msgs.msg import JointTrajectory
 from hrc_interfaces.msg import HumanArms, SimSafety
 from hrc_interfaces.srv import GripperCommand
 
-from ..core.robot_interface import GripperOutcome, SafetySample
+from ..core.robot_interface import GripperOutcome, SafetySample, hold_configuration
 from . import conversions
 
 
@@ -187,7 +187,8 @@ class RosRobot:
         self._pending = np.asarray(q_target, dtype=float).reshape(7).copy()
 
     def hold(self) -> None:
-        self.send(self.joint_positions() if self._last_command is None else self._last_command)
+        self.send(hold_configuration(self.joint_positions()) if self._last_command is None
+                  else self._last_command)
 
     def forget_command(self) -> None:
         self._last_command = None
