@@ -57,9 +57,6 @@ def main(argv: list[str] | None = None) -> int:
             "--domain", str(options.domain)]
     if options.quick:
         args += ["--param", "num_blocks=6", "--param", "num_to_pick=2", "--param", "max_steps=6"]
-    training = sorted(ROOT.glob("runs/*/episodes.csv"), key=lambda p: p.stat().st_mtime)
-    if training:
-        args += ["--training-csv", str(training[-1])]
     print(f"[demo] evaluating through the ROS graph (domain {options.domain}): "
           f"{options.runs} episodes per strategy, {options.human_model} human arms, "
           f"seeds from {options.seed}", flush=True)
