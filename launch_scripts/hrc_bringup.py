@@ -129,6 +129,11 @@ def supervise(graph: Graph, nodes: list[Supervised], stop: dict, duration: float
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if "--demo" in argv:  # everything else on the line is the demo's (see hrc_demo --help)
+        import hrc_demo
+
+        return hrc_demo.main([a for a in argv if a != "--demo"])
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--graph", type=Path, default=HERE / "graph.yaml")
     parser.add_argument("--profile", choices=("sim", "real"), default="sim")
@@ -141,13 +146,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--demo", action="store_true",
                         help="the `make run` job: see launch_scripts/hrc_demo.py")
     parser.add_argument("--log-dir", type=Path, default=None)
-    options, rest = parser.parse_known_args(argv)
-    if options.demo:
-        import hrc_demo
-
-        return hrc_demo.main(rest)
-    if rest:
-        parser.error(f"unrecognized arguments: {' '.join(rest)}")
+    options = parser.parse_args(argv)
     profile = "real" if options.real else options.profile
     try:
         entries = load_graph(options.graph, profile)
