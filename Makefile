@@ -8,7 +8,7 @@ ENV := source env.sh &&
 PKG_SOURCES := $(shell find hrc_interfaces hrc_sim hrc_motion hrc_task_rl hrc_perception \
 	-type f -not -path '*/__pycache__/*' -not -path '*/test/*' 2>/dev/null)
 
-.PHONY: run test setup build lint bench clean apt requirements-lock
+.PHONY: run test setup build lint bench evaluate clean apt requirements-lock
 
 setup: apt $(VENV)/.requirements.stamp install/.build.stamp
 
@@ -48,6 +48,10 @@ run: setup
 
 bench: setup
 	$(ENV) python bench/ros_latency.py
+
+# The paper's evaluation through the ROS graph (20 runs x 4 strategies x 2 human models; long).
+evaluate: setup
+	$(ENV) python launch_scripts/hrc_evaluate.py
 
 # Re-resolve requirements.in into requirements.txt (pins only what pip itself installed: the ROS
 # wheels carry inner egg-info entries that `pip freeze` would list but no index serves).
