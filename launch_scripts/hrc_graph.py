@@ -14,6 +14,7 @@ import fcntl
 import os
 import signal
 import subprocess
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -243,3 +244,38 @@ class Graph:
 
     def __exit__(self, *exc) -> None:
         self.stop_all()
+
+
+class SpinningNode:
+    """An rclpy node on its own Context (and domain), spun by a background thread.
+
+    For processes that take part in a graph without owning the global rclpy context (tests, the
+    evaluation recorder). `close()` stops and joins the thread before shutting the context down:
+    a spin thread still running at interpreter exit aborts the process.
+    """
+
+    def __init__(self, name: str, domain_id: int | None = None) -> None:
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+
+        self.domain_id = domain_id
+        self.context = rclpy.Context()
+        kwargs = {} if domain_id is None else {"domain_id": int(domain_id)}
+        rclpy.init(context=self.context, **kwargs)
+        self.node = rclpy.create_node(name, context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+
+    def _spin(self) -> None:
+        while not self._stop.is_set() and self.context.ok():
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=5.0)
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.context.try_shutdown()

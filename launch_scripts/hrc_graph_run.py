@@ -19,7 +19,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from hrc_bag import DEFAULT_TOPICS, BagRecorder, read_messages
-from hrc_graph import Graph
+from hrc_graph import Graph, SpinningNode
 from hrc_metrics import EpisodeMetrics, episode_metrics
 
 STEPS_TOPIC = "/task_planner/steps"
@@ -35,35 +35,6 @@ def package_config(package: str, name: str) -> list[str]:
 
     path = Path(get_package_share_directory(package)) / "config" / name
     return [str(path)] if path.exists() else []
-
-
-class _Listener:
-    """An rclpy node on `domain_id` in a private Context, spun in a background thread."""
-
-    def __init__(self, domain_id: int | None, name: str) -> None:
-        import rclpy
-        from rclpy.executors import SingleThreadedExecutor
-
-        self.context = rclpy.Context()
-        kwargs = {} if domain_id is None else {"domain_id": int(domain_id)}
-        rclpy.init(context=self.context, **kwargs)
-        self.node = rclpy.create_node(name, context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._spin, daemon=True)
-        self._thread.start()
-
-    def _spin(self) -> None:
-        while not self._stop.is_set() and self.context.ok():
-            self.executor.spin_once(timeout_sec=0.05)
-
-    def close(self) -> None:
-        self._stop.set()
-        self._thread.join(timeout=5.0)
-        self.executor.shutdown()
-        self.node.destroy_node()
-        self.context.try_shutdown()
 
 
 class GraphRun:
@@ -103,7 +74,7 @@ class GraphRun:
                     "params": {**FAST_SIM, **(sim_params or {})}}
         self.motion_params = {**DETERMINISTIC_MOTION, **(motion_params or {})}
         self.graph = Graph(self.out_dir / "logs", domain_id=domain_id)
-        self._listener = _Listener(domain_id, "hrc_evaluation_recorder")
+        self._listener = SpinningNode("hrc_evaluation_recorder", domain_id)
         self.live_records: list = []
         self._lock = threading.Lock()
         self._on_record: Callable | None = None

@@ -12,13 +12,12 @@ import contextlib
 import fcntl
 import os
 import tempfile
-import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
 
 import pytest
-from hrc_graph import Graph, dead_fastdds_segments, fastdds_segments
+from hrc_graph import Graph, SpinningNode, dead_fastdds_segments, fastdds_segments
 
 # Each test graph gets a ROS_DOMAIN_ID of its own, claimed with an exclusive lock file so that
 # concurrently running pytest sessions never share one (two graphs on one domain exchange
@@ -83,26 +82,11 @@ def pytest_runtest_makereport(item, call):
     setattr(item, "rep_" + report.when, report)
 
 
-class RosPeer:
-    """An rclpy node in the test process, spun in a background thread."""
+class RosPeer(SpinningNode):
+    """An rclpy node in the test process on the test's domain, spun in a background thread."""
 
     def __init__(self, domain_id: int, name: str = "test_peer") -> None:
-        import rclpy
-        from rclpy.executors import SingleThreadedExecutor
-
-        self.domain_id = domain_id
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context, domain_id=domain_id)
-        self.node = rclpy.create_node(name, context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._spin, daemon=True)
-        self._thread.start()
-
-    def _spin(self) -> None:
-        while not self._stop.is_set() and self.context.ok():
-            self.executor.spin_once(timeout_sec=0.05)
+        super().__init__(name, domain_id)
 
     def wait_for(self, predicate: Callable[[], bool], timeout: float, what: str = "") -> None:
         """Block until predicate() is true; fail the test with `what` after timeout seconds.
@@ -131,13 +115,6 @@ class RosPeer:
         future = client.call_async(request)
         self.wait_for(future.done, timeout, f"response of {client.srv_name}")
         return future.result()
-
-    def close(self) -> None:
-        self._stop.set()
-        self._thread.join(timeout=5)
-        self.executor.shutdown()
-        self.node.destroy_node()
-        self.context.try_shutdown()
 
 
 @pytest.fixture
