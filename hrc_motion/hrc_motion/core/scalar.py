@@ -113,25 +113,8 @@ def capsule_segment(frames: list, index: int) -> tuple[tuple[float, ...], tuple[
 def capsule_segments(q, finger: float) -> list[tuple[tuple[float, ...], tuple[float, ...], float]]:
     """Per robot capsule: (start (3,), end (3,), radius), world frame, metres."""
     frames = flat_frames(q, finger)
-    segments = []
-    for frame_index, (sx, sy, sz), (ex, ey, ez), radius in _CAPSULES:
-        x0, x1, x2, y0, y1, y2, z0, z1, z2, t0, t1, t2 = frames[frame_index]
-        segments.append(
-            (
-                (
-                    t0 + x0 * sx + y0 * sy + z0 * sz,
-                    t1 + x1 * sx + y1 * sy + z1 * sz,
-                    t2 + x2 * sx + y2 * sy + z2 * sz,
-                ),
-                (
-                    t0 + x0 * ex + y0 * ey + z0 * ez,
-                    t1 + x1 * ex + y1 * ey + z1 * ez,
-                    t2 + x2 * ex + y2 * ey + z2 * ez,
-                ),
-                radius,
-            )
-        )
-    return segments
+    return [(*capsule_segment(frames, index), radius)
+            for index, (_, _, _, radius) in enumerate(_CAPSULES)]
 
 
 def segment_distance(p0, p1, q0, q1) -> float:
