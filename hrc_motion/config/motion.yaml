@@ -20,5 +20,6 @@ motion_server:
     frame_id: world           # frame of the path markers
     state_timeout: 5.0        # wall s without a new /joint_states before a task fails
     arms_wait: 0.25           # wall s a tick waits for human arms as new as the joint state
+    task_wait: 2.0            # wall s a goal waits for its task id on /perception/tasks
     marker_every: 5           # publish the path marker every this many control ticks
     safety_topic: /sim/safety # SimSafety truth for result contacts / min distance; "" = off

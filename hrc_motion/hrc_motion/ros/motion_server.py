@@ -62,6 +62,9 @@ PARAMETERS: dict[str, object] = {
     "frame_id": "world",
     "state_timeout": 5.0,
     "arms_wait": 0.25,
+    # wall s a goal waits for its task id on /perception/tasks (the client may have seen a
+    # newer list than this node, e.g. right after start-up or a reset)
+    "task_wait": 2.0,
     "marker_every": 5,
     # SimSafety truth (hrc_sim's /sim/safety) for result contacts/min distance; "" = off
     # (a real robot: the collision model's distance is used).
@@ -95,6 +98,7 @@ class MotionServer(Node):
             raise ValueError("control_rate must be > 0 Hz")
         self.frame_id = str(value["frame_id"])
         self.marker_every = max(1, int(value["marker_every"]))
+        self.task_wait = max(0.0, float(value["task_wait"]))
 
         self.group = ReentrantCallbackGroup()
         self.robot = RosRobot(self, 1.0 / float(value["control_rate"]), self.group,
@@ -105,6 +109,7 @@ class MotionServer(Node):
         self._busy = False
         self._cancel_requested = False
         self._blocks: dict = {}
+        self._blocks_changed = threading.Condition()
         self._path_calls = 0
         stack = build_stack(self.robot, self.stack_config,
                             should_stop=lambda: self._cancel_requested)
@@ -138,7 +143,9 @@ class MotionServer(Node):
         except ValueError as exc:
             self.get_logger().warning(f"dropping task list: {exc}", throttle_duration_sec=5.0)
             return
-        self._blocks = blocks
+        with self._blocks_changed:
+            self._blocks = blocks
+            self._blocks_changed.notify_all()
 
     def _publish_path(self, path: np.ndarray) -> None:
         self._path_calls += 1
@@ -170,7 +177,10 @@ class MotionServer(Node):
         error = self.pick_and_drop.target_error(target)
         if error:
             return error, None
-        block = self._blocks.get(int(goal.task_id))
+        with self._blocks_changed:
+            self._blocks_changed.wait_for(lambda: int(goal.task_id) in self._blocks,
+                                          self.task_wait)
+            block = self._blocks.get(int(goal.task_id))
         if block is None:
             if not self._blocks:
                 return (f"unknown task id {goal.task_id}: no task list received on "
