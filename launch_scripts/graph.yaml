@@ -34,7 +34,13 @@ nodes:
     package: hrc_perception
     executable: perception_node
     config: [perception.yaml]
-    profiles: [sim, real]
+    params: {use_sim_time: true}                # the sim stamps camera and skeleton on /clock
+    profiles: [sim]
+  - name: perception_node
+    package: hrc_perception
+    executable: perception_node
+    config: [perception.yaml]
+    profiles: [real]
   - name: motion_server
     package: hrc_motion
     executable: motion_server

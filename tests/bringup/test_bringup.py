@@ -29,6 +29,12 @@ def test_profiles_of_the_shipped_graph():
     assert real == ["perception_node", "motion_server", "task_planner"]
     (planner,) = [e for e in load_graph(GRAPH, "real") if e["name"] == "task_planner"]
     assert planner["params"]["source"] == "perception"
+    # The sim stamps camera images and skeletons with /clock time: perception must use it
+    # (else every skeleton is 'hours old' and the motion server holds for stale arms).
+    (sim_perception,) = [e for e in load_graph(GRAPH, "sim") if e["name"] == "perception_node"]
+    assert sim_perception["params"]["use_sim_time"] is True
+    (real_perception,) = [e for e in load_graph(GRAPH, "real") if e["name"] == "perception_node"]
+    assert "use_sim_time" not in real_perception.get("params", {})
 
 
 def test_graph_file_errors_are_clear(tmp_path):
@@ -111,10 +117,11 @@ def alive_in_groups(groups: set[int]) -> list[int]:
 @pytest.mark.slow
 def test_sim_graph_comes_up_works_and_sigterm_leaves_nothing(shm_guard, domain_id, ros_peer,
                                                              tmp_path):
-    from hrc_interfaces.msg import StepRecord, TaskObjectArray
+    from hrc_interfaces.msg import HumanArms, StepRecord, TaskObjectArray
 
     steps = ros_peer.collect(StepRecord, "/task_planner/steps")
     tasks = ros_peer.collect(TaskObjectArray, "/perception/tasks")
+    arms = ros_peer.collect(HumanArms, "/perception/human_arms")
     bringup = Bringup(["--log-dir", str(tmp_path / "logs"),
                        "--param", "task_planner:strategy=random",
                        "--param", "task_planner:num_to_pick=1",
@@ -126,6 +133,8 @@ def test_sim_graph_comes_up_works_and_sigterm_leaves_nothing(shm_guard, domain_i
         # The whole chain works: camera + skeleton -> perception, and a step of the planner
         # through the motion server.
         ros_peer.wait_for(lambda: len(tasks) > 0, 90, "tasks from perception_node")
+        # The motion server's obstacle input: without it every move holds (stale arms).
+        ros_peer.wait_for(lambda: len(arms) > 0, 90, "human arms from perception_node")
         ros_peer.wait_for(lambda: len(steps) > 0, 120, "a StepRecord from the task planner")
         assert steps[0].strategy == "random"
         bringup.popen.send_signal(signal.SIGTERM)
