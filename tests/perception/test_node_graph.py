@@ -150,9 +150,13 @@ def test_tasks_and_arms_from_images_and_skeleton(node_under_test, ros_peer):
     assert first.objects == again.objects
 
     # A reset empties the task list: the next frame without blocks publishes none.
+    before_reset = clock.now().to_msg()
     reply = ros_peer.call(ros_peer.node.create_client(Trigger, "/perception/reset"),
                           Trigger.Request())
     assert reply.success
+    # A frame of the previous layout delivered late (stamped before the reset) is dropped.
+    pubs["info"].publish(camera_info(before_reset))
+    pubs["image"].publish(mono_image(before_reset))
     empty_stamps = []
 
     def send_empty_frame():
@@ -166,6 +170,7 @@ def test_tasks_and_arms_from_images_and_skeleton(node_under_test, ros_peer):
 
     publish_until(ros_peer, send_empty_frame, after_reset, 15, "tasks after reset")
     assert all(m.objects == [] for m in after_reset())
+    assert not [m for m in list(tasks) if same_stamp(m.header.stamp, before_reset)]
 
 
 def test_debug_image_when_enabled(ros_graph, ros_peer):

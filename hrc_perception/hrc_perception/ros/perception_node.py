@@ -118,6 +118,9 @@ class PerceptionNode(Node):
         self._last_warning: dict[str, float] = {}
         self._camera_info_stamp: float | None = None
         self._camera_info_received = self.get_clock().now()
+        # Frames and skeletons stamped before the last /perception/reset show the previous
+        # episode's layout (a camera worker may deliver one late): they are dropped.
+        self._reset_stamp = -np.inf
 
         self.tasks_pub = self.create_publisher(TaskObjectArray, "/perception/tasks", 10)
         self.arms_pub = self.create_publisher(HumanArms, "/perception/human_arms", 10)
@@ -161,7 +164,10 @@ class PerceptionNode(Node):
         self.blocks.reset()
         self.arms.reset()
         self._last_tasks_msg = None  # never re-send the previous episode's list
-        response.success, response.message = True, "task list and arms cleared"
+        self._reset_stamp = self._now()
+        response.success = True
+        response.message = (f"task list and arms cleared; input stamped before "
+                            f"{self._reset_stamp:.3f} s is dropped")
         return response
 
     # --------------------------------------------------------------------------- camera
@@ -218,6 +224,10 @@ class PerceptionNode(Node):
                                      f"CameraInfo {camera.width}x{camera.height}")
             return
         stamp = conversions.stamp_seconds(msg.header.stamp)
+        if stamp < self._reset_stamp:
+            self._warn("image_before_reset", f"image dropped: stamped {stamp:.3f} s, before "
+                                             f"the last reset at {self._reset_stamp:.3f} s")
+            return
         arms = self.arms.current(stamp)
         frame = self.blocks.process(image, camera, stamp,
                                     arms.capsules if arms is not None else None)
@@ -272,6 +282,11 @@ class PerceptionNode(Node):
             observation = conversions.skeleton_from_msg(msg)
         except ValueError as exc:
             self._warn("skeleton", f"skeleton dropped: {exc}")
+            return
+        if observation.stamp < self._reset_stamp:
+            self._warn("skeleton_before_reset",
+                       f"skeleton dropped: stamped {observation.stamp:.3f} s, before the last "
+                       f"reset at {self._reset_stamp:.3f} s")
             return
         now = self._now()
         update = self.arms.update(observation, now=now)
