@@ -12,6 +12,9 @@
   <exec_depend>hrc_sim</exec_depend>
   <exec_depend>hrc_motion</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <!-- pip-only (requirements.txt): gymnasium, stable-baselines3, torch (CPU), tqdm, rich -->
 

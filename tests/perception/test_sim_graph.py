@@ -124,3 +124,34 @@ def test_moving_arms_match_the_sim_and_no_block_is_misplaced(ros_graph, ros_peer
             error = np.linalg.norm(vec(obj.pose.position) - vec(expected[obj.id].pose.position))
             assert error < 0.003
         assert len(perceived.objects) >= 6  # arms cover some blocks, never most of them
+
+
+def test_an_episode_reset_through_the_ros_env_clears_perceptions_old_layout(ros_graph, ros_peer):
+    from hrc_task_rl.ros.ros_env import RosTaskWorld
+
+    topics = start_graph(ros_graph, ros_peer, "static")
+    perceived_vs_truth(topics, ros_peer, 2)  # the first layout (12 blocks) is tracked
+    world = RosTaskWorld(ros_peer.node, "/perception/tasks", "/sim/human_arms", num_blocks=5,
+                         num_to_pick=3, human_model="static", timeout=30.0)
+    ros_peer.wait_for(lambda: world._perception_reset_client.service_is_ready(), 30,
+                      "/perception/reset")
+    before = {key(m.header.stamp) for m in list(topics["/perception/tasks"])}
+    world.reset(seed=11)
+    new_ids = {b.id for b in world._reset_blocks}
+    assert len(new_ids) == 5
+
+    def after_reset():
+        return [(m, t) for m, t in perceived_vs_truth(topics, ros_peer, 1)
+                if key(m.header.stamp) not in before]
+
+    wait_counts(ros_peer, topics, lambda: len(after_reset()) >= 2, 60,
+                "perceived frames of the new layout")
+    # Every list after the reset shows the new layout only: no block of the old one lingers
+    # for the tracker's gone_after while its marker is missing.
+    for perceived, truth in after_reset():
+        expected = {o.id: o for o in truth.objects if o.state == ON_TABLE}
+        assert set(expected) == new_ids
+        assert {o.id for o in perceived.objects} <= new_ids
+        for obj in perceived.objects:
+            error = np.linalg.norm(vec(obj.pose.position) - vec(expected[obj.id].pose.position))
+            assert error < 0.003

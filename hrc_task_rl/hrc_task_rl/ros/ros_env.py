@@ -24,6 +24,7 @@ from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallb
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
+from std_srvs.srv import Trigger
 
 from hrc_interfaces.action import ExecuteTask
 from hrc_interfaces.msg import HumanArms, TaskObjectArray
@@ -79,7 +80,8 @@ class RosTaskWorld:
                  reset_service: str = "/sim/reset_episode", num_blocks: int = 12,
                  num_to_pick: int = 6, human_model: str = "gaussian",
                  human_params: dict | None = None, timeout: float = 30.0,
-                 callback_group=None) -> None:
+                 callback_group=None,
+                 perception_reset_service: str = "/perception/reset") -> None:
         self.node = node
         self.num_blocks, self.num_to_pick = int(num_blocks), int(num_to_pick)
         self.human_model, self.human_params = human_model, dict(human_params or {})
@@ -90,6 +92,11 @@ class RosTaskWorld:
         self._tasks_at_reset = 0
         self._reset_client = node.create_client(ResetEpisode, reset_service,
                                                 callback_group=callback_group)
+        # A perception node in the graph still tracks the previous layout after a reset; it is
+        # told to forget it (optional: ground-truth graphs have no perception node).
+        self._perception_reset_client = (
+            node.create_client(Trigger, perception_reset_service, callback_group=callback_group)
+            if perception_reset_service else None)
         node.create_subscription(TaskObjectArray, tasks_topic, self._on_tasks, 10,
                                  callback_group=callback_group)
         node.create_subscription(HumanArms, arms_topic, self._on_arms, 10,
@@ -126,11 +133,20 @@ class RosTaskWorld:
         if not response.success:
             raise RuntimeError(f"{name} refused the episode: {response.message}")
         self._reset_blocks = conversions.blocks_from_reset(response)
+        self._reset_perception()
         self._tasks_at_reset = self._tasks.count
         self.picked = set()
         if not self._arms.wait_newer(arms_before, self.timeout):
             raise TimeoutError(f"no human arms on {self._arms_topic} within "
                                f"{self.timeout:.0f} s after the reset")
+
+    def _reset_perception(self) -> None:
+        client = self._perception_reset_client
+        if client is None or not client.service_is_ready():
+            return
+        reply = _wait_future(client.call_async(Trigger.Request()), self.timeout, client.srv_name)
+        if not reply.success:
+            raise RuntimeError(f"{client.srv_name} failed: {reply.message}")
 
     def remaining_blocks(self) -> tuple[Block, ...]:
         with self._tasks.condition:
