@@ -79,7 +79,7 @@ def timed_steps(env, steps: int, seed: int, strategy_name: str):
 
     strategy = make_strategy(strategy_name, env.task.actions, env.goal_check, seed=seed)
     step_times, reset_times, executed = [], [], 0
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.process_time()
     episode_seed = seed
     try:
         t = time.perf_counter()
@@ -98,7 +98,8 @@ def timed_steps(env, steps: int, seed: int, strategy_name: str):
                 reset_times.append(time.perf_counter() - t)
     finally:
         env.close()
-    return time.perf_counter() - t0, np.array(step_times), np.array(reset_times), executed
+    wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
+    return wall, cpu, np.array(step_times), np.array(reset_times), executed
 
 
 def main() -> None:
@@ -120,16 +121,20 @@ def main() -> None:
     profiler = cProfile.Profile() if profile else None
     if profiler:
         profiler.enable()
-    wall, step_times, reset_times, executed = run(args.env_id, args.env_kwargs, steps,
+    wall, cpu, step_times, reset_times, executed = run(args.env_id, args.env_kwargs, steps,
                                                   args.seed, args.strategy, args.backend)
     if profiler:
         profiler.disable()
 
     env_name = args.env_id if args.backend == "inproc" else "HrcRosEnv (sim sync mode)"
     print(f"env {env_name} {args.env_kwargs or ''}  strategy {args.strategy}  seed {args.seed}")
-    print(f"{'steps':>8}{'executed':>10}{'wall s':>9}{'steps/s':>9}{'step p50 s':>12}"
-          f"{'step p90 s':>12}{'step max s':>12}{'reset s':>9}")
+    # Steps per CPU-second of this process: the per-core figure, robust to a shared machine
+    # (wall-clock steps/s drops when other processes take the cores).
+    print(f"{'steps':>8}{'executed':>10}{'wall s':>9}{'steps/s':>9}{'cpu s':>8}"
+          f"{'steps/cpu-s':>13}{'step p50 s':>12}{'step p90 s':>12}{'step max s':>12}"
+          f"{'reset s':>9}")
     print(f"{len(step_times):>8}{executed:>10}{wall:>9.2f}{len(step_times) / wall:>9.2f}"
+          f"{cpu:>8.2f}{len(step_times) / cpu:>13.2f}"
           f"{np.percentile(step_times, 50):>12.3f}{np.percentile(step_times, 90):>12.3f}"
           f"{step_times.max():>12.3f}{reset_times.mean():>9.3f}")
     if profiler:

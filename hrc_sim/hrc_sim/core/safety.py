@@ -3,15 +3,32 @@
 The human arms are kinematic bodies without physics response, so contact is geometric: a
 robot body (the Panda, plus the block it holds) at distance <= 0 from an arm primitive,
 queried with PyBullet's getClosestPoints (which ignores collision filters).
+
+Speed without giving up exactness: PyBullet's narrow phase is the cost, so the World skips
+a query only when a rigorous bound proves its answer. A point of the robot moves by at most
+``sum_i R_i |dq_i|`` (+ the finger travel) between two configurations, where ``R_i`` bounds
+the distance of every link downstream of joint i from that joint's axis (`ReachBound`, from
+the kinematic chain's link offsets and the links' collision AABBs); a held block moves by at
+most its centre's displacement plus its half-diagonal times its rotation angle; an arm
+primitive moves by at most `arm_shift`. So with the separation ``d`` known at one instant,
+the separation later is in ``[d - shift, d + shift]``: a contact query is skipped while
+``d - shift > CONTACT_MARGIN`` (no contact is possible; the contact set is the same as
+querying every physics step), and the separation query uses the horizon ``d + shift`` (its
+result is exact: the closest pair lies within it).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+import pybullet as p
 
 DISTANCE_HORIZON = 1.5  # metres; farther than this the distance reads as inf
+CONTACT_MARGIN = 0.002  # metres; a contact query runs when the bound is below this
+# Added to the separation horizon so a bound that is tight to the last bit still finds the pair.
+HORIZON_MARGIN = 0.005
 
 
 @dataclass
@@ -39,6 +56,7 @@ class SafetyMonitor:
 
     def __init__(self, pb, arm_bodies) -> None:
         self.pb = pb
+        self._client = pb._client
         self.arm_bodies = tuple(arm_bodies)
         self.stats = SafetyStats()
         self.tick_contacts: set = set()
@@ -50,25 +68,128 @@ class SafetyMonitor:
 
     def collect_contacts(self, robot_bodies) -> None:
         """Record every (robot body, link, arm primitive) pair touching now."""
+        client = self._client
         for body in robot_bodies:
             for index, arm in enumerate(self.arm_bodies):
-                for point in self.pb.getClosestPoints(body, arm, 0.0):
+                for point in p.getClosestPoints(body, arm, 0.0, physicsClientId=client):
                     self.tick_contacts.add((body, point[3], index))
 
-    def distance(self, robot_bodies) -> float:
-        """Smallest robot-arm distance now, metres (inf beyond DISTANCE_HORIZON)."""
-        best = np.inf
+    def distance(self, robot_bodies, upper_bound: float = math.inf) -> float:
+        """Smallest robot-arm distance now, metres (inf beyond DISTANCE_HORIZON).
+
+        ``upper_bound``: metres the distance is known not to exceed (see the module doc); the
+        query then only looks that far, and falls back to the full horizon if it finds nothing.
+        """
+        horizon = min(DISTANCE_HORIZON, upper_bound + HORIZON_MARGIN)
+        best = self._closest(robot_bodies, horizon)
+        if math.isinf(best) and horizon < DISTANCE_HORIZON:
+            best = self._closest(robot_bodies, DISTANCE_HORIZON)
+        return best
+
+    def _closest(self, robot_bodies, horizon: float) -> float:
+        best = math.inf
+        client = self._client
         for body in robot_bodies:
             for arm in self.arm_bodies:
-                for point in self.pb.getClosestPoints(body, arm, DISTANCE_HORIZON):
-                    best = min(best, point[8])
+                for point in p.getClosestPoints(body, arm, horizon, physicsClientId=client):
+                    if point[8] < best:
+                        best = point[8]
         return float(best)
 
-    def end_tick(self, robot_bodies) -> None:
+    def end_tick(self, robot_bodies, upper_bound: float = math.inf) -> None:
         """Close the tick: distance at its end, and the episode accumulators."""
-        self.tick_min_distance = self.distance(robot_bodies)
+        self.tick_min_distance = self.distance(robot_bodies, upper_bound)
         in_contact = bool(self.tick_contacts)
         self.stats.contact_ticks += in_contact
         self.stats.contact_events += in_contact and not self._previous_contacts
         self.stats.min_distance = min(self.stats.min_distance, self.tick_min_distance)
         self._previous_contacts = self.tick_contacts
+
+
+class ReachBound:
+    """Bound on how far any point of a fixed-base robot moves between two joint states.
+
+    ``R[i]`` is an upper bound, valid in every configuration, on the distance from joint i's
+    axis of any collision point of a link downstream of it: the sum of the (constant) offsets
+    between link frames along the chain, plus each link's collision AABB radius about its own
+    frame, plus the full travel of prismatic joints on the way. A rotation by ``dq`` about
+    the axis moves such a point by at most ``R[i] |dq|``; a translation by ``dx`` by ``dx``.
+
+    Args:
+        pb: BulletClient holding the robot (measured once, in its current configuration).
+        robot: body id.
+        joints: the movable joint indices the bound is evaluated over (arm, then fingers).
+    """
+
+    def __init__(self, pb, robot: int, joints) -> None:
+        self.joints = tuple(joints)
+        links = range(pb.getNumJoints(robot))
+        info = {link: pb.getJointInfo(robot, link) for link in links}
+        parent = {link: info[link][16] for link in links}
+        prismatic = {link: info[link][2] == p.JOINT_PRISMATIC for link in links}
+        travel = {link: abs(info[link][9] - info[link][8]) if prismatic[link] else 0.0
+                  for link in links}
+        frame = {link: np.array(pb.getLinkState(robot, link, computeForwardKinematics=1)[4])
+                 for link in links}
+        radius = {}
+        for link in links:
+            low, high = (np.array(v) for v in pb.getAABB(robot, link))
+            centre = (low + high) / 2
+            radius[link] = float(np.linalg.norm(frame[link] - centre)
+                                 + np.linalg.norm(high - low) / 2)
+
+        def reach(joint: int, link: int) -> float:
+            """Chain length joint origin -> link frame (+ prismatic travel), then + radius."""
+            length, current = radius[link], link
+            while current != joint:
+                length += travel[current]
+                up = parent[current]
+                length += float(np.linalg.norm(frame[current] - frame[up]))
+                current = up
+            return length
+
+        def downstream(joint: int) -> list[int]:
+            result = []
+            for link in links:
+                current = link
+                while current not in (-1, joint):
+                    current = parent[current]
+                if current == joint:
+                    result.append(link)
+            return result
+
+        self.weights = tuple(
+            1.0 if prismatic[joint] else max(reach(joint, link) for link in downstream(joint))
+            for joint in self.joints)
+
+    def displacement(self, positions_a, positions_b) -> float:
+        """Upper bound (metres) on any robot point's displacement between two joint states
+        (sequences over ``joints``: radians for revolute, metres for prismatic joints)."""
+        return sum(w * abs(a - b) for w, a, b in zip(self.weights, positions_a, positions_b,
+                                                     strict=True))
+
+
+def rigid_displacement(pose_a, pose_b, radius: float) -> float:
+    """Upper bound (metres) on how far any point within ``radius`` of a rigid body's origin
+    moves between two poses ((position (3,), quaternion xyzw) each)."""
+    (pa, qa), (pb_, qb) = pose_a, pose_b
+    dot = min(1.0, abs(sum(x * y for x, y in zip(qa, qb, strict=True))))
+    angle = 2.0 * math.acos(dot)
+    return math.dist(pa, pb_) + radius * angle
+
+
+def arm_shift(poses_a, poses_b, forearm_length: float, forearm_radius: float) -> float:
+    """Upper bound (metres) on how far any point of the arm primitives moves between two sets
+    of poses (core/arms.ArmPose pairs): hand spheres by their centre's displacement, a forearm
+    cylinder (length L, radius r) by ``|d centre| + (L/2 + r) |d axis|``."""
+    shift = 0.0
+    for a, b in zip(poses_a, poses_b, strict=True):
+        axis_a, axis_b = _unit(a.wrist - a.elbow), _unit(b.wrist - b.elbow)
+        centre = math.dist((a.elbow + a.wrist) / 2, (b.elbow + b.wrist) / 2)
+        cylinder = centre + (forearm_length / 2 + forearm_radius) * math.dist(axis_a, axis_b)
+        shift = max(shift, cylinder, math.dist(a.hand, b.hand))
+    return shift
+
+
+def _unit(vector: np.ndarray) -> np.ndarray:
+    return vector / np.linalg.norm(vector)

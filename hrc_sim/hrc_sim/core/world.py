@@ -73,7 +73,15 @@ from .layout import scatter_blocks
 from .markers import aruco_dictionary, write_block_assets
 from .panda import FINGER_MAX, Q_HOME, Q_MAX, Q_MIN, within_limits
 from .render_worker import VisualState
-from .safety import SafetyMonitor, SafetyStats
+from .safety import (
+    CONTACT_MARGIN,
+    DISTANCE_HORIZON,
+    ReachBound,
+    SafetyMonitor,
+    SafetyStats,
+    arm_shift,
+    rigid_displacement,
+)
 from .scene import SceneConfig
 from .skeleton import DEFAULT_HAND_OFFSET
 from .trajectory import TrajectoryFollower, validate_waypoints
@@ -88,6 +96,8 @@ GRASP_TARGET_LINK = 11
 ARM_FORCES = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)  # N m, Franka's torque limits
 FINGER_FORCE = 20.0  # N
 MAX_SEED = 2**32 - 1
+_BOUND_JOINTS = ARM_JOINTS + FINGER_JOINTS
+_ZERO_VELOCITY = (0.0,) * 7
 
 
 class World:
@@ -104,6 +114,9 @@ class World:
         human_speed: bound on the human hand speed (m/s) for the sampling models.
         grasp_tolerance_xy, grasp_tolerance_z: grasp acceptance (metres, see above).
         asset_dir: where marker textures are written; a private temporary folder if None.
+        separation_bound: skip a physics step's contact query when the bound of core/safety.py
+            proves the robot cannot touch an arm, and bound the separation query's horizon
+            (results identical); False queries every step over the full horizon (reference).
     """
 
     def __init__(self, scene: SceneConfig | None = None, control_period: float = 1 / 30,
@@ -113,7 +126,8 @@ class World:
                  hand_offset: float = DEFAULT_HAND_OFFSET,
                  human_speed: float = DEFAULT_HUMAN_SPEED,
                  grasp_tolerance_xy: float = 0.02, grasp_tolerance_z: float = 0.03,
-                 asset_dir: str | Path | None = None) -> None:
+                 asset_dir: str | Path | None = None,
+                 separation_bound: bool = True) -> None:
         substeps = control_period * physics_hz
         if not (np.isfinite(substeps) and substeps >= 1 - 1e-9
                 and abs(substeps - round(substeps)) < 1e-6):
@@ -138,7 +152,14 @@ class World:
         self.robot_id = -1
         self.time = 0.0
         self._episode_ready = False
+        self.separation_bound = bool(separation_bound)
         self._build_static_world()
+        # Reach of the robot's links (same URDF every episode: measured once).
+        self._reach = ReachBound(self.pb, self.robot_id, ARM_JOINTS + FINGER_JOINTS)
+        self._block_radius = float(np.sqrt(3) / 2 * self.scene.block_size)
+        half = bodies.bin_inner_half_extents(self.scene)
+        self._bin_centre_half = (tuple(float(v) for v in self.scene.bin_center),
+                                 tuple(float(v) for v in half))
 
     # ----------------------------------------------------------------------------- episodes
     def _build_static_world(self) -> None:
@@ -207,6 +228,7 @@ class World:
         self._hold = Q_HOME.copy()
         self._monitor = SafetyMonitor(self.pb, self._arm_bodies)
         self._monitor.end_tick(self._safety_bodies())
+        self._separation_known = False
         self._monitor.stats = SafetyStats()  # the reset pose itself is no tick of the episode
         self._episode_ready = True
         return self.blocks()
@@ -306,6 +328,7 @@ class World:
                 self.pb.resetJointState(self.robot_id, joint, finger, 0.0)
         if self._held is not None:
             self._held.carry()
+        self._separation_known = False  # the robot jumped: the last separation says nothing
 
     # ----------------------------------------------------------------------------- gripper
     def gripper_open(self, width: float = 0.0) -> None:
@@ -317,6 +340,7 @@ class World:
         if self._held is None:
             return
         held, self._held = self._held, None
+        self._separation_known = False  # the robot's body set changed
         centre = held.release()
         self._block_states[held.block_id] = (BlockState.IN_BIN if self._over_bin(centre)
                                              else BlockState.ON_TABLE)
@@ -337,6 +361,7 @@ class World:
         self._held = HeldBlock(self.pb, self.robot_id, HAND_LINK, self._block_bodies[chosen],
                                chosen, self._robot_links)
         self._block_states[chosen] = BlockState.HELD
+        self._separation_known = False  # the robot's body set changed
         self._finger_target = self.scene.block_size / 2  # fingers resting on the block sides
         return chosen
 
@@ -352,35 +377,78 @@ class World:
     def step_control_period(self) -> None:
         """Advance one control period: physics substeps, human motion, safety truth."""
         self._require_episode()
-        pb = self.pb
+        client, robot = self.client_id, self.robot_id
         self._monitor.begin_tick()
         # The human moves first (per tick: at 30 Hz a hand moves ~1 cm), so contacts are
         # checked against where the arms are at the end of the tick.
+        previous_poses = self._poses
         self._hands = self.human_model.advance(self.control_period)
         self._place_arms()
+        bodies = self._safety_bodies()
+        # Separation bounds (core/safety.py): the last tick's distance, less how far the arms
+        # moved, is a lower bound on the distance at the start of this tick.
+        bounded = self.separation_bound and self._separation_known
+        if bounded:
+            shift = arm_shift(previous_poses, self._poses, self.scene.forearm_length,
+                              self.scene.forearm_radius)
+            # inf reads "beyond the horizon": the horizon itself is the known lower bound.
+            lower = min(self._monitor.tick_min_distance, DISTANCE_HORIZON) - shift
+            start = self._robot_state()
+        # Motor targets persist in PyBullet: constant ones are sent once per tick.
+        p.setJointMotorControlArray(robot, FINGER_JOINTS, p.POSITION_CONTROL,
+                                    targetPositions=[self._finger_target] * 2,
+                                    forces=[FINGER_FORCE] * 2, physicsClientId=client)
+        if self._follower is None:
+            self._command_arm(self._hold, _ZERO_VELOCITY)
+        moved = 0.0
         for _ in range(self.substeps):
-            q_des, qd_des = (self._follower.sample(self.time) if self._follower is not None
-                             else (self._hold, np.zeros(7)))
-            pb.setJointMotorControlArray(self.robot_id, ARM_JOINTS, p.POSITION_CONTROL,
-                                         targetPositions=q_des, targetVelocities=qd_des,
-                                         forces=ARM_FORCES)
-            pb.setJointMotorControlArray(self.robot_id, FINGER_JOINTS, p.POSITION_CONTROL,
-                                         targetPositions=[self._finger_target] * 2,
-                                         forces=[FINGER_FORCE] * 2)
-            pb.stepSimulation()
+            if self._follower is not None:
+                self._command_arm(*self._follower.sample(self.time))
+            p.stepSimulation(physicsClientId=client)
             self.time += self.physics_dt
-            self._monitor.collect_contacts(self._safety_bodies())
+            if bounded:
+                moved = self._robot_displacement(start)
+                if lower - moved > CONTACT_MARGIN:
+                    continue  # no contact possible at this step: the query would find none
+            self._monitor.collect_contacts(bodies)
         if self._follower is not None and self.time >= self._follower.end_time:
             self._follower = None  # the hold target already equals its last waypoint
         self._update_bin_states()
-        self._monitor.end_tick(self._safety_bodies())
+        upper = (self._monitor.tick_min_distance + shift + moved) if bounded else np.inf
+        self._monitor.end_tick(bodies, upper_bound=upper)
+        self._separation_known = True
+
+    def _command_arm(self, q_des, qd_des) -> None:
+        p.setJointMotorControlArray(self.robot_id, ARM_JOINTS, p.POSITION_CONTROL,
+                                    targetPositions=q_des, targetVelocities=qd_des,
+                                    forces=ARM_FORCES, physicsClientId=self.client_id)
+
+    def _robot_state(self) -> tuple:
+        """(joint positions over arm + finger joints, held block pose or None) now."""
+        states = p.getJointStates(self.robot_id, _BOUND_JOINTS, physicsClientId=self.client_id)
+        block = (None if self._held is None else p.getBasePositionAndOrientation(
+            self._held.body, physicsClientId=self.client_id))
+        return [s[0] for s in states], block
+
+    def _robot_displacement(self, start: tuple) -> float:
+        """Upper bound (metres) on how far any robot point (held block included) moved since
+        ``start`` (a `_robot_state`)."""
+        positions, block = self._robot_state()
+        moved = self._reach.displacement(start[0], positions)
+        if block is not None and start[1] is not None:
+            moved = max(moved, rigid_displacement(start[1], block, self._block_radius))
+        return moved
 
     def _update_bin_states(self) -> None:
+        (x_centre, y_centre), (x_half, y_half) = self._bin_centre_half
+        top = self.scene.bin_size[2]
+        client = self.client_id
         for block_id, body in self._block_bodies.items():
             if self._block_states[block_id] != BlockState.ON_TABLE:
                 continue
-            centre = np.array(self.pb.getBasePositionAndOrientation(body)[0])
-            if self._over_bin(centre) and centre[2] < self.scene.bin_size[2]:
+            x, y, z = p.getBasePositionAndOrientation(body, physicsClientId=client)[0]
+            # The rule of _over_bin in plain floats (it runs every tick), plus "below the rim".
+            if abs(x - x_centre) <= x_half and abs(y - y_centre) <= y_half and z < top:
                 self._block_states[block_id] = BlockState.IN_BIN
 
     # ------------------------------------------------------------------------------ humans
@@ -460,6 +528,7 @@ class World:
                                                     orientation)
         self._hands = np.array(state.hands, dtype=float)
         self._place_arms()
+        self._separation_known = False
 
     def render_camera(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(rgb (H, W, 3) uint8, K (3, 3), T_world_camera (4, 4)) of the overhead camera."""

@@ -1,0 +1,135 @@
+"""The safety truth's speed-up (core/safety.py) changes no result.
+
+The World skips a physics step's contact query only when a bound proves no contact, and
+narrows the separation query's horizon to a bound on the distance; both bounds rest on
+`ReachBound` (robot points move at most sum R_i |dq_i|) and `arm_shift`. The tests check the
+bounds themselves on random motions and compare whole episodes, contacts included, with a
+World that queries every physics step over the full horizon.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pybullet as p
+import pytest
+from hrc_sim.core.arms import arm_poses
+from hrc_sim.core.panda import FINGER_MAX, Q_HOME, Q_MAX, Q_MIN
+from hrc_sim.core.safety import ReachBound, arm_shift, rigid_displacement
+from hrc_sim.core.world import ARM_JOINTS, FINGER_JOINTS, World
+
+JOINTS = ARM_JOINTS + FINGER_JOINTS
+
+
+def link_points(world: World) -> np.ndarray:
+    """(L * 9, 3) points rigidly attached to every robot link: frame origin + 8 offsets."""
+    offsets = np.array([[x, y, z] for x in (-0.1, 0.1) for y in (-0.1, 0.1)
+                        for z in (-0.1, 0.1)])
+    points = []
+    for link in range(world.pb.getNumJoints(world.robot_id)):
+        state = world.pb.getLinkState(world.robot_id, link, computeForwardKinematics=1)
+        rotation = np.array(world.pb.getMatrixFromQuaternion(state[5])).reshape(3, 3)
+        origin = np.array(state[4])
+        points.append(origin)
+        points.extend(origin + offsets @ rotation.T)
+    return np.array(points)
+
+
+def set_state(world: World, state: np.ndarray) -> None:
+    for joint, value in zip(JOINTS, state, strict=True):
+        world.pb.resetJointState(world.robot_id, joint, float(value))
+
+
+def test_reach_bound_covers_every_point_of_random_motions(world):
+    world.reset(0, num_blocks=0)
+    reach = ReachBound(world.pb, world.robot_id, JOINTS)
+    # The offsets above reach 0.17 m from a link frame: widen the bound by that much.
+    extra = np.sqrt(3) * 0.1
+    rng = np.random.default_rng(3)
+    low, high = np.append(Q_MIN, [0, 0]), np.append(Q_MAX, [FINGER_MAX] * 2)
+    worst = 0.0
+    for _ in range(300):
+        a = rng.uniform(low, high)
+        b = np.clip(a + rng.normal(0.0, 0.3, 9) * rng.integers(0, 2, 9), low, high)
+        set_state(world, a)
+        points_a = link_points(world)
+        set_state(world, b)
+        points_b = link_points(world)
+        moved = np.max(np.linalg.norm(points_b - points_a, axis=1))
+        # Offset points also rotate: a rotation by dq moves them by at most extra * dq more.
+        bound = reach.displacement(a, b) + extra * np.sum(np.abs(b - a)[:7])
+        assert moved <= bound + 1e-9
+        worst = max(worst, moved / max(bound, 1e-9))
+    assert worst > 0.2  # the bound is not vacuous
+
+
+def test_arm_shift_and_rigid_displacement_bound_the_motion(world):
+    scene = world.scene
+    rng = np.random.default_rng(4)
+    for _ in range(200):
+        hands_a = rng.uniform(scene.workspace_low, scene.workspace_high, (2, 2))
+        hands_b = hands_a + rng.normal(0.0, 0.05, (2, 2))
+        poses_a, poses_b = arm_poses(hands_a, scene), arm_poses(hands_b, scene)
+        shift = arm_shift(poses_a, poses_b, scene.forearm_length, scene.forearm_radius)
+        for a, b in zip(poses_a, poses_b, strict=True):
+            # Points on the forearm cylinder's rim at both ends move less than the bound.
+            for pa, pb_ in ((a.elbow, b.elbow), (a.wrist, b.wrist), (a.hand, b.hand)):
+                rim = np.array([0.0, 0.0, scene.forearm_radius])
+                assert np.linalg.norm((pb_ + rim) - (pa + rim)) <= shift + 1e-9
+    angle = 0.3
+    quat = p.getQuaternionFromEuler((0.0, 0.0, angle))
+    moved = rigid_displacement(((0, 0, 0), (0, 0, 0, 1)), ((0.1, 0, 0), quat), radius=0.05)
+    assert moved == pytest.approx(0.1 + 0.05 * angle)
+
+
+def waypoints(world: World, ik, seed: int) -> dict:
+    """Joint targets of the scenario (IK on the fixture World; the human motion is the
+    episode's own, so the hand position at tick 80 is known in advance)."""
+    scene = world.scene
+    block = world.reset(seed, num_blocks=4, human_model="gaussian")[0]
+    above = ik(block.position + [0.0, 0.0, 0.15], Q_HOME)
+    at = ik(block.position, above)
+    for _ in range(80):
+        world.step_control_period()
+    hand = world.hand_positions()[0]
+    return {"above": above, "at": at,
+            "through_arm": ik(np.array([*hand, scene.arm_height]), above),
+            "over_bin": ik(np.array([*scene.bin_center, 0.30]), above)}
+
+
+def safety_trace(world: World, seed: int, targets: dict) -> list:
+    """Per tick: contacts (set), separation and episode stats, while the gripper picks a
+    block, carries it through where a hand is and on over the bin, drops it, goes home."""
+    world.reset(seed, num_blocks=4, human_model="gaussian")
+    trace = []
+
+    def run(ticks: int) -> None:
+        for _ in range(ticks):
+            world.step_control_period()
+            stats = world.safety
+            trace.append((frozenset(world._monitor.tick_contacts), world.min_human_distance(),
+                          stats.contact_ticks, stats.contact_events, stats.min_distance))
+
+    world.follow_trajectory([1.5, 2.5], [targets["above"], targets["at"]])
+    run(80)
+    world.gripper_close()
+    world.follow_trajectory([1.0, 2.0, 3.0],
+                            [targets["through_arm"], targets["above"], targets["over_bin"]])
+    run(100)
+    world.gripper_open()
+    world.follow_trajectory([1.0], [Q_HOME])
+    run(40)
+    return trace
+
+
+@pytest.mark.parametrize("seed", [1, 7])
+def test_bounded_safety_truth_equals_querying_every_step(world, ik, seed):
+    targets = waypoints(world, ik, seed)
+    reference, bounded = World(separation_bound=False), World()
+    try:
+        expected = safety_trace(reference, seed, targets)
+        got = safety_trace(bounded, seed, targets)
+    finally:
+        reference.close()
+        bounded.close()
+    assert got == expected
+    assert any(contacts for contacts, *_ in expected)  # the scenario does touch an arm
