@@ -12,7 +12,7 @@ import numpy as np
 from builtin_interfaces.msg import Duration
 from geometry_msgs.msg import Point
 from hrc_sim.core.panda import ARM_JOINT_NAMES
-from hrc_sim.core.types import Block, Capsule, HumanArmsState
+from hrc_sim.core.types import Block, BlockState, Capsule, HumanArmsState
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from visualization_msgs.msg import Marker, MarkerArray
@@ -21,6 +21,8 @@ from hrc_interfaces.action import ExecuteTask
 from hrc_interfaces.msg import HumanArms, TaskObjectArray
 
 from ..core.pick_and_drop import TaskResult
+
+BLOCK_STATES = frozenset(int(s) for s in BlockState)
 
 
 def stamp_seconds(stamp) -> float:
@@ -36,6 +38,13 @@ def duration_msg(seconds: float) -> Duration:
 
 def _vec(point) -> np.ndarray:
     return np.array([point.x, point.y, point.z], dtype=float)
+
+
+def check_frame(frame_id: str, expected: str, what: str) -> None:
+    """Raise ValueError when ``frame_id`` is set and is not ``expected`` (empty = unset)."""
+    if frame_id and frame_id != expected:
+        raise ValueError(f"{what} in frame '{frame_id}', expected '{expected}' (the robot "
+                         "base frame: transform them first)")
 
 
 def arm_positions_from_joint_state(msg: JointState) -> np.ndarray:
@@ -73,9 +82,21 @@ def blocks_from_msg(msg: TaskObjectArray) -> dict[int, Block]:
     for obj in msg.objects:
         position = _vec(obj.pose.position)
         q = obj.pose.orientation
-        yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
-        if not (np.all(np.isfinite(position)) and math.isfinite(yaw)):
+        quaternion = np.array([q.x, q.y, q.z, q.w], dtype=float)
+        if not (np.all(np.isfinite(position)) and np.all(np.isfinite(quaternion))):
             raise ValueError(f"task object {obj.id} has a non-finite pose")
+        # The yaw formula takes the quaternion as given (publishers send unit ones); a zero
+        # quaternion is no rotation at all.
+        if not np.linalg.norm(quaternion) > 1e-6:
+            raise ValueError(f"task object {obj.id} has a zero orientation quaternion")
+        yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+        if not math.isfinite(yaw):  # huge components overflow to NaN
+            raise ValueError(f"task object {obj.id} has a non-finite pose")
+        if int(obj.id) in blocks:
+            raise ValueError(f"task id {obj.id} appears more than once")
+        if obj.state not in BLOCK_STATES:
+            raise ValueError(f"task object {obj.id} has unknown state {obj.state} "
+                             f"(ON_TABLE=0, HELD=1, IN_BIN=2)")
         blocks[int(obj.id)] = Block(int(obj.id), position, yaw, obj.state)
     return blocks
 

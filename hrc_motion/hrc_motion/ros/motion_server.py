@@ -13,7 +13,9 @@ when the block was dropped in the bin, ABORTED otherwise (``goal_collision`` and
 say why); the result fields are filled in either case.
 
 Topics: subscribes ``/joint_states``, ``/perception/human_arms`` (remap to ``/sim/human_arms``
-for ground truth) and ``/perception/tasks`` (remap to ``/sim/tasks``); publishes
+for ground truth) and ``/perception/tasks`` (remap to ``/sim/tasks``) — arms and task lists
+must be in ``frame_id`` (or carry an empty frame), bad ones are dropped with a throttled
+warning; publishes
 ``/arm_controller/joint_trajectory`` and the current end-effector path on
 ``/motion/path_markers`` (visualization_msgs/MarkerArray); calls ``/gripper/command``.
 The same code runs with the sim in ``realtime`` and ``sync`` clock mode (see ros_robot.py).
@@ -104,7 +106,8 @@ class MotionServer(Node):
         self.robot = RosRobot(self, 1.0 / float(value["control_rate"]), self.group,
                               state_timeout=float(value["state_timeout"]),
                               arms_wait=float(value["arms_wait"]),
-                              safety_topic=str(value["safety_topic"]))
+                              safety_topic=str(value["safety_topic"]),
+                              frame_id=str(value["frame_id"]))
         self._goal_lock = threading.Lock()
         self._busy = False
         self._cancel_requested = False
@@ -139,6 +142,7 @@ class MotionServer(Node):
     # ------------------------------------------------------------------ subscriptions
     def _on_tasks(self, msg: TaskObjectArray) -> None:
         try:
+            conversions.check_frame(msg.header.frame_id, self.frame_id, "task list")
             blocks = conversions.blocks_from_msg(msg)
         except ValueError as exc:
             self.get_logger().warning(f"dropping task list: {exc}", throttle_duration_sec=5.0)

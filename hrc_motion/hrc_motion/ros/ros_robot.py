@@ -68,13 +68,16 @@ class RosRobot:
             has been seen, the safety truth) as new as the joint state.
         safety_topic: SimSafety topic ("" = none). None: the node's parameter
             ``safety_topic`` when the node declares one, else "/sim/safety".
+        frame_id: the robot base frame; human arms stamped with another (non-empty) frame
+            are dropped (they would be misplaced obstacles).
     """
 
     SAFETY_HISTORY = 256  # SimSafety ticks kept (8.5 s at 30 Hz): covers any single tick()
 
     def __init__(self, node, control_period: float, callback_group=None,
                  state_timeout: float = 5.0, gripper_timeout: float = 15.0,
-                 arms_wait: float = 0.1, safety_topic: str | None = None) -> None:
+                 arms_wait: float = 0.1, safety_topic: str | None = None,
+                 frame_id: str = "world") -> None:
         if not control_period > 0.0:
             raise ValueError(f"control_period must be > 0 s, got {control_period}")
         self._node = node
@@ -82,6 +85,7 @@ class RosRobot:
         self._state_timeout = float(state_timeout)
         self._gripper_timeout = float(gripper_timeout)
         self._arms_wait = float(arms_wait)
+        self._frame_id = str(frame_id)
         self._condition = threading.Condition()
         self._q: np.ndarray | None = None
         self._stamp = -np.inf
@@ -128,6 +132,7 @@ class RosRobot:
 
     def _on_human_arms(self, msg: HumanArms) -> None:
         try:
+            conversions.check_frame(msg.header.frame_id, self._frame_id, "human arms")
             arms = conversions.human_arms_from_msg(msg)
         except ValueError as exc:
             self.dropped_messages += 1
@@ -140,10 +145,12 @@ class RosRobot:
 
     def _on_sim_safety(self, msg: SimSafety) -> None:
         stamp = conversions.stamp_seconds(msg.header.stamp)
-        if math.isnan(msg.tick_min_distance) or not math.isfinite(stamp):
+        # inf is "nothing within range"; -inf or NaN is no distance at all.
+        if not (msg.tick_min_distance > -math.inf and math.isfinite(stamp)):
             self.dropped_messages += 1
-            self._node.get_logger().warning("dropping sim safety: NaN distance or bad stamp",
-                                            throttle_duration_sec=5.0)
+            self._node.get_logger().warning(
+                f"dropping sim safety: distance {msg.tick_min_distance} or bad stamp",
+                throttle_duration_sec=5.0)
             return
         with self._condition:
             if self._safety_ticks and stamp <= self._safety_ticks[-1][0]:

@@ -289,6 +289,11 @@ class PerceptionNode(Node):
                        f"reset at {self._reset_stamp:.3f} s")
             return
         now = self._now()
+        if observation.stamp - now > self.arms.config.stale_after:
+            # Stamped ahead of our clock: taken in, it would pass as fresh for that long.
+            self._warn("skeleton", f"skeleton dropped: stamped {observation.stamp - now:.3f} s "
+                                   "in the future - clocks disagree (use_sim_time?)")
+            return
         update = self.arms.update(observation, now=now)
         if update.error:
             # Hours apart: the stamps come from another clock (sim time vs wall time).

@@ -65,6 +65,12 @@ PARAMETERS = {  # name: default (mirrored in config/sim.yaml)
     "sync.republish_period": 0.5, "sync.timeout": 0.0,
 }
 
+# ResetEpisode bounds beyond the models' own checks: a resample period far below the physics
+# step would redraw the arm targets millions of times per tick (the sim would stall), and
+# metres-to-kilometres sigmas or periods are a caller's unit error, not an experiment.
+MAX_SIGMA = 10.0
+MIN_RESAMPLE_PERIOD, MAX_RESAMPLE_PERIOD = 1e-3, 1e4
+
 
 @dataclass(frozen=True)
 class SimNodeConfig:
@@ -314,9 +320,12 @@ class SimNode(Node):
         elif request.human_model and request.human_model not in HUMAN_MODELS[:3]:
             problem = (f"unknown human model '{request.human_model}' "
                        f"(gaussian, uniform or static)")
-        elif not all(np.isfinite(v) and v >= 0 for v in (request.sigma,
-                                                          request.resample_period)):
-            problem = "sigma and resample_period must be finite and >= 0 (0 = default)"
+        elif not (request.sigma == 0 or 0 < request.sigma <= MAX_SIGMA):
+            problem = f"sigma {request.sigma} must be in (0, {MAX_SIGMA}] m (0 = default)"
+        elif not (request.resample_period == 0
+                  or MIN_RESAMPLE_PERIOD <= request.resample_period <= MAX_RESAMPLE_PERIOD):
+            problem = (f"resample_period {request.resample_period} must be in "
+                       f"[{MIN_RESAMPLE_PERIOD}, {MAX_RESAMPLE_PERIOD}] s (0 = default)")
         if problem is None:
             try:
                 self._reset_world(dict(
