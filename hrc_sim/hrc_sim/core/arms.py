@@ -8,6 +8,7 @@ horizontal plane z = ``scene.arm_height`` and points from its shoulder towards i
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -45,18 +46,20 @@ def arm_poses(hands_xy: np.ndarray, scene: SceneConfig,
               hand_offset: float = DEFAULT_HAND_OFFSET) -> tuple[ArmPose, ArmPose]:
     """Keypoints of both arms from (2, 2) hand-sphere centres (left, right), metres."""
     hands_xy = np.asarray(hands_xy, dtype=float).reshape(2, 2)
+    height, forearm = float(scene.arm_height), float(scene.forearm_length)
     poses = []
-    for side, hand_xy in zip(SIDES, hands_xy, strict=True):
+    # Plain floats (this runs every control tick); the arrays are built once at the end.
+    for side, (hand_x, hand_y) in zip(SIDES, hands_xy.tolist(), strict=True):
         shoulder = shoulder_position(scene, side)
-        hand = np.array([hand_xy[0], hand_xy[1], scene.arm_height])
-        direction = hand[:2] - shoulder[:2]
-        norm = float(np.linalg.norm(direction))
+        dx, dy = hand_x - float(shoulder[0]), hand_y - float(shoulder[1])
+        norm = math.hypot(dx, dy)
         # A hand right under its shoulder has no forearm direction: point it at the robot.
-        unit = direction / norm if norm > 1e-6 else np.array([-1.0, 0.0])
-        unit3 = np.array([unit[0], unit[1], 0.0])
-        wrist = hand - hand_offset * unit3
-        elbow = wrist - scene.forearm_length * unit3
-        poses.append(ArmPose(side, shoulder, elbow, wrist, hand))
+        ux, uy = (dx / norm, dy / norm) if norm > 1e-6 else (-1.0, 0.0)
+        wrist_x, wrist_y = hand_x - hand_offset * ux, hand_y - hand_offset * uy
+        poses.append(ArmPose(
+            side, shoulder,
+            np.array([wrist_x - forearm * ux, wrist_y - forearm * uy, height]),
+            np.array([wrist_x, wrist_y, height]), np.array([hand_x, hand_y, height])))
     return poses[0], poses[1]
 
 
@@ -102,16 +105,15 @@ def segment_pose(start, end) -> tuple[list, list]:
 
     The pose of a cylinder primitive (PyBullet bodies, RViz markers) along a segment.
     """
-    start, end = np.asarray(start, float), np.asarray(end, float)
-    axis = end - start
-    axis = axis / np.linalg.norm(axis)
-    z = np.array([0.0, 0.0, 1.0])
-    cross = np.cross(z, axis)
-    sin, cos = np.linalg.norm(cross), float(np.dot(z, axis))
+    (x0, y0, z0), (x1, y1, z1) = (float(v) for v in start), (float(v) for v in end)
+    length = math.dist((x0, y0, z0), (x1, y1, z1))
+    ax, ay, az = (x1 - x0) / length, (y1 - y0) / length, (z1 - z0) / length
+    # cross(z, axis) = (-ay, ax, 0); its norm is the sine of the turning angle.
+    sin, cos = math.hypot(ax, ay), az
     if sin < 1e-9:
         quat = [0.0, 0.0, 0.0, 1.0] if cos > 0 else [1.0, 0.0, 0.0, 0.0]
     else:
-        angle = np.arctan2(sin, cos)
-        k = cross / sin * np.sin(angle / 2)
-        quat = [k[0], k[1], k[2], np.cos(angle / 2)]
-    return list((start + end) / 2), quat
+        half = math.atan2(sin, cos) / 2
+        scale = math.sin(half) / sin
+        quat = [-ay * scale, ax * scale, 0.0, math.cos(half)]
+    return [(x0 + x1) / 2, (y0 + y1) / 2, (z0 + z1) / 2], quat

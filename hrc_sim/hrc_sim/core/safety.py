@@ -165,8 +165,10 @@ class ReachBound:
     def displacement(self, positions_a, positions_b) -> float:
         """Upper bound (metres) on any robot point's displacement between two joint states
         (sequences over ``joints``: radians for revolute, metres for prismatic joints)."""
-        return sum(w * abs(a - b) for w, a, b in zip(self.weights, positions_a, positions_b,
-                                                     strict=True))
+        total = 0.0
+        for weight, a, b in zip(self.weights, positions_a, positions_b, strict=True):
+            total += weight * abs(a - b)
+        return total
 
 
 def rigid_displacement(pose_a, pose_b, radius: float) -> float:
@@ -183,13 +185,18 @@ def arm_shift(poses_a, poses_b, forearm_length: float, forearm_radius: float) ->
     of poses (core/arms.ArmPose pairs): hand spheres by their centre's displacement, a forearm
     cylinder (length L, radius r) by ``|d centre| + (L/2 + r) |d axis|``."""
     shift = 0.0
+    lever = forearm_length / 2 + forearm_radius
     for a, b in zip(poses_a, poses_b, strict=True):
-        axis_a, axis_b = _unit(a.wrist - a.elbow), _unit(b.wrist - b.elbow)
-        centre = math.dist((a.elbow + a.wrist) / 2, (b.elbow + b.wrist) / 2)
-        cylinder = centre + (forearm_length / 2 + forearm_radius) * math.dist(axis_a, axis_b)
-        shift = max(shift, cylinder, math.dist(a.hand, b.hand))
+        elbow_a, wrist_a = a.elbow.tolist(), a.wrist.tolist()
+        elbow_b, wrist_b = b.elbow.tolist(), b.wrist.tolist()
+        centre = math.dist([(e + w) / 2 for e, w in zip(elbow_a, wrist_a, strict=True)],
+                           [(e + w) / 2 for e, w in zip(elbow_b, wrist_b, strict=True)])
+        axis = math.dist(_unit(elbow_a, wrist_a), _unit(elbow_b, wrist_b))
+        shift = max(shift, centre + lever * axis, math.dist(a.hand.tolist(), b.hand.tolist()))
     return shift
 
 
-def _unit(vector: np.ndarray) -> np.ndarray:
-    return vector / np.linalg.norm(vector)
+def _unit(start: list, end: list) -> list:
+    """Unit vector start -> end (plain floats)."""
+    length = math.dist(start, end)
+    return [(e - s) / length for s, e in zip(start, end, strict=True)]
