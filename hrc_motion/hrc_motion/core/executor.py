@@ -48,16 +48,25 @@ import logging
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
-from typing import Protocol
 
 import numpy as np
 from hrc_sim.core.panda import QD_MAX
 from hrc_sim.core.types import HumanArmsState
 
-from .executor_config import LATENCY_CHARGES, STRATEGIES, ExecutorConfig, MoveResult
+from .executor_config import (
+    LATENCY_CHARGES,
+    STRATEGIES,
+    CollisionChecker,
+    DistanceFunction,
+    EePositionFunction,
+    ExecutorConfig,
+    MoveResult,
+    PlanFunction,
+    PlanOutcome,
+)
 from .retreat import ClearanceFunction, choose_retreat, retreat_candidates
 from .robot_interface import RobotInterface, SafetySample
+from .waypoints import per_tick_waypoints
 
 __all__ = [
     "LATENCY_CHARGES", "STRATEGIES", "CollisionChecker", "Executor", "ExecutorConfig",
@@ -67,74 +76,6 @@ __all__ = [
 logger = logging.getLogger(__name__)
 
 _TRAIL_LENGTH = 8  # measured configurations kept for retreating along the travelled path
-
-
-class CollisionChecker(Protocol):
-    """The executor's view of the collision model (the paper's Collision_Check)."""
-
-    def set_obstacles(self, arms: HumanArmsState) -> None:
-        """Replace the human-arm obstacles (inflation is the checker's own setting)."""
-        ...
-
-    def config_valid(self, q: np.ndarray) -> bool:
-        """True when the (7,) configuration touches no obstacle."""
-        ...
-
-    def configs_valid(self, qs: np.ndarray) -> np.ndarray:
-        """(N,) bool validity of the (N, 7) configurations, one batched call."""
-        ...
-
-
-@dataclass(frozen=True)
-class PlanOutcome:
-    """What a planning request returns.
-
-    Attributes:
-        success: a collision-free path was found.
-        path: (N, 7) joint waypoints from the start to the goal, radians (N >= 2), any spacing;
-            empty (0, 7) on failure.
-        planning_time: wall-clock seconds the planner used.
-        message: why planning failed (empty on success).
-    """
-
-    success: bool
-    path: np.ndarray
-    planning_time: float
-    message: str = ""
-
-
-# (start (7,), goal (7,)) -> PlanOutcome; plans against the checker's current obstacles.
-PlanFunction = Callable[[np.ndarray, np.ndarray], PlanOutcome]
-# (7,) configuration -> (3,) end-effector (grasp point) position, metres, base frame.
-EePositionFunction = Callable[[np.ndarray], np.ndarray]
-# (7,) configuration -> metres to the nearest human-arm primitive (<= 0: contact).
-DistanceFunction = Callable[[np.ndarray], float]
-
-
-def per_tick_waypoints(path: np.ndarray, max_step: np.ndarray) -> np.ndarray:
-    """Time-parametrise a (N, 7) joint path into one waypoint per control tick.
-
-    The path is followed at the largest constant speed for which no joint moves more than
-    `max_step` (7,) radians per tick (its velocity limit times the control period); the
-    waypoints keep every corner of the path within that step. Returns the (K, 7) waypoints
-    *after* path[0] (the current state), ending exactly at path[-1]; K = 0 for a path that
-    does not move.
-    """
-    path = np.asarray(path, dtype=float)
-    if len(path) < 2:
-        return np.empty((0, path.shape[-1]))
-    # Ticks each segment needs at full speed, then uniform sampling of that "tick time".
-    segment_ticks = np.max(np.abs(np.diff(path, axis=0)) / max_step, axis=1)
-    elapsed = np.concatenate([[0.0], np.cumsum(segment_ticks)])
-    total = int(np.ceil(elapsed[-1] - 1e-9))
-    if total == 0:
-        return np.empty((0, path.shape[1]))
-    samples = np.linspace(0.0, elapsed[-1], total + 1)[1:]
-    waypoints = np.empty((total, path.shape[1]))
-    for joint in range(path.shape[1]):
-        waypoints[:, joint] = np.interp(samples, elapsed, path[:, joint])
-    waypoints[-1] = path[-1]
-    return waypoints
 
 
 class _MoveState:
@@ -273,6 +214,28 @@ class Executor:
         between = per_tick_waypoints(motion, np.full(7, self.config.check_resolution))
         return bool(np.all(self.checker.configs_valid(np.vstack([window, between]))))
 
+    # ------------------------------------------------------------------ standing by
+    def stand_by(self, duration: float) -> MoveResult:
+        """Stand still for ``duration`` robot seconds (rounded up to whole ticks) between moves.
+
+        The one hold primitive of every standing-still path outside a move (the task planner's
+        wait after an occupied goal, gripper actions): each tick it holds, or, on fresh arm
+        data with the clearance below ``retreat_margin``, takes a retreat step (module doc,
+        step 4); stale or missing data holds. Returns a MoveResult (success unless cancelled;
+        no replans, no plan) with the ticks, retreat ticks, contacts and separation seen.
+        """
+        if not (math.isfinite(duration) and duration >= 0.0):
+            raise ValueError(f"stand-by duration must be finite and >= 0 s, got {duration}")
+        q_now = self.robot.joint_positions()
+        state = _MoveState(self.robot, self.ee_position, q_now,
+                           np.random.default_rng(self.config.retreat_seed))
+        ticks = math.ceil(duration / self.robot.control_period - 1e-9)
+        for _ in range(ticks):
+            if self.should_stop():
+                return self._finish(state, False, False, "cancelled")
+            self._stand_tick(state)
+        return self._finish(state, True, False, "stood by")
+
     # ------------------------------------------------------------------ tick kinds
     def _follow_tick(self, state: _MoveState) -> None:
         self.robot.send(state.path[0])
@@ -290,14 +253,17 @@ class Executor:
         state.hold_ticks += 1
         self._tick(state)
 
-    def _latency_tick(self, state: _MoveState) -> None:
-        """A tick of planning latency: hold, or retreat on a fresh observation."""
+    def _stand_tick(self, state: _MoveState) -> None:
+        """One tick of standing still with nothing to follow (planning latency, stand-by):
+        observe the arms; hold, or retreat when they are fresh and closer than the margin."""
         arms = self.robot.human_arms()
         fresh = arms is not None and (
             abs(self.robot.now() - arms.stamp) <= self.config.max_obstacle_age
         )
-        if fresh and self.config.retreat:
+        if fresh:
             self._set_arms(arms)
+        else:
+            state.stale_ticks += 1
         self._hold_tick(state, fresh=fresh)
 
     def _set_arms(self, arms: HumanArmsState) -> None:
@@ -395,13 +361,13 @@ class Executor:
             period = self.robot.control_period
             ticks = max(1, math.ceil(self.config.fixed_latency / period - 1e-6))
             for _ in range(ticks):
-                self._latency_tick(state)
+                self._stand_tick(state)
         else:
             # Measured: hold until the planner's wall time has passed on the robot clock (a
             # free-running sim already advanced while we planned).
-            self._latency_tick(state)
+            self._stand_tick(state)
             while self.robot.now() < t_request + wall - 1e-9:
-                self._latency_tick(state)
+                self._stand_tick(state)
 
     def _finish(
         self, state: _MoveState, success: bool, goal_collision: bool, message: str

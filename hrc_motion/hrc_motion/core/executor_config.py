@@ -1,12 +1,18 @@
-"""Parameters (`ExecutorConfig`) and outcome (`MoveResult`) of the re-RRT* executor.
+"""Parameters (`ExecutorConfig`), outcome (`MoveResult`) and collaborator protocols
+(`CollisionChecker`, `PlanFunction` -> `PlanOutcome`) of the re-RRT* executor.
 
-See executor.py for what the parameters do; both are re-exported there.
+See executor.py for what the parameters do; all are re-exported there.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+from hrc_sim.core.types import HumanArmsState
 
 STRATEGIES = ("re-rrt", "fixed-k")
 LATENCY_CHARGES = ("measured", "fixed")
@@ -122,3 +128,45 @@ class MoveResult:
     stale_ticks: int
     message: str
     retreat_ticks: int = 0
+
+
+class CollisionChecker(Protocol):
+    """The executor's view of the collision model (the paper's Collision_Check)."""
+
+    def set_obstacles(self, arms: HumanArmsState) -> None:
+        """Replace the human-arm obstacles (inflation is the checker's own setting)."""
+        ...
+
+    def config_valid(self, q: np.ndarray) -> bool:
+        """True when the (7,) configuration touches no obstacle."""
+        ...
+
+    def configs_valid(self, qs: np.ndarray) -> np.ndarray:
+        """(N,) bool validity of the (N, 7) configurations, one batched call."""
+        ...
+
+
+@dataclass(frozen=True)
+class PlanOutcome:
+    """What a planning request returns.
+
+    Attributes:
+        success: a collision-free path was found.
+        path: (N, 7) joint waypoints from the start to the goal, radians (N >= 2), any spacing;
+            empty (0, 7) on failure.
+        planning_time: wall-clock seconds the planner used.
+        message: why planning failed (empty on success).
+    """
+
+    success: bool
+    path: np.ndarray
+    planning_time: float
+    message: str = ""
+
+
+# (start (7,), goal (7,)) -> PlanOutcome; plans against the checker's current obstacles.
+PlanFunction = Callable[[np.ndarray, np.ndarray], PlanOutcome]
+# (7,) configuration -> (3,) end-effector (grasp point) position, metres, base frame.
+EePositionFunction = Callable[[np.ndarray], np.ndarray]
+# (7,) configuration -> metres to the nearest human-arm primitive (<= 0: contact).
+DistanceFunction = Callable[[np.ndarray], float]

@@ -53,7 +53,10 @@ class HeldBlock:
         self._set_robot_collisions(False)
 
     def _link_pose(self):
-        return self.pb.getLinkState(self.robot, self.link, computeForwardKinematics=1)[4:6]
+        # createConstraint's parent frame is the link's inertial (centre-of-mass) frame, not
+        # its URDF frame: the offset must be taken in that frame, or the held block sits off
+        # by the link's inertial offset (the Panda hand: 4 cm lower than grasped).
+        return self.pb.getLinkState(self.robot, self.link, computeForwardKinematics=1)[0:2]
 
     def _set_robot_collisions(self, enabled: bool) -> None:
         for link in self._robot_links:

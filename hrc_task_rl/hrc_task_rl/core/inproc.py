@@ -7,7 +7,6 @@ executor), called directly: no DDS, one process per env, for fast vectorised tra
 from __future__ import annotations
 
 import logging
-import math
 
 import numpy as np
 from hrc_sim.core.scene import SceneConfig
@@ -69,6 +68,7 @@ class PickAndDropTaskExecutor:
         self.pick_and_drop = pick_and_drop
         self.block_size = float(block_size)
         self.errors = 0
+        self.last_hold = None  # MoveResult of the latest stand-by (hold)
 
     def execute(self, block: Block) -> TaskOutcome:
         target = np.asarray(block.position, dtype=float) + np.array([0, 0, self.block_size / 2])
@@ -84,11 +84,12 @@ class PickAndDropTaskExecutor:
         return task_outcome(result)
 
     def hold(self, duration: float) -> bool:
-        robot = self.pick_and_drop.executor.robot
+        """Let ``duration`` seconds pass with the robot standing by: the executor's stand-by
+        (hold, or retreat from an arm closer than its margin on fresh data; the same hold
+        primitive its moves use). The stand-by's contacts and separation are in
+        ``last_hold``; False when the motion stack or sim raised (a fault)."""
         try:
-            for _ in range(max(0, math.ceil(duration / robot.control_period - 1e-9))):
-                robot.hold()
-                robot.tick()
+            self.last_hold = self.pick_and_drop.executor.stand_by(duration)
         except (ValueError, RuntimeError) as exc:
             self.errors += 1
             logger.warning("holding raised %s: %s", type(exc).__name__, exc)
