@@ -93,14 +93,14 @@ def sample_process(proc: NodeProcess) -> ProcessSample:
                          shm_mapped=_shm_mapped(proc.pid))
 
 
-def start_graph(graph: Graph, episodes: int, strategy: str, seed: int) -> dict[str, NodeProcess]:
+def start_graph(graph: Graph, strategy: str, seed: int) -> dict[str, NodeProcess]:
     motion = graph.start("hrc_motion", "motion_server", params={
         "planner": "RRTConnect", "planning_iterations": 2000, "latency_charge": "fixed"},
         remaps=GROUND_TRUTH)
     sim = graph.start("hrc_sim", "sim_node", params={
         "clock_mode": "sync", "camera_rate": 0.0, "markers_rate": 0.0})
     planner = graph.start("hrc_task_rl", "task_planner", params={
-        "strategy": strategy, "episodes": episodes, "seed": seed, "num_to_pick": 1,
+        "strategy": strategy, "episodes": 0, "seed": seed, "num_to_pick": 1,
         "max_steps": 2})
     return {"sim_node": sim, "motion_server": motion, "task_planner": planner}
 
@@ -120,8 +120,9 @@ def run(episodes: int, every: int, strategy: str, seed: int, logs: str) -> None:
         graph = Graph(logs, domain_id=domain)
         try:
             records = peer.collect(StepRecord, "/task_planner/steps", qos=100)
-            # One more episode than measured: the last sample is taken at its first step.
-            nodes = start_graph(graph, episodes + 1, strategy, seed)
+            # The planner runs until stopped; the last sample is taken at the first step of
+            # episode N (N episodes are then done).
+            nodes = start_graph(graph, strategy, seed)
             marks = list(range(0, episodes + 1, every))
             if marks[-1] != episodes:
                 marks.append(episodes)

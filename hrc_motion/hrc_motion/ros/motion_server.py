@@ -202,12 +202,15 @@ class MotionServer(Node):
     def _run_goal(self, goal_handle):
         goal = goal_handle.request
         error, yaw = self._goal_error(goal)
-        if not error and not self.robot.wait_for_state(timeout=5.0):
-            error = "no /joint_states received: is the robot (or sim) running?"
         if error:
             self.get_logger().warning(f"task {goal.task_id} rejected: {error}")
             goal_handle.abort()
             return conversions.rejection_msg(error)
+        if not self.robot.wait_for_state(timeout=5.0):
+            reason = "no /joint_states received: is the robot (or sim) running?"
+            self.get_logger().error(f"task {goal.task_id}: {reason}")
+            goal_handle.abort()
+            return conversions.robot_fault_msg(reason)
 
         def feedback(phase: str, replans: int) -> None:
             goal_handle.publish_feedback(ExecuteTask.Feedback(phase=phase, replans=replans))
@@ -218,7 +221,7 @@ class MotionServer(Node):
         except RobotTimeout as exc:
             self.get_logger().error(f"task {goal.task_id}: {exc}")
             goal_handle.abort()
-            return conversions.rejection_msg(f"robot not responding: {exc}")
+            return conversions.robot_fault_msg(str(exc))
         self.marker_pub.publish(conversions.path_markers(
             np.empty((0, 3)), self.frame_id, self.get_clock().now().to_msg(), False))
         message = conversions.result_msg(result)
@@ -229,8 +232,8 @@ class MotionServer(Node):
         else:
             goal_handle.abort()
         self.get_logger().info(
-            f"task {goal.task_id}: {result.message} (replans {result.replans}, "
-            f"{result.duration:.2f} s)")
+            f"task {goal.task_id}: {result.message} (replans {result.replans}, planning "
+            f"failures {result.planning_failures}, {result.duration:.2f} s)")
         return message
 
 

@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 from geometry_msgs.msg import Point
-from hrc_motion.ros.conversions import blocks_from_msg, human_arms_from_msg
+from hrc_motion.ros.conversions import blocks_from_msg, human_arms_from_msg, is_robot_fault
 from hrc_sim.core.types import Block, BlockState
 
 from hrc_interfaces.action import ExecuteTask
@@ -58,7 +58,8 @@ def goal_msg(block: Block, block_size: float) -> ExecuteTask.Goal:
 
 
 def outcome_from_result(result: ExecuteTask.Result) -> TaskOutcome:
-    """ExecuteTask result → TaskOutcome (a distance >= 1e9 reads as inf)."""
+    """ExecuteTask result → TaskOutcome (a distance >= 1e9 reads as inf; a task aborted
+    because the robot stopped answering is a ``fault``)."""
     achieved = bool(result.success)
     distance = float(result.min_distance)
     return TaskOutcome(
@@ -67,7 +68,7 @@ def outcome_from_result(result: ExecuteTask.Result) -> TaskOutcome:
         min_distance=math.inf if not math.isfinite(distance) or distance >= FINITE_INF
         else distance,
         contacts=int(result.contacts), duration=float(result.duration),
-        message=str(result.message))
+        message=str(result.message), fault=is_robot_fault(result))
 
 
 def step_record(result: StepResult, action_xy, *, episode: int, step: int, seed: int,

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import queue
 import threading
+import time
 
 from hrc_sim.core.scene import SceneConfig
 from hrc_sim.core.types import Block, HumanArmsState
@@ -42,12 +43,29 @@ SOURCES = {
 }
 
 
-def _wait_future(future, timeout: float, what: str):
-    """Block this (non-executor) thread until ``future`` is done; its result."""
+class ServerLost(RuntimeError):
+    """The action server left the ROS graph while a request to it was pending."""
+
+
+def _wait_future(future, timeout: float, what: str, server_alive=None,
+                 check_period: float = 0.25):
+    """Block this (non-executor) thread until ``future`` is done; its result.
+
+    With ``server_alive`` (a callable), it is polled every ``check_period`` wall seconds and
+    ServerLost is raised once it has been False on two polls in a row: a killed server never
+    answers, and the graph forgets it after its DDS lease (FastDDS default 20 s).
+    """
     done = threading.Event()
     future.add_done_callback(lambda _: done.set())
-    if not done.wait(timeout):
-        raise TimeoutError(f"no answer from {what} within {timeout:.1f} s")
+    deadline = time.monotonic() + timeout
+    missing_polls = 0
+    while not done.wait(max(0.0, min(check_period, deadline - time.monotonic()))):
+        if time.monotonic() >= deadline:
+            raise TimeoutError(f"no answer from {what} within {timeout:.1f} s")
+        if server_alive is not None:
+            missing_polls = 0 if server_alive() else missing_polls + 1
+            if missing_polls >= 2:
+                raise ServerLost(f"the server left the ROS graph while waiting for {what}")
     return future.result()
 
 
@@ -221,22 +239,33 @@ class RosTaskExecutor:
             "(motion_server)"
 
     def execute(self, block: Block) -> TaskOutcome:
+        """One ExecuteTask goal. A motion server that dies meanwhile (it leaves the graph) or
+        a robot that stops answering it gives a ``fault`` outcome; a server absent at the
+        start for ``timeout`` s, or a task longer than ``task_timeout`` s, raises."""
         if not self._client.wait_for_server(timeout_sec=self.timeout):
             raise TimeoutError(f"action server {self.action_name} is not available after "
                                f"{self.timeout:.0f} s: is motion_server running?")
         goal = conversions.goal_msg(block, self.block_size)
-        handle = _wait_future(self._request(lambda: self._client.send_goal_async(goal)),
-                              self.timeout, f"{self.action_name} (goal acceptance)")
-        if not handle.accepted:
-            return TaskOutcome(achieved=False, message=f"{self.action_name} rejected the goal")
+        alive = self._client.server_is_ready
         try:
-            response = _wait_future(self._request(handle.get_result_async),
-                                    self.task_timeout,
-                                    f"{self.action_name} (result of task {block.id})")
-        except TimeoutError:
-            self._request(handle.cancel_goal_async)
-            raise
+            handle = _wait_future(self._request(lambda: self._client.send_goal_async(goal)),
+                                  self.timeout, f"{self.action_name} (goal acceptance)", alive)
+            if not handle.accepted:
+                return TaskOutcome(achieved=False,
+                                   message=f"{self.action_name} rejected the goal")
+            try:
+                response = _wait_future(self._request(handle.get_result_async),
+                                        self.task_timeout,
+                                        f"{self.action_name} (result of task {block.id})", alive)
+            except TimeoutError:
+                self._request(handle.cancel_goal_async)
+                raise
+        except ServerLost as exc:
+            self.node.get_logger().error(f"task {block.id}: {exc}")
+            return TaskOutcome(achieved=False, message=f"motion server lost: {exc}", fault=True)
         outcome = conversions.outcome_from_result(response.result)
+        if outcome.fault:
+            self.node.get_logger().error(f"task {block.id}: {outcome.message}")
         if outcome.achieved:
             self.world.picked.add(block.id)
         return outcome
@@ -248,6 +277,8 @@ class RosTaskExecutor:
         ``/sim/tick_ack`` (a Header with that state's stamp): in the sim's ``sync`` mode that is
         what advances one control period with no new command (the motion server is idle
         between tasks); in ``realtime`` mode the sim does not listen and time runs anyway.
+        Returns False (an executor fault, logged) when the clock stops for ``timeout`` wall
+        seconds or goes back (the sim restarted: this episode's scene is gone).
         """
         if duration <= 0:
             return True
@@ -255,18 +286,25 @@ class RosTaskExecutor:
         with state.condition:
             if state.value is None and not state.condition.wait_for(
                     lambda: state.value is not None, self.timeout):
-                raise TimeoutError(f"no /joint_states within {self.timeout:.0f} s: "
-                                   "is sim_node running?")
+                return self._hold_fault(f"no /joint_states within {self.timeout:.0f} s: "
+                                        "is sim_node running?")
             start = state.value[0]
         while True:
             with state.condition:
                 (seconds, stamp), count = state.value, state.count
             if seconds >= start + duration - 1e-6:
                 return True
+            if seconds < start:
+                return self._hold_fault("the sim clock went back while holding: the sim "
+                                        "restarted")
             self._ack_pub.publish(Header(stamp=stamp))
             if not state.wait_newer(count, self.timeout):
-                raise TimeoutError(f"the sim clock did not advance within {self.timeout:.0f} s "
-                                   "while holding")
+                return self._hold_fault(f"the sim clock did not advance within "
+                                        f"{self.timeout:.0f} s while holding")
+
+    def _hold_fault(self, reason: str) -> bool:
+        self.node.get_logger().error(f"hold: {reason}")
+        return False
 
     def _on_joint_state(self, msg: JointState) -> None:
         stamp = msg.header.stamp
