@@ -23,8 +23,10 @@ import numpy as np
 
 
 @contextlib.contextmanager
-def ros_env(env_kwargs: dict):
-    """HrcRosEnv against a sim_node (sync clock) + motion_server graph of its own."""
+def ros_env(env_kwargs: dict, process_cpu: dict | None = None):
+    """HrcRosEnv against a sim_node (sync clock) + motion_server graph of its own.
+
+    ``process_cpu`` (if given) receives each node process's CPU seconds at the end."""
     import os
     import sys
     import tempfile
@@ -40,10 +42,10 @@ def ros_env(env_kwargs: dict):
 
     domain = 150 + os.getpid() % 40
     with tempfile.TemporaryDirectory() as logs, Graph(logs, domain_id=domain) as graph:
-        graph.start("hrc_sim", "sim_node", params={
+        processes = {"sim_node": graph.start("hrc_sim", "sim_node", params={
             "clock_mode": "sync", "camera_rate": 0.0,
-            "markers_rate": 0.0})
-        graph.start("hrc_motion", "motion_server",
+            "markers_rate": 0.0})}
+        processes["motion_server"] = graph.start("hrc_motion", "motion_server",
                     remaps={"/perception/human_arms": "/sim/human_arms",
                             "/perception/tasks": "/sim/tasks"})
         context = rclpy.Context()
@@ -54,22 +56,36 @@ def ros_env(env_kwargs: dict):
         spinner = threading.Thread(target=executor.spin, daemon=True)
         spinner.start()
         try:
-            yield HrcRosEnv(node, timeout=60.0, **env_kwargs)
+            env = HrcRosEnv(node, timeout=60.0, **env_kwargs)
+            started = {name: cpu_seconds(proc.pid) for name, proc in processes.items()}
+            yield env
         finally:
+            if process_cpu is not None:
+                process_cpu.update({name: cpu_seconds(proc.pid) - started[name]
+                                    for name, proc in processes.items()})
             executor.shutdown(timeout_sec=2.0)
             node.destroy_node()
             rclpy.try_shutdown(context=context)
             spinner.join(timeout=2.0)
 
 
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU seconds of a running process (Linux /proc)."""
+    import os
+    from pathlib import Path
+
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def run(env_id: str, env_kwargs: dict, steps: int, seed: int, strategy_name: str,
-        backend: str = "inproc"):
+        backend: str = "inproc", process_cpu: dict | None = None):
     import gymnasium as gym
 
     import hrc_task_rl  # noqa: F401  (registers the ids)
 
     if backend == "ros":
-        with ros_env(env_kwargs) as env:
+        with ros_env(env_kwargs, process_cpu) as env:
             return timed_steps(env, steps, seed, strategy_name)
     return timed_steps(gym.make(env_id, **env_kwargs).unwrapped, steps, seed, strategy_name)
 
@@ -121,8 +137,10 @@ def main() -> None:
     profiler = cProfile.Profile() if profile else None
     if profiler:
         profiler.enable()
+    process_cpu: dict = {}
     wall, cpu, step_times, reset_times, executed = run(args.env_id, args.env_kwargs, steps,
-                                                  args.seed, args.strategy, args.backend)
+                                                       args.seed, args.strategy, args.backend,
+                                                       process_cpu)
     if profiler:
         profiler.disable()
 
@@ -137,6 +155,10 @@ def main() -> None:
           f"{cpu:>8.2f}{len(step_times) / cpu:>13.2f}"
           f"{np.percentile(step_times, 50):>12.3f}{np.percentile(step_times, 90):>12.3f}"
           f"{step_times.max():>12.3f}{reset_times.mean():>9.3f}")
+    if process_cpu:
+        # Node processes: from the env's construction (graph up) to the end of the run.
+        print("CPU seconds by process: this env process "
+              f"{cpu:.2f}, " + ", ".join(f"{k} {v:.2f}" for k, v in process_cpu.items()))
     if profiler:
         stream = io.StringIO()
         stats = pstats.Stats(profiler, stream=stream).sort_stats("cumulative")
