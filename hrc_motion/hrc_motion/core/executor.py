@@ -5,7 +5,9 @@ time, through a `RobotInterface` (in-process World or ROS: identical logic). Eac
 
 1. Observe the human arms. No observation, or one whose stamp is more than
    ``max_obstacle_age`` seconds of robot time away -> **hold** this tick (stale data never
-   moves the robot).
+   moves the robot). A fresh one goes to the checker together with the arms extrapolated
+   one tick ahead (``predict_arms``, beyond the paper: arm_prediction.py), so every check
+   below covers where an arm is now and where it will be when the tick's command is done.
 2. ``Collision_Check(q_M)``: the goal configuration is occupied -> stop and fail
    (``goal_collision``).
 3. Strategy ``re-rrt``: ``Collision_Check`` the next ``lookahead`` (m) waypoints (and the motion
@@ -53,6 +55,7 @@ import numpy as np
 from hrc_sim.core.panda import QD_MAX
 from hrc_sim.core.types import HumanArmsState
 
+from .arm_prediction import swept_arms
 from .executor_config import (
     LATENCY_CHARGES,
     STRATEGIES,
@@ -144,6 +147,8 @@ class Executor:
         # Called after every tick with the current (K, 7) remaining path (for visualisation).
         self.on_path: Callable[[np.ndarray], None] | None = None
         self._arms = HumanArmsState(0.0, ())  # the arms the checker holds now
+        # The two latest distinct human-arm observations (older, newer) for the prediction.
+        self._observed: tuple[HumanArmsState | None, HumanArmsState | None] = (None, None)
 
     # ------------------------------------------------------------------ one move
     def move_to(self, q_goal: np.ndarray) -> MoveResult:
@@ -169,7 +174,7 @@ class Executor:
                 state.stale_ticks += 1
                 self._hold_tick(state, fresh=False)
                 continue
-            self._set_arms(arms)
+            self._observe_arms(arms)
             if not self.checker.config_valid(q_goal):
                 self.robot.hold()
                 return self._finish(state, False, True, "goal occupied by a human arm")
@@ -261,10 +266,23 @@ class Executor:
             abs(self.robot.now() - arms.stamp) <= self.config.max_obstacle_age
         )
         if fresh:
-            self._set_arms(arms)
+            self._observe_arms(arms)
         else:
             state.stale_ticks += 1
         self._hold_tick(state, fresh=fresh)
+
+    def _observe_arms(self, arms: HumanArmsState) -> None:
+        """Give the checker a fresh observation, plus (``predict_arms``) the arms as they
+        will be one tick later (arm_prediction.py)."""
+        older, newer = self._observed
+        if newer is None or arms.stamp < newer.stamp:  # first one, or the clock restarted
+            older, newer = None, arms
+        elif arms.stamp > newer.stamp:
+            older, newer = newer, arms
+        self._observed = (older, newer)
+        if self.config.predict_arms:
+            arms = swept_arms(older, arms, self.robot.control_period, self.config.max_human_speed)
+        self._set_arms(arms)
 
     def _set_arms(self, arms: HumanArmsState) -> None:
         self._arms = arms

@@ -42,6 +42,11 @@ class ExecutorConfig:
         retreat_speed_scale: fraction of the joint velocity limits one retreat step uses.
         retreat_random_candidates: random step directions tried besides the fixed ones.
         retreat_seed: seed of those directions (re-seeded at every move: reproducible).
+        predict_arms: the checker also holds the arms as they will be one control tick
+            later, extrapolated from the two latest observations (arm_prediction.py;
+            beyond the paper).
+        max_human_speed: m/s, cap of that extrapolation (a jump in the data is not
+            extrapolated into a leap).
     """
 
     strategy: str = "re-rrt"
@@ -60,6 +65,8 @@ class ExecutorConfig:
     retreat_speed_scale: float = 1.0
     retreat_random_candidates: int = 16
     retreat_seed: int = 0
+    predict_arms: bool = True
+    max_human_speed: float = 1.0
 
     def __post_init__(self) -> None:
         if self.strategy not in STRATEGIES:
@@ -80,6 +87,9 @@ class ExecutorConfig:
         for name in ("speed_scale", "retreat_speed_scale"):
             if not (0.0 < getattr(self, name) <= 1.0):
                 raise ValueError(f"{name} must be in (0, 1], got {getattr(self, name)}")
+        if not (math.isfinite(self.max_human_speed) and self.max_human_speed > 0.0):
+            raise ValueError(f"max_human_speed must be finite and > 0 m/s, got "
+                             f"{self.max_human_speed}")
         if not (math.isfinite(self.retreat_margin) and self.retreat_margin >= 0.0):
             raise ValueError(
                 f"retreat_margin must be finite and >= 0 m, got {self.retreat_margin}"

@@ -59,6 +59,10 @@ class MotionStackConfig:
             raise ValueError(f"planning_time must be finite and > 0 s, got {self.planning_time}")
 
 
+# Metres added to the held cube's enclosing sphere: the sim's grasp is a constraint of finite
+# force, and the block trails the hand by up to 1.2 cm in the fastest moves (measured).
+HELD_BLOCK_SLACK = 0.02
+
 _EXECUTOR_FIELDS = {f.name for f in fields(ExecutorConfig)}
 _STACK_FIELDS = {f.name for f in fields(MotionStackConfig)} - {"executor", "pick_and_drop"}
 
@@ -95,7 +99,7 @@ class CheckerAdapter:
             self.model.set_held_object(None)
             self.model.set_finger_opening(FINGER_MAX)
         else:
-            self.model.set_held_object(held_block_radius(block_size))
+            self.model.set_held_object(held_block_radius(block_size, HELD_BLOCK_SLACK))
             self.model.set_finger_opening(min(block_size / 2, FINGER_MAX))
 
     def set_obstacles(self, arms: HumanArmsState) -> None:

@@ -1,0 +1,50 @@
+"""Where the human arms will be by the end of the next control tick (beyond the paper).
+
+The robot acts on the latest observation, but the arms keep moving during the tick the
+command takes: a waypoint checked free against the arms *now* can be touched by an arm that
+moves on during the tick (in hrc_sim: up to ``speed x period`` = 1 cm at 0.3 m/s and 30 Hz,
+the whole safety inflation's half). `swept_arms` adds, to the observed primitives, each one
+moved on by its velocity (estimated from the two latest observations) for one ``horizon``;
+the collision checker then holds both, so planning, the goal check, following and retreat
+all see the region the arm occupies now and at the end of the tick. A still arm adds
+nothing (no duplicate primitive), so static scenes are checked exactly as before.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from hrc_sim.core.types import Capsule, HumanArmsState
+
+_STILL = 1e-6  # metres; a primitive that moves less than this per horizon is not duplicated
+
+
+def _same_layout(a: HumanArmsState, b: HumanArmsState) -> bool:
+    return len(a.capsules) == len(b.capsules) and all(
+        (x.side, x.kind) == (y.side, y.kind) for x, y in zip(a.capsules, b.capsules))
+
+
+def swept_arms(previous: HumanArmsState | None, current: HumanArmsState, horizon: float,
+               max_speed: float) -> HumanArmsState:
+    """``current``'s primitives plus each moved on by ``horizon`` seconds of its velocity.
+
+    The velocity of each primitive's two end points comes from ``previous`` -> ``current``
+    (same primitives in the same order; otherwise, or without an earlier stamp, no
+    prediction); its displacement is capped at ``max_speed * horizon`` metres (a jump in the
+    data is not extrapolated into a leap). Returns a HumanArmsState stamped like ``current``.
+    """
+    if (previous is None or previous.stamp >= current.stamp
+            or not _same_layout(previous, current)):
+        return current
+    scale = horizon / (current.stamp - previous.stamp)
+    cap = max_speed * horizon
+    predicted = []
+    for before, now in zip(previous.capsules, current.capsules):
+        moves = []
+        for a, b in ((before.start, now.start), (before.end, now.end)):
+            step = (np.asarray(b) - np.asarray(a)) * scale
+            length = float(np.linalg.norm(step))
+            moves.append(step * (cap / length) if length > cap else step)
+        if max(float(np.linalg.norm(m)) for m in moves) > _STILL:
+            predicted.append(Capsule(now.side, now.kind, now.start + moves[0],
+                                     now.end + moves[1], now.radius))
+    return HumanArmsState(current.stamp, tuple(current.capsules) + tuple(predicted))

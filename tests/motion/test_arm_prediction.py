@@ -1,0 +1,54 @@
+"""swept_arms: the observed arms plus each primitive moved on by one tick of its velocity."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hrc_motion.core.arm_prediction import swept_arms
+from hrc_sim.core.arms import arms_state
+from hrc_sim.core.scene import SceneConfig
+from hrc_sim.core.types import HumanArmsState
+
+SCENE = SceneConfig()
+PERIOD = 1.0 / 30.0
+
+
+def arms(t: float, hands) -> HumanArmsState:
+    return arms_state(np.array(hands, dtype=float), SCENE, t)
+
+
+def test_a_moving_hand_is_extrapolated_one_tick_ahead():
+    before = arms(0.0, [[0.40, -0.20], [0.70, 0.30]])
+    now = arms(PERIOD, [[0.41, -0.20], [0.70, 0.30]])  # left hand: 0.3 m/s along +x
+    swept = swept_arms(before, now, PERIOD, max_speed=1.0)
+    assert swept.stamp == now.stamp
+    assert swept.capsules[: len(now.capsules)] == now.capsules
+    added = swept.capsules[len(now.capsules):]
+    assert added and all(c.side == now.capsules[0].side for c in added)  # the right arm is still
+    sphere = next(c for c in added if c.kind == now.capsules[1].kind)
+    np.testing.assert_allclose(sphere.start - now.capsules[1].start, [0.01, 0.0, 0.0], atol=1e-9)
+
+
+def test_still_arms_add_nothing():
+    before = arms(0.0, [[0.40, -0.20], [0.70, 0.30]])
+    now = arms(PERIOD, [[0.40, -0.20], [0.70, 0.30]])
+    assert swept_arms(before, now, PERIOD, 1.0).capsules == now.capsules
+
+
+@pytest.mark.parametrize("previous", [None, "same stamp", "later stamp", "other layout"])
+def test_no_prediction_without_an_earlier_comparable_observation(previous):
+    now = arms(1.0, [[0.40, -0.20], [0.70, 0.30]])
+    earlier = {None: None,
+               "same stamp": arms(1.0, [[0.30, -0.20], [0.70, 0.30]]),
+               "later stamp": arms(2.0, [[0.30, -0.20], [0.70, 0.30]]),
+               "other layout": HumanArmsState(0.5, now.capsules[:2])}[previous]
+    assert swept_arms(earlier, now, PERIOD, 1.0) is now
+
+
+def test_a_jump_in_the_data_is_capped_at_the_speed_bound():
+    before = arms(0.0, [[0.30, -0.20], [0.70, 0.30]])
+    now = arms(PERIOD, [[0.60, -0.20], [0.70, 0.30]])  # 0.3 m in one tick: a jump
+    added = swept_arms(before, now, PERIOD, max_speed=0.6).capsules[len(now.capsules):]
+    for capsule in added:
+        source = next(c for c in now.capsules if (c.side, c.kind) == (capsule.side, capsule.kind))
+        assert np.linalg.norm(capsule.start - source.start) <= 0.6 * PERIOD + 1e-9
