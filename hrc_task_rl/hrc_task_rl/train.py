@@ -38,6 +38,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--n-steps", type=int, default=PAPER_HYPERPARAMETERS["n_steps"],
                         help="env steps per policy update, over all envs")
     parser.add_argument("--batch-size", type=int, default=PAPER_HYPERPARAMETERS["batch_size"])
+    parser.add_argument("--ppo-kwargs", type=json.loads, default={},
+                        help='further PPO arguments as JSON, e.g. \'{"gamma": 0.5}\'')
     parser.add_argument("--checkpoint-every", type=int, default=1000,
                         help="env steps between checkpoints (0: none)")
     parser.add_argument("--resume", type=Path, default=None, help="model zip to continue")
@@ -52,7 +54,7 @@ def main(argv: list[str] | None = None) -> int:
         out_dir=args.out, env_id=env_id, env_kwargs=args.env_kwargs, n_envs=args.n_envs,
         seed=args.seed, total_steps=args.total_steps, learning_rate=args.learning_rate,
         n_steps=args.n_steps, batch_size=args.batch_size,
-        checkpoint_every=args.checkpoint_every, resume=args.resume,
+        checkpoint_every=args.checkpoint_every, resume=args.resume, ppo_kwargs=args.ppo_kwargs,
         progress_bar=not args.no_progress_bar)
     if args.backend == "ros":
         from .ros.ros_training import train_over_ros

@@ -44,8 +44,20 @@ def test_short_run_saves_reloads_acts_and_resumes(tmp_path):
     assert PPO.load(str(resumed)).num_timesteps == 160
 
 
+def test_ppo_kwargs_reach_the_model(tmp_path):
+    config = TrainConfig(out_dir=tmp_path / "run", total_steps=40, n_steps=40, batch_size=20,
+                         checkpoint_every=0, progress_bar=False,
+                         ppo_kwargs={"gamma": 0.5, "policy_kwargs": {"log_std_init": -1.0}})
+    from stable_baselines3 import PPO
+
+    model = PPO.load(str(train(config, env_factory=make_scripted_env)))
+    assert model.gamma == 0.5
+    assert np.allclose(model.policy.log_std.detach().numpy(), -1.0, atol=0.1)
+
+
 @pytest.mark.parametrize("kwargs", [dict(n_envs=0), dict(n_steps=201, n_envs=2),
-                                    dict(batch_size=500), dict(total_steps=0)])
+                                    dict(batch_size=500), dict(total_steps=0),
+                                    dict(ppo_kwargs={"learning_rate": 1e-3})])
 def test_bad_config_is_rejected(tmp_path, kwargs):
     with pytest.raises(ValueError):
         TrainConfig(out_dir=tmp_path, **kwargs)

@@ -18,6 +18,9 @@ from pathlib import Path
 import gymnasium as gym
 
 PAPER_HYPERPARAMETERS = {"learning_rate": 5e-4, "n_steps": 200, "batch_size": 50}
+# PPO arguments a TrainConfig sets itself (not through ppo_kwargs).
+RESERVED_PPO_KWARGS = frozenset({"policy", "env", "learning_rate", "n_steps", "batch_size",
+                                 "seed", "device", "tensorboard_log", "verbose"})
 
 
 @dataclass(frozen=True)
@@ -37,6 +40,9 @@ class TrainConfig:
         resume: a model ``.zip`` to continue training from (its optimiser state too).
         progress_bar: show SB3's progress bar.
         torch_threads: torch intra-op threads (1 is fastest for this small MLP).
+        ppo_kwargs: further PPO constructor arguments beyond Table I (e.g. ``gamma``,
+            ``policy_kwargs``); empty = SB3's defaults. Ignored when resuming (the model
+            keeps its own).
     """
 
     out_dir: Path
@@ -52,6 +58,7 @@ class TrainConfig:
     resume: Path | None = None
     progress_bar: bool = True
     torch_threads: int = 1
+    ppo_kwargs: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.n_envs < 1:
@@ -65,6 +72,10 @@ class TrainConfig:
             raise ValueError(f"batch_size must be in [2, n_steps], got {self.batch_size}")
         if self.resume is not None and not Path(self.resume).is_file():
             raise ValueError(f"resume model {self.resume} does not exist")
+        reserved = set(self.ppo_kwargs) & RESERVED_PPO_KWARGS
+        if reserved:
+            raise ValueError(f"ppo_kwargs may not set {sorted(reserved)}: they have their own "
+                             "TrainConfig fields")
 
 
 def make_registered_env(env_id: str, **kwargs) -> gym.Env:
@@ -104,7 +115,7 @@ def train(config: TrainConfig,
             model = PPO("MlpPolicy", vec_env, learning_rate=config.learning_rate,
                         n_steps=config.n_steps // config.n_envs, batch_size=config.batch_size,
                         seed=config.seed, device="cpu", tensorboard_log=str(out_dir / "tb"),
-                        verbose=0)
+                        verbose=0, **config.ppo_kwargs)
         callbacks = [EpisodeMetricsCallback(), EpisodeCsvCallback(out_dir / "episodes.csv")]
         if config.checkpoint_every > 0:
             callbacks.append(CheckpointCallback(
