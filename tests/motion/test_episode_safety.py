@@ -1,0 +1,55 @@
+"""A whole in-process episode that had a robot-arm contact (PyBullet truth), and has none now.
+
+Seed 1000, uniform arms, the logical baseline, deterministic motion: the task planner's wait
+after an occupied goal used to hold the robot in place (robot.hold + tick) while a simulated
+hand, which ignores the robot, walked into it. That wait now goes through the executor's
+stand-by, which retreats on fresh data (tests/motion/test_stand_by.py has the scripted scene).
+"""
+
+from __future__ import annotations
+
+import math
+
+from hrc_task_rl.core.inproc import PickAndDropTaskExecutor, make_inproc_env
+from hrc_task_rl.core.rollout import run_episode
+from hrc_task_rl.core.strategies import make_strategy
+
+SEED = 1000
+MOTION = {"planning_iterations": 3000, "latency_charge": "fixed"}
+ENV = {"human_model": "uniform", "num_to_pick": 3, "max_steps": 6, "motion": MOTION}
+
+
+class HoldInPlace(PickAndDropTaskExecutor):
+    """The wait as it was: the robot re-commands where it is, whatever the arms do."""
+
+    def hold(self, duration: float) -> bool:
+        robot = self.pick_and_drop.executor.robot
+        for _ in range(max(0, math.ceil(duration / robot.control_period - 1e-9))):
+            robot.hold()
+            robot.tick()
+        return True
+
+
+def episode_truth(hold_in_place: bool):
+    env = make_inproc_env(**ENV)
+    try:
+        if hold_in_place:
+            old = env.executor
+            env.executor = HoldInPlace(old.pick_and_drop, old.block_size)
+        strategy = make_strategy("logical", env.task.actions, env.goal_check, seed=0)
+        summary = run_episode(env, strategy, SEED)
+        return env.world.world.safety, summary
+    finally:
+        env.close()
+
+
+def test_the_seed_had_a_contact_while_the_robot_held_in_place():
+    truth, _ = episode_truth(hold_in_place=True)
+    assert truth.contact_events >= 1 and truth.min_distance < 0.0
+
+
+def test_with_the_stand_by_the_same_seed_has_no_contact():
+    truth, summary = episode_truth(hold_in_place=False)
+    assert truth.contact_events == 0 and truth.contact_ticks == 0
+    assert truth.min_distance > 0.0
+    assert summary.contacts == 0 and summary.steps >= 1
