@@ -37,6 +37,8 @@ from ..core.task import RewardWeights
 from ..core.types import TaskOutcome
 from . import conversions
 
+RESET_RETRY = 5.0  # wall s before an unanswered reset request is sent again
+
 SOURCES = {
     "sim": ("/sim/tasks", "/sim/human_arms"),
     "perception": ("/perception/tasks", "/perception/human_arms"),
@@ -147,7 +149,7 @@ class RosTaskWorld:
         request = conversions.reset_request(seed, self.num_blocks, self.num_to_pick,
                                             self.human_model, self.human_params)
         arms_before = self._arms.count
-        response = _wait_future(self._reset_client.call_async(request), self.timeout, name)
+        response = self._call_reset(request)
         if not response.success:
             raise RuntimeError(f"{name} refused the episode: {response.message}")
         self._reset_blocks = conversions.blocks_from_reset(response)
@@ -157,6 +159,28 @@ class RosTaskWorld:
         if not self._arms.wait_newer(arms_before, self.timeout):
             raise TimeoutError(f"no human arms on {self._arms_topic} within "
                                f"{self.timeout:.0f} s after the reset")
+
+    def _call_reset(self, request: ResetEpisode.Request) -> ResetEpisode.Response:
+        """Call the reset service, re-sending an unanswered request every RESET_RETRY s.
+
+        A restarted sim_node is a new server: the graph may still list the killed one (until
+        its DDS lease expires), and a request sent before the new one was matched is never
+        answered. Resetting twice to the same seed is the same episode, so re-sending is safe.
+        """
+        name = self._reset_client.srv_name
+        deadline = time.monotonic() + self.timeout
+        while True:
+            future = self._reset_client.call_async(request)
+            wait = min(RESET_RETRY, deadline - time.monotonic())
+            try:
+                return _wait_future(future, max(wait, 0.0), name)
+            except TimeoutError:
+                self._reset_client.remove_pending_request(future)
+                if time.monotonic() >= deadline:
+                    raise TimeoutError(f"no answer from {name} within {self.timeout:.1f} s: "
+                                       "is sim_node running?") from None
+                self.node.get_logger().warning(f"{name}: no answer in {wait:.0f} s, "
+                                               "calling again")
 
     def _reset_perception(self) -> None:
         client = self._perception_reset_client

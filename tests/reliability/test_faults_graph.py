@@ -1,0 +1,163 @@
+"""Faults injected into the running ROS graph (real node processes, SIGKILL, restarts).
+
+- motion_server killed during a task: the env (HrcRosEnv, what task_planner runs) and the
+  task_planner node mark the step failed and the episode faulted once the server leaves the
+  graph, keep running, and use the restarted server;
+- sim_node killed during a task and restarted: motion_server aborts the goal with a clear
+  "robot not responding" result, the env marks the step a fault, the next episode runs;
+- the human-arm topic motion_server listens to goes quiet (perception stops): the robot holds
+  within the configured obstacle age and resumes when data returns (sim in realtime mode).
+
+A killed node leaves the graph of the others when its DDS lease expires (FastDDS default
+20 s); these tests start the nodes with a 2 s lease (fastdds_short_lease.xml) so they stay
+short. The times printed are measurements (see bench/faults.py for the default lease), not
+assertions.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from concurrent.futures import ThreadPoolExecutor
+
+import pytest
+from graph_faults import (
+    MOVING,
+    ArmsRelay,
+    RobotRecorder,
+    action_for,
+    clear_block,
+    make_env,
+    start_motion,
+    start_sim,
+    use_short_lease,
+)
+
+from hrc_interfaces.msg import StepRecord
+
+pytestmark = pytest.mark.graph
+NO_HANG = 60.0  # s: far below the env's 300 s task timeout, so a pass is no timeout's doing
+
+
+def test_killed_motion_server_faults_the_step_and_the_env_resumes_after_restart(
+        ros_graph, ros_peer):
+    use_short_lease(ros_graph)
+    robot = RobotRecorder(ros_peer)
+    motion = start_motion(ros_graph)
+    start_sim(ros_graph)
+    env = make_env(ros_peer.node)
+    env.reset(seed=4)
+    block = clear_block(env)
+    with ThreadPoolExecutor(1) as pool:
+        step = pool.submit(env.step, action_for(env, block))
+        ros_peer.wait_for(lambda: len(robot.commands) >= MOVING or step.done(), NO_HANG,
+                          "the robot moving")
+        assert not step.done(), "the task ended before the fault was injected"
+        motion.kill()
+        killed = time.monotonic()
+        _, _, terminated, truncated, info = step.result(timeout=NO_HANG)
+    print(f"step marked failed {time.monotonic() - killed:.1f} s after SIGKILL (2 s lease)")
+    assert info["executor_fault"] and truncated and not terminated
+    assert not info["achieved"] and info["task_id"] == block.id and info["failures"] == 1
+
+    start_motion(ros_graph, label="motion_server_restarted")
+    env.reset(seed=5)
+    block = clear_block(env)
+    _, _, _, _, info = env.step(action_for(env, block))
+    assert info["achieved"] and not info["executor_fault"] and info["executor_faults"] == 0
+
+
+@pytest.mark.slow
+def test_task_planner_survives_a_motion_server_restart(ros_graph, ros_peer):
+    use_short_lease(ros_graph)
+    records = ros_peer.collect(StepRecord, "/task_planner/steps")
+    robot = RobotRecorder(ros_peer)
+    motion = start_motion(ros_graph)
+    start_sim(ros_graph)
+    planner = ros_graph.start("hrc_task_rl", "task_planner", params={
+        "strategy": "logical", "episodes": 2, "seed": 3, "num_blocks": 4, "num_to_pick": 1,
+        "max_steps": 2, "human_model": "static", "goal_check": "column"})
+    ros_peer.wait_for(lambda: len(robot.commands) >= MOVING, NO_HANG, "the robot moving")
+    assert not records, "the first task ended before the fault was injected"
+    motion.kill()
+    ros_peer.wait_for(lambda: records, NO_HANG, "the faulted step's record")
+    assert records[0].episode == 0 and not records[0].achieved
+    assert planner.poll() is None, planner.log_text()[-3000:]
+
+    start_motion(ros_graph, label="motion_server_restarted")
+    ros_peer.wait_for(lambda: planner.poll() is not None, 120.0,
+                      lambda: "the planner's second episode:\n" + planner.log_text()[-3000:])
+    log = planner.log_text()
+    assert planner.poll() == 0, log[-3000:]
+    assert "the server left the ROS graph while waiting for" in log
+    assert "episode 0 (seed 3, logical): picked 0 in 1 steps" in log and "faults 1" in log
+    episode_1 = [r for r in records if r.episode == 1]
+    assert episode_1 and episode_1[-1].achieved, [(r.episode, r.achieved) for r in records]
+
+
+def test_killed_sim_aborts_the_goal_cleanly_and_the_next_episode_runs(ros_graph, ros_peer):
+    robot = RobotRecorder(ros_peer)
+    motion = start_motion(ros_graph, state_timeout=2.0)
+    sim = start_sim(ros_graph)
+    env = make_env(ros_peer.node)
+    env.reset(seed=4)
+    block = clear_block(env)
+    with ThreadPoolExecutor(1) as pool:
+        task = pool.submit(env.executor.execute, block)
+        ros_peer.wait_for(lambda: len(robot.commands) >= MOVING or task.done(), NO_HANG,
+                          "the robot moving")
+        assert not task.done(), "the task ended before the fault was injected"
+        sim.kill()
+        killed = time.monotonic()
+        outcome = task.result(timeout=NO_HANG)
+    print(f"goal aborted {time.monotonic() - killed:.1f} s after SIGKILL (state_timeout 2 s)")
+    assert outcome.fault and not outcome.achieved
+    assert outcome.message.startswith("robot not responding: no new /joint_states"), outcome
+    assert motion.poll() is None, motion.log_text()[-3000:]
+
+    start_sim(ros_graph, label="sim_node_restarted")
+    env.reset(seed=6)
+    block = clear_block(env)
+    _, _, _, _, info = env.step(action_for(env, block))
+    assert info["achieved"] and not info["executor_fault"]
+    assert motion.poll() is None
+
+
+def test_robot_holds_while_perception_is_silent_and_resumes(ros_graph, ros_peer):
+    """Realtime sim (the robot's clock runs on): the last relayed arms are at t_last; the robot
+    stops moving within max_obstacle_age (+ the arms wait and a tick) and resumes after."""
+    max_age, arms_wait, period = 0.5, 0.25, 1.0 / 30.0
+    relay = ArmsRelay(ros_peer)
+    robot = RobotRecorder(ros_peer)
+    start_motion(ros_graph, arms_topic="/test/human_arms", max_obstacle_age=max_age,
+                 arms_wait=arms_wait)
+    # Half speed: the relay runs in this (test) process, and on a loaded machine its latency in
+    # sim time would otherwise eat into max_obstacle_age (the robot then, rightly, holds).
+    start_sim(ros_graph, clock_mode="realtime", real_time_factor=0.5)
+    env = make_env(ros_peer.node)
+    env.reset(seed=4)
+    block = clear_block(env)
+    with ThreadPoolExecutor(1) as pool:
+        task = pool.submit(env.executor.execute, block)
+        ros_peer.wait_for(lambda: len(robot.commands) >= MOVING or task.done(), NO_HANG,
+                          "the robot moving")
+        assert not task.done(), "the task ended before perception stopped"
+        first_silent = len(robot.commands)
+        t_last = relay.stop()
+        silent_until = t_last + 3.0
+        ros_peer.wait_for(lambda: robot.now() >= silent_until, NO_HANG, "3 s of sim time")
+        back = len(robot.commands)
+        relay.resume()
+        outcome = task.result(timeout=NO_HANG)
+    # At most one new target per tick of robot time while the last arms are <= max_age old
+    # (+2 in flight); after that the motion server only re-sends the held target.
+    new = robot.new_targets(first_silent, back)
+    assert not any(new[math.ceil(max_age / period) + 2:]), new
+    last_new = max((i for i, flag in enumerate(new) if flag), default=-1)
+    print(f"{last_new + 1} new targets after the last arms, then {len(new) - last_new - 1} "
+          f"holds (max_obstacle_age {max_age} s)")
+    # Within max_age (+ the arms wait of a stale tick and the settling of the position
+    # controller) of sim time the robot is still.
+    assert robot.motion_between(t_last + max_age + arms_wait + 0.3, silent_until) < 1e-3
+    assert outcome.achieved, outcome.message
+    assert robot.motion_between(silent_until, robot.now()) > 0.1  # it moved on afterwards
