@@ -70,11 +70,13 @@ def action_for(env: HrcRosEnv, block) -> np.ndarray:
 
 
 class RobotRecorder:
-    """Every /joint_states (stamp s, (7,) arm positions) and commanded (7,) target, in order."""
+    """Every /joint_states (stamp s, (7,) arm positions) and commanded (7,) target, in order;
+    ``command_stamps``: the latest state's stamp when each command arrived (sim s)."""
 
     def __init__(self, peer) -> None:
         self.states: list[tuple[float, np.ndarray]] = []
         self.commands: list[np.ndarray] = []
+        self.command_stamps: list[float] = []
         peer.node.create_subscription(JointState, "/joint_states", self._on_state, 100)
         peer.node.create_subscription(JointTrajectory, TRAJECTORY_TOPIC, self._on_command, 100)
 
@@ -85,6 +87,7 @@ class RobotRecorder:
         self.states.append((stamp, np.array(msg.position[:7], dtype=float)))
 
     def _on_command(self, msg: JointTrajectory) -> None:
+        self.command_stamps.append(self.now())
         self.commands.append(np.array(msg.points[-1].positions, dtype=float))
 
     def now(self) -> float:
