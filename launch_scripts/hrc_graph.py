@@ -3,13 +3,15 @@
 `ros2 run PKG EXE ARGS` is a lookup: ament index -> <prefix of PKG>/lib/PKG/EXE, then exec.
 This module does the same lookup (so the install tree works unchanged with the real ros2cli)
 and adds what tests and bring-up need: each node in its own process group with a log file,
-graceful SIGINT -> SIGTERM -> SIGKILL shutdown, and removal of FastDDS shared-memory segments
-that a killed process of ours left behind.
+graceful SIGINT -> SIGTERM -> SIGKILL shutdown, removal of FastDDS shared-memory segments
+that a killed process of ours left behind, and nodes that end with their supervisor (a
+supervisor killed with SIGKILL, which runs no cleanup, leaves no orphan graph behind).
 """
 
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import fcntl
 import os
 import signal
@@ -20,6 +22,22 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 SHM_DIR = Path("/dev/shm")
+_PR_SET_PDEATHSIG = 1
+# Resolved before any fork: the child only calls it (no imports or allocation after fork).
+_prctl = ctypes.CDLL(None, use_errno=True).prctl
+
+
+def _end_with_parent(parent_pid: int):
+    """preexec_fn: the kernel sends SIGTERM to the child when the supervising thread ends.
+
+    Linux ties PR_SET_PDEATHSIG to the thread that forked, so nodes must be started from a
+    thread that lives as long as the graph (the main thread, as everywhere here).
+    """
+    def preexec() -> None:
+        _prctl(_PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
+        if os.getppid() != parent_pid:  # the parent died before prctl took effect
+            os._exit(1)
+    return preexec
 
 
 def find_executable(package: str, executable: str) -> Path:
@@ -131,6 +149,7 @@ class NodeProcess:
             self.popen = subprocess.Popen(
                 self.argv, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
                 env=self.env, start_new_session=True,
+                preexec_fn=_end_with_parent(os.getpid()),
             )
         finally:
             log.close()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -61,3 +62,31 @@ def test_stop_all_stops_the_whole_process_group(tmp_path):
         time.sleep(0.05)
     else:
         pytest.fail("child of the stopped node is still alive")
+
+
+def test_nodes_end_with_a_sigkilled_supervisor(tmp_path):
+    # A supervisor killed with SIGKILL runs no cleanup: its node (in a session of its own, out of
+    # reach of a group kill) must still end, not run on as an orphan graph.
+    launch_scripts = Path(__file__).resolve().parents[2] / "launch_scripts"
+    script = (f"import sys, time; sys.path.insert(0, {str(launch_scripts)!r});"
+              "from hrc_graph import Graph;"
+              f"proc = Graph({str(tmp_path)!r}).start_command("
+              "'sleeper', [sys.executable, '-c', 'import time; time.sleep(600)']);"
+              "print(proc.pid, flush=True); time.sleep(600)")
+    supervisor = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE,
+                                  text=True)
+    node_pid = int(supervisor.stdout.readline())
+    os.kill(node_pid, 0)  # running
+    supervisor.kill()
+    supervisor.wait()
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline:
+        try:
+            os.kill(node_pid, 0)
+        except ProcessLookupError:
+            return
+        if Path(f"/proc/{node_pid}/stat").read_text().rsplit(")", 1)[1].split()[0] == "Z":
+            return  # ended, waiting for init to reap it
+        time.sleep(0.05)
+    os.kill(node_pid, 9)
+    pytest.fail("the node outlived its SIGKILLed supervisor")
