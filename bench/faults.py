@@ -6,7 +6,8 @@ tests/reliability/test_faults_graph.py, but times what the tests only bound:
 
 * motion_server SIGKILLed mid-task: wall seconds until the env's step returns a fault, with the
   FastDDS default participant lease and with a 2 s lease (tests/reliability/
-  fastdds_short_lease.xml); then seconds from the restart to the next achieved step;
+  fastdds_short_lease.xml), and with a restart right after the kill (default lease); then
+  seconds from the restart (or the fault) to the next achieved step;
 * sim_node SIGKILLed mid-task: wall seconds until motion_server's "robot not responding"
   result (its state_timeout, default 5 s), and from the restart to the next achieved step;
 * the human-arm topic goes quiet (realtime sim, perception stops): sim seconds from the last
@@ -63,8 +64,9 @@ class Scenario:
         self._domain.__exit__(*exc)
 
 
-def _kill_when_moving(peer, robot, node, work):
-    """Run ``work()`` in a thread, SIGKILL ``node`` once the robot moves; (result, seconds)."""
+def _kill_when_moving(peer, robot, node, work, then=None):
+    """Run ``work()`` in a thread, SIGKILL ``node`` once the robot moves (then call
+    ``then()``, e.g. a restart); (result, seconds from the kill to the result)."""
     with ThreadPoolExecutor(1) as pool:
         future = pool.submit(work)
         peer.wait_for(lambda: len(robot.commands) >= MOVING or future.done(), TIMEOUT,
@@ -73,6 +75,8 @@ def _kill_when_moving(peer, robot, node, work):
             raise RuntimeError("the task ended before the fault was injected")
         node.kill()
         killed = time.monotonic()
+        if then is not None:
+            then()
         result = future.result(timeout=TIMEOUT)
     return result, time.monotonic() - killed
 
@@ -86,7 +90,7 @@ def _next_step_seconds(env, seed: int) -> float:
     return time.monotonic() - start
 
 
-def motion_server_kill(short_lease: bool) -> dict:
+def motion_server_kill(short_lease: bool, restart_at_once: bool = False) -> dict:
     with Scenario() as s:
         if short_lease:
             use_short_lease(s.graph)
@@ -95,11 +99,17 @@ def motion_server_kill(short_lease: bool) -> dict:
         start_sim(s.graph)
         env = make_env(s.peer.node)
         env.reset(seed=4)
+
+        def restart() -> None:
+            start_motion(s.graph, label="motion_server_restarted")
+
         step, detect = _kill_when_moving(
-            s.peer, robot, motion, lambda: env.step(action_for(env, clear_block(env))))
+            s.peer, robot, motion, lambda: env.step(action_for(env, clear_block(env))),
+            then=restart if restart_at_once else None)
         if not step[4]["executor_fault"]:
             raise RuntimeError(f"the step was not marked a fault: {step[4]}")
-        start_motion(s.graph, label="motion_server_restarted")
+        if not restart_at_once:
+            restart()
         return {"detect_s": detect, "resume_s": _next_step_seconds(env, 5)}
 
 
@@ -161,6 +171,8 @@ def main() -> None:
     for label, run in (
             ("motion_server killed, default lease", lambda: motion_server_kill(False)),
             ("motion_server killed, 2 s lease", lambda: motion_server_kill(True)),
+            ("motion_server killed + restarted at once",
+             lambda: motion_server_kill(False, restart_at_once=True)),
             ("sim_node killed (state_timeout 5 s)", sim_kill),
             ("perception silent (max_obstacle_age 0.5 s)", perception_silence)):
         runs = [run() for _ in range(args.repeat)]

@@ -39,7 +39,7 @@ pytestmark = pytest.mark.graph
 NO_HANG = 60.0  # s: far below the env's 300 s task timeout, so a pass is no timeout's doing
 
 
-def test_killed_motion_server_faults_the_step_and_the_env_resumes_after_restart(
+def test_killed_motion_server_faults_the_step_and_the_env_uses_the_restarted_one(
         ros_graph, ros_peer):
     use_short_lease(ros_graph)
     robot = RobotRecorder(ros_peer)
@@ -55,12 +55,14 @@ def test_killed_motion_server_faults_the_step_and_the_env_resumes_after_restart(
         assert not step.done(), "the task ended before the fault was injected"
         motion.kill()
         killed = time.monotonic()
+        # Restarted at once (as bring-up's restart-on-death does): the graph lists the new
+        # server while the dead one's lease runs, and the pending goal is still the dead one's.
+        start_motion(ros_graph, label="motion_server_restarted")
         _, _, terminated, truncated, info = step.result(timeout=NO_HANG)
     print(f"step marked failed {time.monotonic() - killed:.1f} s after SIGKILL (2 s lease)")
     assert info["executor_fault"] and truncated and not terminated
     assert not info["achieved"] and info["task_id"] == block.id and info["failures"] == 1
 
-    start_motion(ros_graph, label="motion_server_restarted")
     env.reset(seed=5)
     block = clear_block(env)
     _, _, _, _, info = env.step(action_for(env, block))
@@ -76,7 +78,7 @@ def test_task_planner_survives_a_motion_server_restart(ros_graph, ros_peer):
     start_sim(ros_graph)
     planner = ros_graph.start("hrc_task_rl", "task_planner", params={
         "strategy": "logical", "episodes": 2, "seed": 3, "num_blocks": 4, "num_to_pick": 1,
-        "max_steps": 2, "human_model": "static", "goal_check": "column"})
+        "max_steps": 2, "human_model": "static"})
     ros_peer.wait_for(lambda: len(robot.commands) >= MOVING, NO_HANG, "the robot moving")
     assert not records, "the first task ended before the fault was injected"
     motion.kill()

@@ -263,14 +263,15 @@ class RosTaskExecutor:
             "(motion_server)"
 
     def execute(self, block: Block) -> TaskOutcome:
-        """One ExecuteTask goal. A motion server that dies meanwhile (it leaves the graph) or
-        a robot that stops answering it gives a ``fault`` outcome; a server absent at the
-        start for ``timeout`` s, or a task longer than ``task_timeout`` s, raises."""
+        """One ExecuteTask goal. A motion server that dies meanwhile (it leaves the graph,
+        even if a restarted one joined) or a robot that stops answering it gives a ``fault``
+        outcome; a server absent at the start for ``timeout`` s, or a task longer than
+        ``task_timeout`` s, raises."""
         if not self._client.wait_for_server(timeout_sec=self.timeout):
             raise TimeoutError(f"action server {self.action_name} is not available after "
                                f"{self.timeout:.0f} s: is motion_server running?")
         goal = conversions.goal_msg(block, self.block_size)
-        alive = self._client.server_is_ready
+        alive = self._server_alive_check()
         try:
             handle = _wait_future(self._request(lambda: self._client.send_goal_async(goal)),
                                   self.timeout, f"{self.action_name} (goal acceptance)", alive)
@@ -293,6 +294,24 @@ class RosTaskExecutor:
         if outcome.achieved:
             self.world.picked.add(block.id)
         return outcome
+
+    def _server_alive_check(self):
+        """A callable: is the action server that serves this goal still in the ROS graph?
+
+        The server is known by the endpoints of its status publisher when the goal is sent: a
+        restarted server is a new endpoint, so a goal whose server was killed is noticed even
+        if a new one came up meanwhile (both are listed until the dead one's lease expires).
+        """
+        status_topic = self.node.resolve_topic_name(self.action_name) + "/_action/status"
+
+        def endpoints() -> frozenset:
+            return frozenset(bytes(info.endpoint_gid)
+                             for info in self.node.get_publishers_info_by_topic(status_topic))
+
+        serving = endpoints()
+        if not serving:  # not listed yet: fall back on any server being there
+            return self._client.server_is_ready
+        return lambda: serving <= endpoints()
 
     def hold(self, duration: float) -> bool:
         """Let ``duration`` seconds of sim time pass with the robot holding.
