@@ -86,6 +86,11 @@ def human_model(scene: SceneConfig, args) -> MidpathGaussian:
                            speed=args.human_speed)
 
 
+def key(strategy: str, k: int) -> str:
+    """Command-line name of a strategy: re-rrt, fixed-1, fixed-5, ..."""
+    return strategy if strategy == "re-rrt" else f"fixed-{k}"
+
+
 def label(strategy: str, k: int) -> str:
     return "re-RRT*" if strategy == "re-rrt" else f"fixed k={k}"
 
@@ -126,7 +131,8 @@ def run_strategy(reaches, strategy: str, k: int, args, scene: SceneConfig) -> di
             motion = dict(strategy=strategy, replan_period=max(k, 1), lookahead=args.lookahead,
                           planner=args.planner, planning_time=args.planning_time,
                           inflation=args.inflation, seed=reach.seed + 1,
-                          max_duration=args.max_duration, retreat=not args.no_retreat)
+                          max_duration=args.max_duration, retreat=not args.no_retreat,
+                          rejoin_patience=args.rejoin_patience)
             if args.deterministic:
                 motion.update(planning_iterations=args.iterations, latency_charge="fixed",
                               fixed_latency=args.fixed_latency)
@@ -225,6 +231,11 @@ def main(argv=None) -> int:
     parser.add_argument("--resample-period", type=float, default=1.0, help="s between targets")
     parser.add_argument("--human-speed", type=float, default=0.3, help="hand speed, m/s")
     parser.add_argument("--max-duration", type=float, default=15.0, help="s per reach")
+    parser.add_argument("--rejoin-patience", type=int, default=0,
+                        help="ticks re-RRT* waits for the way back after a retreat (0: replan)")
+    parser.add_argument("--strategies", nargs="+", default=None, metavar="NAME",
+                        choices=[key(s, k) for s, k in STRATEGIES],
+                        help="run only these (re-rrt, fixed-1, fixed-5, ...); default all")
     parser.add_argument("--no-retreat", action="store_true",
                         help="hold instead of retreating from a near arm (as published)")
     args = parser.parse_args(argv)
@@ -238,6 +249,8 @@ def main(argv=None) -> int:
              if args.deterministic else f"{args.planning_time} s budget, measured latency"))
     results = []
     for strategy, k in STRATEGIES:
+        if args.strategies and key(strategy, k) not in args.strategies:
+            continue
         start = time.perf_counter()
         results.append(run_strategy(reaches, strategy, k, args, scene))
         print(f"  {label(strategy, k)}: {time.perf_counter() - start:.0f} s wall",

@@ -284,7 +284,9 @@ def test_checker_sees_the_scripted_geometry():
                                  dict(replan_period=0), dict(max_obstacle_age=float("nan")),
                                  dict(speed_scale=0.0), dict(latency_charge="free"),
                                  dict(retreat_margin=-0.01), dict(retreat_speed_scale=1.5),
-                                 dict(retreat_random_candidates=-1)])
+                                 dict(retreat_random_candidates=-1), dict(rejoin_patience=-1),
+                                 dict(rejoin_patience=1.5), dict(max_human_speed=0.0),
+                                 dict(max_human_speed=float("inf"))])
 def test_config_rejects_bad_values(bad):
     with pytest.raises(ValueError):
         ExecutorConfig(**bad)
@@ -329,6 +331,27 @@ def test_bench_seeds_where_an_arm_walked_into_the_holding_robot(world, seed):
     assert results[False].contacts >= 1  # the bug this guards against
     assert results[True].contacts == 0 and results[True].min_distance > 0.0
     assert results[True].retreat_ticks > 0 and results[True].success
+
+
+def test_waiting_to_rejoin_after_a_retreat_replaces_replans_not_safety(world):
+    # Bench seed 10: retreating off the plan, then replanning at once because the way back
+    # was blocked, cost 3 replans; standing up to 45 ticks for the way back to clear costs
+    # fewer, with no contact either way.
+    bench = _replanning_dilemma_bench()
+    args = argparse.Namespace(sigma=0.08, resample_period=1.0, human_speed=0.3, inflation=0.02)
+    (reach,) = bench.make_reaches([10], SCENE, args)
+    results = {}
+    for patience in (0, 45):
+        world.reset(10, num_blocks=0, human_motion=bench.human_model(SCENE, args))
+        world.set_joint_positions(reach.q_start)
+        stack = MotionStackConfig(planning_iterations=2000, seed=11, executor=ExecutorConfig(
+            latency_charge="fixed", fixed_latency=0.25, max_duration=15.0,
+            rejoin_patience=patience))
+        robot = RecordingRobot(world)
+        results[patience] = build_executor(robot, stack).move_to(reach.q_goal)
+        assert_no_rejected_waypoint(robot, stack)
+        assert results[patience].contacts == 0 and results[patience].success
+    assert results[45].replans < results[0].replans
 
 
 def test_hold_clips_a_measured_configuration_just_past_a_limit():

@@ -26,8 +26,12 @@ time, through a `RobotInterface` (in-process World or ROS: identical logic). Eac
    to a configuration, through a motion, the checker accepts; within joint position and
    velocity limits). A retreat is not a replanning request; the path is kept and a straight
    connector back to its next waypoint is put in front of it, so the following ticks check
-   (and, if it is occupied, replan around) the way back like any other waypoint. Stale data
+   (and, if it is occupied, replan around) the way back like any other waypoint; when only
+   the way back is blocked and the plan's own next m waypoints are free, re-RRT* stands (hold
+   or retreat) up to ``rejoin_patience`` ticks for it to clear before it replans. Stale data
    never moves the robot: no retreat then. ``MoveResult.retreat_ticks`` counts them.
+   The robot also stands this way outside moves: `Executor.stand_by` (the task planner's
+   wait after an occupied goal).
 5. The move succeeds when the path is used up and the robot is within ``goal_tolerance`` of the
    goal; it fails on timeout (``max_duration`` seconds of robot time).
 
@@ -94,6 +98,7 @@ class _MoveState:
         self.retreat_ticks = 0
         # Waypoints at the head of `path` that lead back to it after a retreat.
         self.connector = 0
+        self.rejoin_wait = 0  # ticks stood waiting for the way back to the plan
         self.trail: list[np.ndarray] = []  # recent measured configurations, oldest first
         self.replans = self.plan_requests = self.planning_failures = 0
         self.ticks = self.hold_ticks = self.stale_ticks = self.contacts = 0
@@ -201,6 +206,9 @@ class Executor:
                 continue
             if cfg.strategy == "re-rrt":
                 if not self._motion_free(state.path[: cfg.lookahead]):
+                    if self._waiting_to_rejoin(state):
+                        self._hold_tick(state, fresh=True)
+                        continue
                     self._request_plan(state, q_goal, counts_as_replan=True)
                     continue
             else:
@@ -242,7 +250,17 @@ class Executor:
         return self._finish(state, True, False, "stood by")
 
     # ------------------------------------------------------------------ tick kinds
+    def _waiting_to_rejoin(self, state: _MoveState) -> bool:
+        """Off the plan after a retreat (a connector leads back): stand for up to
+        ``rejoin_patience`` ticks for the way back to clear instead of replanning at once,
+        as a robot that had held still would wait while the arm is inside it."""
+        if state.connector == 0 or state.rejoin_wait >= self.config.rejoin_patience:
+            return False
+        state.rejoin_wait += 1
+        return True
+
     def _follow_tick(self, state: _MoveState) -> None:
+        state.rejoin_wait = 0
         self.robot.send(state.path[0])
         state.path = state.path[1:]
         state.connector = max(0, state.connector - 1)

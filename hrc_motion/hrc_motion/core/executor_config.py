@@ -42,6 +42,8 @@ class ExecutorConfig:
         retreat_speed_scale: fraction of the joint velocity limits one retreat step uses.
         retreat_random_candidates: random step directions tried besides the fixed ones.
         retreat_seed: seed of those directions (re-seeded at every move: reproducible).
+        rejoin_patience: ticks a re-RRT* robot that retreated off its plan stands (hold or
+            retreat) while only the way back is blocked, before it replans (0: at once).
         predict_arms: the checker also holds the arms as they will be one control tick
             later, extrapolated from the two latest observations (arm_prediction.py;
             beyond the paper).
@@ -65,6 +67,7 @@ class ExecutorConfig:
     retreat_speed_scale: float = 1.0
     retreat_random_candidates: int = 16
     retreat_seed: int = 0
+    rejoin_patience: int = 0
     predict_arms: bool = True
     max_human_speed: float = 1.0
 
@@ -75,6 +78,9 @@ class ExecutorConfig:
             raise ValueError(
                 f"latency_charge must be one of {LATENCY_CHARGES}, got {self.latency_charge!r}"
             )
+        if int(self.rejoin_patience) != self.rejoin_patience or self.rejoin_patience < 0:
+            raise ValueError(f"rejoin_patience must be an integer >= 0, got "
+                             f"{self.rejoin_patience}")
         for name in ("lookahead", "replan_period", "settle_ticks"):
             if int(getattr(self, name)) != getattr(self, name) or getattr(self, name) < 1:
                 raise ValueError(f"{name} must be an integer >= 1, got {getattr(self, name)}")
