@@ -42,7 +42,10 @@ block that comes to lie inside the bin becomes IN_BIN. Blocks in the bin leave `
 Safety truth: the human arms are kinematic (no physics response). A tick first moves the
 arms to their pose at the end of the tick, then runs the physics steps; a contact is a robot
 link (or the held block) at distance <= 0 from a forearm cylinder or hand sphere at any physics
-step; ``min_human_distance`` is the robot-arm separation at the end of the tick.
+step; ``min_human_distance`` is the robot-arm separation at the end of the tick. Both are
+exact; a physics step's contact query is skipped only when core/safety.py's reach bound proves
+that no contact is possible, and the separation query looks only as far as its bound
+(``separation_bound=False`` queries every step over the full horizon: identical results, slower).
 """
 
 from __future__ import annotations
