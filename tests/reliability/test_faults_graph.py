@@ -4,7 +4,8 @@
   task_planner node mark the step failed and the episode faulted once the server leaves the
   graph, keep running, and use the restarted server;
 - sim_node killed during a task and restarted: motion_server aborts the goal with a clear
-  "robot not responding" result, the env marks the step a fault, the next episode runs;
+  "robot not responding" result, the env marks the step a fault, the next episode runs; a sim
+  restarted between two steps faults the next step (its scene is a new one);
 - the human-arm topic motion_server listens to goes quiet (perception stops): the robot holds
   within the configured obstacle age and resumes when data returns (sim in realtime mode).
 
@@ -123,6 +124,24 @@ def test_killed_sim_aborts_the_goal_cleanly_and_the_next_episode_runs(ros_graph,
     _, _, _, _, info = env.step(action_for(env, block))
     assert info["achieved"] and not info["executor_fault"]
     assert motion.poll() is None
+
+
+def test_sim_restarted_between_steps_faults_the_next_step(ros_graph, ros_peer):
+    """A sim restarted while no task runs is a new scene: the episode must not go on in it."""
+    start_motion(ros_graph)
+    sim = start_sim(ros_graph)
+    env = make_env(ros_peer.node)
+    env.reset(seed=4)
+    _, _, _, _, info = env.step(action_for(env, clear_block(env)))
+    assert info["achieved"]
+    sim.kill()
+    start_sim(ros_graph, label="sim_node_restarted")
+    ros_peer.wait_for(env.executor.sim_restarted, NO_HANG, "the restarted sim's clock")
+    _, _, terminated, truncated, info = env.step(action_for(env, clear_block(env)))
+    assert info["executor_fault"] and truncated and not terminated and not info["achieved"]
+    env.reset(seed=4)
+    _, _, _, _, info = env.step(action_for(env, clear_block(env)))
+    assert info["achieved"] and not info["executor_fault"]
 
 
 def test_robot_holds_while_perception_is_silent_and_resumes(ros_graph, ros_peer):

@@ -236,6 +236,10 @@ class RosTaskExecutor:
         self._guard = node.create_guard_condition(self._issue_requests,
                                                   callback_group=self._action_group)
         self._state = _Latest()  # latest /joint_states (seconds, stamp msg), sim time
+        # Sim time is monotonic across episodes, so a clock that goes back is a restarted sim
+        # (a new scene): counted, and compared with the count at the episode's start.
+        self.sim_restarts = 0
+        self.restarts_at_episode_start = 0
         node.create_subscription(JointState, joint_states_topic, self._on_joint_state, 10,
                                  callback_group=callback_group)
         self._ack_pub = node.create_publisher(Header, tick_ack_topic, 10)
@@ -270,6 +274,8 @@ class RosTaskExecutor:
         if not self._client.wait_for_server(timeout_sec=self.timeout):
             raise TimeoutError(f"action server {self.action_name} is not available after "
                                f"{self.timeout:.0f} s: is motion_server running?")
+        if self.sim_restarted():
+            return self._sim_restart_fault(block)
         goal = conversions.goal_msg(block, self.block_size)
         alive = self._server_alive_check()
         try:
@@ -291,9 +297,16 @@ class RosTaskExecutor:
         outcome = conversions.outcome_from_result(response.result)
         if outcome.fault:
             self.node.get_logger().error(f"task {block.id}: {outcome.message}")
+        elif self.sim_restarted():
+            return self._sim_restart_fault(block)
         if outcome.achieved:
             self.world.picked.add(block.id)
         return outcome
+
+    def _sim_restart_fault(self, block: Block) -> TaskOutcome:
+        message = "sim_node restarted during the episode (its clock went back)"
+        self.node.get_logger().error(f"task {block.id}: {message}")
+        return TaskOutcome(achieved=False, message=message, fault=True)
 
     def _server_alive_check(self):
         """A callable: is the action server that serves this goal still in the ROS graph?
@@ -351,7 +364,15 @@ class RosTaskExecutor:
 
     def _on_joint_state(self, msg: JointState) -> None:
         stamp = msg.header.stamp
-        self._state.put((stamp.sec + 1e-9 * stamp.nanosec, stamp))
+        seconds = stamp.sec + 1e-9 * stamp.nanosec
+        latest = self._state.value
+        if latest is not None and seconds < latest[0] - 1e-9:
+            self.sim_restarts += 1
+        self._state.put((seconds, stamp))
+
+    def sim_restarted(self) -> bool:
+        """True when the sim restarted since the episode began (its scene is not this one's)."""
+        return self.sim_restarts != self.restarts_at_episode_start
 
 
 class HrcRosEnv(HrcEnv):
@@ -395,3 +416,9 @@ class HrcRosEnv(HrcEnv):
                          arm_marking=arm_marking, occupied_hold=occupied_hold)
         self.node = node
         self.human_model = human_model
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        observation, info = super().reset(seed=seed, options=options)
+        # A sim restart before this reset belongs to the previous episode.
+        self.executor.restarts_at_episode_start = self.executor.sim_restarts
+        return observation, info
