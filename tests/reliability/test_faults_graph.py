@@ -70,7 +70,6 @@ def test_killed_motion_server_faults_the_step_and_the_env_uses_the_restarted_one
     assert info["achieved"] and not info["executor_fault"] and info["executor_faults"] == 0
 
 
-@pytest.mark.slow
 def test_task_planner_survives_a_motion_server_restart(ros_graph, ros_peer):
     use_short_lease(ros_graph)
     records = ros_peer.collect(StepRecord, "/task_planner/steps")
