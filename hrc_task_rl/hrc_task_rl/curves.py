@@ -2,7 +2,8 @@
 
 Reads the ``episodes.csv`` a training run writes (one row per finished episode) and plots the
 task failure count and the replanning requests per episode against the episode index, raw and
-as a moving average.
+as a moving average. ``--baselines EVAL_CSV`` (a ``compare --csv`` file) adds each strategy's
+evaluation mean as a horizontal line.
 """
 
 from __future__ import annotations
@@ -33,7 +34,20 @@ def moving_average(values: np.ndarray, window: int) -> np.ndarray:
     return (cumulative[index] - cumulative[start]) / (index - start)
 
 
-def plot(columns: dict[str, np.ndarray], out: Path, window: int = 20) -> None:
+def strategy_means(path: Path) -> dict[str, dict[str, float]]:
+    """Per strategy of a ``compare --csv`` file: mean failures and replans per episode."""
+    with Path(path).open() as handle:
+        rows = list(csv.DictReader(handle))
+    means: dict[str, dict[str, float]] = {}
+    for name in dict.fromkeys(r["strategy"] for r in rows):
+        mine = [r for r in rows if r["strategy"] == name]
+        means[name] = {key: float(np.mean([float(r[key]) for r in mine]))
+                       for key in ("failures", "replans")}
+    return means
+
+
+def plot(columns: dict[str, np.ndarray], out: Path, window: int = 20,
+         baselines: dict[str, dict[str, float]] | None = None) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -46,6 +60,9 @@ def plot(columns: dict[str, np.ndarray], out: Path, window: int = 20) -> None:
         axis.plot(episodes, columns[key], color="0.75", linewidth=0.8, label="per episode")
         axis.plot(episodes, moving_average(columns[key], window), linewidth=2,
                   label=f"moving average ({window})")
+        for index, (name, means) in enumerate((baselines or {}).items()):
+            axis.axhline(means[key], linestyle="--", linewidth=1.2, color=f"C{index + 2}",
+                         label=f"{name} (evaluation mean)")
         axis.set_xlabel("episode")
         axis.set_ylabel(label)
         axis.grid(alpha=0.3)
@@ -61,8 +78,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("episodes_csv", type=Path)
     parser.add_argument("out_png", type=Path)
     parser.add_argument("--window", type=int, default=20)
+    parser.add_argument("--baselines", type=Path, default=None,
+                        help="compare --csv file: strategy means as horizontal lines")
     args = parser.parse_args(argv)
-    plot(load_episodes(args.episodes_csv), args.out_png, args.window)
+    baselines = strategy_means(args.baselines) if args.baselines else None
+    plot(load_episodes(args.episodes_csv), args.out_png, args.window, baselines)
     print(f"wrote {args.out_png}")
     return 0
 

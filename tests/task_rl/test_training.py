@@ -28,6 +28,7 @@ def test_short_run_saves_reloads_acts_and_resumes(tmp_path):
     with (tmp_path / "run" / "episodes.csv").open() as handle:
         rows = list(csv.DictReader(handle))
     assert rows and all(int(r["steps"]) >= 1 for r in rows)
+    assert all(float(r["wall_s"]) >= 0 for r in rows)
 
     env = make_scripted_env()
     obs, _ = env.reset(seed=0)
@@ -70,7 +71,7 @@ def test_cli_defaults_are_the_paper_hyperparameters():
 
 
 def test_learning_curves_from_episodes_csv(tmp_path):
-    from hrc_task_rl.curves import load_episodes, moving_average, plot
+    from hrc_task_rl.curves import load_episodes, moving_average, plot, strategy_means
 
     path = tmp_path / "episodes.csv"
     path.write_text("timesteps,env,episode_seed,steps,picked,failures,goal_collisions,replans,"
@@ -81,6 +82,14 @@ def test_learning_curves_from_episodes_csv(tmp_path):
     np.testing.assert_allclose(moving_average(np.array([1.0, 3.0, 5.0]), 2), [1, 2, 4])
     plot(columns, tmp_path / "curves.png")
     assert (tmp_path / "curves.png").stat().st_size > 1000
+    evaluation = tmp_path / "eval.csv"
+    evaluation.write_text("strategy,seed,failures,replans\nlogical,1,2,0\nlogical,2,4,1\n"
+                          "random,1,9,0\n")
+    means = strategy_means(evaluation)
+    assert means == {"logical": {"failures": 3.0, "replans": 0.5},
+                     "random": {"failures": 9.0, "replans": 0.0}}
+    plot(columns, tmp_path / "with_baselines.png", baselines=means)
+    assert (tmp_path / "with_baselines.png").stat().st_size > 1000
 
 
 def test_shipped_policy_loads_and_acts_on_the_observation_space():

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import csv
 import math
+import time
 from pathlib import Path
 
 from stable_baselines3.common.callbacks import BaseCallback
 
 EPISODE_FIELDS = ("timesteps", "env", "episode_seed", "steps", "picked", "failures",
-                  "goal_collisions", "replans", "contacts", "min_separation", "faults")
+                  "goal_collisions", "replans", "contacts", "min_separation", "faults", "wall_s")
 
 
 def _episode_row(info: dict) -> dict:
@@ -51,8 +52,11 @@ class EpisodeMetricsCallback(BaseCallback):
 class EpisodeCsvCallback(BaseCallback):
     """Appends one CSV row per finished episode (the raw data of the learning curves).
 
+    ``wall_s`` is the wall-clock seconds since this training run started (time to a result).
+
     Args:
-        path: CSV file; created with a header, appended to when it exists (resume).
+        path: CSV file; created with a header, appended to when it exists (resume; the
+            existing header's columns are kept).
     """
 
     def __init__(self, path: str | Path, verbose: int = 0) -> None:
@@ -60,12 +64,18 @@ class EpisodeCsvCallback(BaseCallback):
         self.path = Path(path)
         self._file = None
         self._writer = None
+        self._start = 0.0
 
     def _on_training_start(self) -> None:
+        self._start = time.monotonic()
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        new = not self.path.exists()
+        fields = EPISODE_FIELDS
+        new = not self.path.exists() or self.path.stat().st_size == 0
+        if not new:
+            with self.path.open(newline="") as handle:
+                fields = tuple(next(csv.reader(handle), EPISODE_FIELDS))
         self._file = self.path.open("a", newline="")
-        self._writer = csv.DictWriter(self._file, fieldnames=EPISODE_FIELDS)
+        self._writer = csv.DictWriter(self._file, fieldnames=fields, extrasaction="ignore")
         if new:
             self._writer.writeheader()
 
@@ -73,7 +83,8 @@ class EpisodeCsvCallback(BaseCallback):
         for index, (done, info) in enumerate(zip(self.locals["dones"], self.locals["infos"])):
             if done and "failures" in info:
                 self._writer.writerow({"timesteps": self.num_timesteps, "env": index,
-                                       **_episode_row(info)})
+                                       **_episode_row(info),
+                                       "wall_s": round(time.monotonic() - self._start, 1)})
                 self._file.flush()
         return True
 
