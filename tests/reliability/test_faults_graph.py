@@ -11,7 +11,8 @@
 
 A killed node leaves the graph of the others when its DDS lease expires (FastDDS default
 20 s); these tests start the nodes with a 2 s lease (fastdds_short_lease.xml) so they stay
-short. The times printed are measurements (see bench/faults.py for the default lease), not
+short; the killed nodes' FastDDS segments are removed at teardown (`shm_guard` checks that
+none is left). The times printed are measurements (see bench/faults.py for the default lease), not
 assertions.
 """
 
@@ -41,7 +42,7 @@ NO_HANG = 60.0  # s: far below the env's 300 s task timeout, so a pass is no tim
 
 
 def test_killed_motion_server_faults_the_step_and_the_env_uses_the_restarted_one(
-        ros_graph, ros_peer):
+        shm_guard, ros_graph, ros_peer):
     use_short_lease(ros_graph)
     robot = RobotRecorder(ros_peer)
     motion = start_motion(ros_graph)
@@ -97,7 +98,8 @@ def test_task_planner_survives_a_motion_server_restart(ros_graph, ros_peer):
     assert episode_1 and episode_1[-1].achieved, [(r.episode, r.achieved) for r in records]
 
 
-def test_killed_sim_aborts_the_goal_cleanly_and_the_next_episode_runs(ros_graph, ros_peer):
+def test_killed_sim_aborts_the_goal_cleanly_and_the_next_episode_runs(
+        shm_guard, ros_graph, ros_peer):
     robot = RobotRecorder(ros_peer)
     motion = start_motion(ros_graph, state_timeout=2.0)
     sim = start_sim(ros_graph)
