@@ -71,6 +71,31 @@ def test_killed_motion_server_faults_the_step_and_the_env_uses_the_restarted_one
     assert info["achieved"] and not info["executor_fault"] and info["executor_faults"] == 0
 
 
+def test_a_dead_server_still_listed_beside_its_restart_does_not_fault_the_next_step(
+        ros_graph, ros_peer):
+    """Killed between steps with its replacement already up (restart-on-death is that fast
+    only in a test): the next goal is sent while both are listed, goes to the live one, and
+    the dead one leaving the graph mid-task (2 s lease) is no fault."""
+    use_short_lease(ros_graph)
+    motion = start_motion(ros_graph)
+    start_sim(ros_graph)
+    env = make_env(ros_peer.node)
+    env.reset(seed=4)
+    servers = "/motion/execute_task/_action/status"
+
+    def listed() -> int:
+        return len(ros_peer.node.get_publishers_info_by_topic(servers))
+
+    # A slow robot: the task outlasts the dead server's 2 s lease by far.
+    start_motion(ros_graph, label="motion_server_replacement", speed_scale=0.1,
+                 max_duration=60.0)
+    ros_peer.wait_for(lambda: listed() == 2, NO_HANG, "both motion servers")
+    motion.kill()
+    _, _, _, _, info = env.step(action_for(env, clear_block(env)))
+    assert len(ros_peer.node.get_publishers_info_by_topic(servers)) == 1  # the lease ran out
+    assert info["achieved"] and not info["executor_fault"]
+
+
 def test_task_planner_survives_a_motion_server_restart(ros_graph, ros_peer):
     use_short_lease(ros_graph)
     records = ros_peer.collect(StepRecord, "/task_planner/steps")

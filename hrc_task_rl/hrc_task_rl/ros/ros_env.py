@@ -278,6 +278,7 @@ class RosTaskExecutor:
             return self._sim_restart_fault(block)
         goal = conversions.goal_msg(block, self.block_size)
         alive = self._server_alive_check()
+        handle = None
         try:
             handle = _wait_future(self._request(lambda: self._client.send_goal_async(goal)),
                                   self.timeout, f"{self.action_name} (goal acceptance)", alive)
@@ -293,6 +294,8 @@ class RosTaskExecutor:
                 raise
         except ServerLost as exc:
             self.node.get_logger().error(f"task {block.id}: {exc}")
+            if handle is not None and handle.accepted:
+                self._request(handle.cancel_goal_async)  # in case it runs on after all
             return TaskOutcome(achieved=False, message=f"motion server lost: {exc}", fault=True)
         outcome = conversions.outcome_from_result(response.result)
         if outcome.fault:
@@ -324,7 +327,7 @@ class RosTaskExecutor:
         serving = endpoints()
         if not serving:  # not listed yet: fall back on any server being there
             return self._client.server_is_ready
-        return lambda: serving <= endpoints()
+        return lambda: bool(serving & endpoints())
 
     def hold(self, duration: float) -> bool:
         """Let ``duration`` seconds of sim time pass with the robot holding.
