@@ -304,17 +304,35 @@ def test_planner_drops_bad_human_arms(planner_env, msg):
     assert planner_state(planner_env) == before
 
 
+def arm_state(stamp) -> JointState:
+    return JointState(header=Header(stamp=stamp), name=list(ARM_JOINT_NAMES),
+                      position=[float(v) for v in Q_HOME])
+
+
+@FUZZ
+@given(msg=bad_joint_state())
+def test_planner_drops_bad_joint_states(planner_env, msg):
+    """Not the arm's state: it must not move the env's sim clock (nor fake a sim restart)."""
+    TALLY.add("task_planner /joint_states", msg)
+    executor = planner_env.executor
+    executor._on_joint_state(arm_state(msg.header.stamp))  # the valid state of that instant
+    msg.header.stamp.sec = 0  # and a bad one from "the past"
+    before = (executor._state.count, executor._state.value, executor.sim_restarts)
+    executor._on_joint_state(msg)
+    assert (executor._state.count, executor._state.value, executor.sim_restarts) == before
+
+
 @FUZZ
 @given(stamp=any_stamp)
 def test_planner_joint_state_clock_never_raises(planner_env, stamp):
-    TALLY.add("task_planner /joint_states", stamp)
-    planner_env.executor._on_joint_state(JointState(header=Header(stamp=stamp)))
+    TALLY.add("task_planner /joint_states (stamps)", stamp)
+    planner_env.executor._on_joint_state(arm_state(stamp))
     seconds, _ = planner_env.executor._state.value
     assert math.isfinite(seconds)
 
 
 def test_planner_counts(planner_env):
-    for name in ("/sim/tasks", "/sim/human_arms", "/joint_states"):
+    for name in ("/sim/tasks", "/sim/human_arms", "/joint_states", "/joint_states (stamps)"):
         tried(f"task_planner {name}")
 
 

@@ -99,6 +99,7 @@ class MotionServer(Node):
         if not float(value["control_rate"]) > 0:
             raise ValueError("control_rate must be > 0 Hz")
         self.frame_id = str(value["frame_id"])
+        self.robot_state_timeout = float(value["state_timeout"])
         self.marker_every = max(1, int(value["marker_every"]))
         self.task_wait = max(0.0, float(value["task_wait"]))
 
@@ -206,7 +207,8 @@ class MotionServer(Node):
             self.get_logger().warning(f"task {goal.task_id} rejected: {error}")
             goal_handle.abort()
             return conversions.rejection_msg(error)
-        if not self.robot.wait_for_state(timeout=5.0):
+        if not (self.robot.wait_for_state(timeout=5.0)
+                and self.robot.synchronise(timeout=self.robot_state_timeout)):
             reason = "no /joint_states received: is the robot (or sim) running?"
             self.get_logger().error(f"task {goal.task_id}: {reason}")
             goal_handle.abort()

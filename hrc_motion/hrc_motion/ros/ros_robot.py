@@ -90,6 +90,7 @@ class RosRobot:
         self._q: np.ndarray | None = None
         self._stamp = -np.inf
         self._stamp_msg = None
+        self._states_received = 0
         self._arms: HumanArmsState | None = None
         self._last_command: np.ndarray | None = None
         self._pending: np.ndarray | None = None
@@ -128,6 +129,7 @@ class RosRobot:
         with self._condition:
             # The latest message wins, even going back in time (a restarted driver clock).
             self._q, self._stamp, self._stamp_msg = q, stamp, msg.header.stamp
+            self._states_received += 1
             self._condition.notify_all()
 
     def _on_human_arms(self, msg: HumanArms) -> None:
@@ -175,6 +177,26 @@ class RosRobot:
         """Block up to ``timeout`` wall seconds for a first JointState."""
         with self._condition:
             return self._condition.wait_for(lambda: self._q is not None, timeout)
+
+    def synchronise(self, timeout: float) -> bool:
+        """Wait for a JointState sent after this call, then (``arms_wait``) for its arms.
+
+        A task must start from the state the robot is in now. With a ``sync`` sim the state
+        held here can be a tick older than the one the sim waits on (another controller, the
+        task planner holding, acknowledged it a moment ago): commands computed from it would
+        be applied a tick late and the same seed would no longer give the same run. A sync
+        sim re-publishes the state it waits on (``sync.republish_period``), a realtime robot
+        publishes every period, so this returns within one of those. False on timeout.
+        """
+        with self._condition:
+            received = self._states_received
+            if not self._condition.wait_for(lambda: self._states_received > received,
+                                            timeout):
+                return False
+            target = self._stamp - 0.5 * self._period
+            self._condition.wait_for(
+                lambda: self._arms is not None and self._arms.stamp >= target, self._arms_wait)
+        return True
 
     def now(self) -> float:
         with self._condition:

@@ -1,6 +1,7 @@
 """Message ↔ core conversions of the task planner: pure functions, no node state.
 
-The HumanArms and TaskObjectArray parsers are hrc_motion's (one validated implementation).
+The JointState, HumanArms and TaskObjectArray parsers are hrc_motion's (one validated
+implementation).
 """
 
 from __future__ import annotations
@@ -9,7 +10,12 @@ import math
 
 import numpy as np
 from geometry_msgs.msg import Point
-from hrc_motion.ros.conversions import blocks_from_msg, human_arms_from_msg, is_robot_fault
+from hrc_motion.ros.conversions import (
+    arm_positions_from_joint_state,
+    blocks_from_msg,
+    human_arms_from_msg,
+    is_robot_fault,
+)
 from hrc_sim.core.types import Block, BlockState
 
 from hrc_interfaces.action import ExecuteTask
@@ -21,7 +27,8 @@ from ..core.types import StepResult, TaskOutcome
 # ExecuteTask results carry an infinite distance as this large finite value.
 FINITE_INF = 1e9
 
-__all__ = ["blocks_from_msg", "human_arms_from_msg", "remaining_from_msg", "reset_request",
+__all__ = ["arm_positions_from_joint_state", "blocks_from_msg", "human_arms_from_msg",
+           "remaining_from_msg", "reset_request",
            "blocks_from_reset", "goal_msg", "outcome_from_result", "step_record"]
 
 

@@ -343,8 +343,11 @@ class RosTaskExecutor:
             return True
         state = self._state
         with state.condition:
-            if state.value is None and not state.condition.wait_for(
-                    lambda: state.value is not None, self.timeout):
+            # Count from a state sent after this call: the one held here may be a tick older
+            # than the one a sync sim waits on (the motion server's last tick just advanced
+            # it), which would shorten the hold by a tick now and then (not repeatable).
+            received = state.count
+            if not state.condition.wait_for(lambda: state.count > received, self.timeout):
                 return self._hold_fault(f"no /joint_states within {self.timeout:.0f} s: "
                                         "is sim_node running?")
             start = state.value[0]
@@ -366,6 +369,12 @@ class RosTaskExecutor:
         return False
 
     def _on_joint_state(self, msg: JointState) -> None:
+        try:  # only the arm's own states are the sim clock: a stray one would fake a restart
+            conversions.arm_positions_from_joint_state(msg)
+        except ValueError as exc:
+            self.node.get_logger().warn(f"dropping /joint_states: {exc}",
+                                        throttle_duration_sec=5.0)
+            return
         stamp = msg.header.stamp
         seconds = stamp.sec + 1e-9 * stamp.nanosec
         latest = self._state.value
