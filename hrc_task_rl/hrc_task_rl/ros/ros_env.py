@@ -317,6 +317,8 @@ class RosTaskExecutor:
         The server is known by the endpoints of its status publisher when the goal is sent: a
         restarted server is a new endpoint, so a goal whose server was killed is noticed even
         if a new one came up meanwhile (both are listed until the dead one's lease expires).
+        The server is lost once none of those endpoints is left (a goal sent while a dead and
+        a live server were both listed went to the live one).
         """
         status_topic = self.node.resolve_topic_name(self.action_name) + "/_action/status"
 
