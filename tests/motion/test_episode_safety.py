@@ -48,6 +48,21 @@ def test_the_seed_had_a_contact_while_the_robot_held_in_place():
     assert truth.contact_events >= 1 and truth.min_distance < 0.0
 
 
+def test_study_episode_cornered_at_a_low_grasp_has_no_contact():
+    # bench/safety_study.py, logical / uniform / seed 5024: after a failed task the robot
+    # stood folded at a low grasp near its base (joint 4 at its limit); the retreat found no
+    # accepted full step and the hand walked into it (41 ticks in contact, -0.035 m). Now the
+    # retreat also tries the clearance gradient, shorter steps and the last move's trail.
+    env = make_inproc_env(human_model="uniform", motion=MOTION)
+    try:
+        strategy = make_strategy("logical", env.task.actions, env.goal_check, seed=5024)
+        run_episode(env, strategy, 5024)
+        truth = env.world.world.safety
+    finally:
+        env.close()
+    assert truth.contact_events == 0 and truth.min_distance > 0.0
+
+
 def test_with_the_stand_by_the_same_seed_has_no_contact():
     truth, summary = episode_truth(hold_in_place=False)
     assert truth.contact_events == 0 and truth.contact_ticks == 0

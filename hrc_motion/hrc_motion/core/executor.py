@@ -71,7 +71,13 @@ from .executor_config import (
     PlanFunction,
     PlanOutcome,
 )
-from .retreat import ClearanceFunction, choose_retreat, retreat_candidates
+from .move_state import MoveState
+from .retreat import (
+    ClearanceFunction,
+    choose_retreat,
+    clearance_ascent,
+    retreat_candidates,
+)
 from .robot_interface import RobotInterface, SafetySample
 from .waypoints import per_tick_waypoints
 
@@ -83,33 +89,8 @@ __all__ = [
 logger = logging.getLogger(__name__)
 
 _TRAIL_LENGTH = 8  # measured configurations kept for retreating along the travelled path
-
-
-class _MoveState:
-    """Book-keeping of one move (mutable, private to the executor)."""
-
-    def __init__(
-        self, robot: RobotInterface, ee_position: EePositionFunction, q_goal: np.ndarray,
-        rng: np.random.Generator,
-    ) -> None:
-        self.t_start = robot.now()
-        self.q_goal = q_goal
-        self.rng = rng
-        self.retreat_ticks = 0
-        # Waypoints at the head of `path` that lead back to it after a retreat.
-        self.connector = 0
-        self.rejoin_wait = 0  # ticks stood waiting for the way back to the plan
-        self.trail: list[np.ndarray] = []  # recent measured configurations, oldest first
-        self.replans = self.plan_requests = self.planning_failures = 0
-        self.ticks = self.hold_ticks = self.stale_ticks = self.contacts = 0
-        self.min_distance = math.inf
-        self.ee_length = 0.0
-        self.ee_last = np.asarray(ee_position(robot.joint_positions()), dtype=float)
-        self.path: np.ndarray | None = None
-        self.ticks_since_plan = 0
-        self.settle_ticks = 0
-        self.engulfed_ticks = 0
-        self.in_contact = False
+_PARTIAL_STEPS = (0.5, 0.25)  # shorter copies of every retreat candidate (retreat.py)
+_TRAIL_GAP = 0.2  # rad; a kept trail farther than this from the robot is another episode's
 
 
 class Executor:
@@ -154,14 +135,14 @@ class Executor:
         self._arms = HumanArmsState(0.0, ())  # the arms the checker holds now
         # The two latest distinct human-arm observations (older, newer) for the prediction.
         self._observed: tuple[HumanArmsState | None, HumanArmsState | None] = (None, None)
+        self._trail: list[np.ndarray] = []  # the last move's travelled trail, oldest first
 
     # ------------------------------------------------------------------ one move
     def move_to(self, q_goal: np.ndarray) -> MoveResult:
         """Drive the robot to the (7,) goal configuration (radians). Never raises on failure."""
         q_goal = np.asarray(q_goal, dtype=float).reshape(7)
         cfg = self.config
-        state = _MoveState(self.robot, self.ee_position, q_goal,
-                           np.random.default_rng(cfg.retreat_seed))
+        state = self._new_state(q_goal)
         self.robot.forget_command()
         # Without human arms an invalid goal is the table's or the bin's fault, not a human's.
         self._set_arms(HumanArmsState(self.robot.now(), ()))
@@ -220,6 +201,16 @@ class Executor:
                     continue
             self._follow_tick(state)
 
+    def _new_state(self, q_goal: np.ndarray) -> MoveState:
+        """Fresh book-keeping; the travelled trail carries over from the last move or stand-by
+        (a retreat after a move may retrace it) unless the robot is no longer at its end."""
+        state = MoveState(self.robot, self.ee_position, q_goal,
+                           np.random.default_rng(self.config.retreat_seed))
+        trail = self._trail
+        if trail and np.max(np.abs(trail[-1] - self.robot.joint_positions())) <= _TRAIL_GAP:
+            state.trail = list(trail)
+        return state
+
     def _motion_free(self, window: np.ndarray) -> bool:
         """Collision_Check of the (K, 7) upcoming waypoints and of the motion through them
         from the current state, sampled every `check_resolution` rad (one batched call)."""
@@ -240,8 +231,7 @@ class Executor:
         if not (math.isfinite(duration) and duration >= 0.0):
             raise ValueError(f"stand-by duration must be finite and >= 0 s, got {duration}")
         q_now = self.robot.joint_positions()
-        state = _MoveState(self.robot, self.ee_position, q_now,
-                           np.random.default_rng(self.config.retreat_seed))
+        state = self._new_state(q_now)
         ticks = math.ceil(duration / self.robot.control_period - 1e-9)
         for _ in range(ticks):
             if self.should_stop():
@@ -250,7 +240,7 @@ class Executor:
         return self._finish(state, True, False, "stood by")
 
     # ------------------------------------------------------------------ tick kinds
-    def _waiting_to_rejoin(self, state: _MoveState) -> bool:
+    def _waiting_to_rejoin(self, state: MoveState) -> bool:
         """Off the plan after a retreat (a connector leads back): stand for up to
         ``rejoin_patience`` ticks for the way back to clear instead of replanning at once,
         as a robot that had held still would wait while the arm is inside it."""
@@ -259,7 +249,7 @@ class Executor:
         state.rejoin_wait += 1
         return True
 
-    def _follow_tick(self, state: _MoveState) -> None:
+    def _follow_tick(self, state: MoveState) -> None:
         state.rejoin_wait = 0
         self.robot.send(state.path[0])
         state.path = state.path[1:]
@@ -267,7 +257,7 @@ class Executor:
         state.ticks_since_plan += 1
         self._tick(state)
 
-    def _hold_tick(self, state: _MoveState, fresh: bool) -> None:
+    def _hold_tick(self, state: MoveState, fresh: bool) -> None:
         """Hold for one tick, or retreat instead when ``fresh`` (the checker holds this
         tick's arms, not stale ones) and an arm is closer than ``retreat_margin``."""
         if fresh and self._retreat_tick(state):
@@ -276,7 +266,7 @@ class Executor:
         state.hold_ticks += 1
         self._tick(state)
 
-    def _stand_tick(self, state: _MoveState) -> None:
+    def _stand_tick(self, state: MoveState) -> None:
         """One tick of standing still with nothing to follow (planning latency, stand-by):
         observe the arms; hold, or retreat when they are fresh and closer than the margin."""
         arms = self.robot.human_arms()
@@ -315,7 +305,7 @@ class Executor:
         finally:
             self.checker.set_obstacles(arms)
 
-    def _retreat_tick(self, state: _MoveState) -> bool:
+    def _retreat_tick(self, state: MoveState) -> bool:
         """One retreat step (module doc, step 4) if needed and possible; False: hold."""
         cfg = self.config
         if not cfg.retreat or self.clearance is None:
@@ -324,7 +314,9 @@ class Executor:
         if float(self.clearance(q_now[None])[0]) >= cfg.retreat_margin:
             return False
         steps = retreat_candidates(q_now, self.retreat_step, state.rng,
-                                   cfg.retreat_random_candidates, np.array(state.trail[:-1]))
+                                   cfg.retreat_random_candidates, np.array(state.trail[:-1]),
+                                   ascent=clearance_ascent(q_now, self.clearance),
+                                   partial_steps=_PARTIAL_STEPS)
         # From a rejected start (an arm inside the inflated robot) only the target must be
         # accepted; the way there only has to avoid the table and the bin (retreat.py).
         escape = not self.checker.config_valid(q_now)
@@ -346,14 +338,14 @@ class Executor:
         self._tick(state)
         return True
 
-    def _tick(self, state: _MoveState) -> None:
+    def _tick(self, state: MoveState) -> None:
         self.robot.tick()
         state.ticks += 1
         q = self.robot.joint_positions()
         ee = np.asarray(self.ee_position(q), dtype=float)
         state.ee_length += float(np.linalg.norm(ee - state.ee_last))
         state.ee_last = ee
-        state.trail = (state.trail + [q])[-_TRAIL_LENGTH:]
+        state.trail = self._trail = (state.trail + [q])[-_TRAIL_LENGTH:]
         sample = self.robot.tick_safety()
         if sample is None and self.distance is not None:
             separation = float(self.distance(q))
@@ -371,7 +363,7 @@ class Executor:
         return bool(error <= self.config.goal_tolerance)
 
     # ------------------------------------------------------------------ planning
-    def _request_plan(self, state: _MoveState, q_goal: np.ndarray, counts_as_replan: bool) -> None:
+    def _request_plan(self, state: MoveState, q_goal: np.ndarray, counts_as_replan: bool) -> None:
         """Plan from the current state while holding; charge the latency in robot time."""
         self.robot.hold()
         t_request = self.robot.now()
@@ -406,7 +398,7 @@ class Executor:
                 self._stand_tick(state)
 
     def _finish(
-        self, state: _MoveState, success: bool, goal_collision: bool, message: str
+        self, state: MoveState, success: bool, goal_collision: bool, message: str
     ) -> MoveResult:
         return MoveResult(
             success=success,

@@ -17,7 +17,8 @@ only required to be free of the table and the bin and farther from the arm than 
 
 Candidates (`retreat_candidates`), all one tick's step at most ``max_step`` per joint:
 each joint alone in both directions; back along the recently travelled path; towards the home
-pose (up and back from the table); and ``random_count`` random directions (seeded).
+pose (up and back from the table); up the clearance's gradient (`clearance_ascent`); and
+``random_count`` random directions (seeded); plus shorter copies of each (``partial_steps``).
 """
 
 from __future__ import annotations
@@ -48,21 +49,43 @@ def retreat_candidates(
     rng: np.random.Generator,
     random_count: int,
     trail: np.ndarray | None = None,
+    ascent: np.ndarray | None = None,
+    partial_steps: tuple[float, ...] = (),
 ) -> np.ndarray:
     """(C, 7) candidate steps (radians, |step_j| <= max_step_j) from the (7,) ``q_now``.
 
     ``trail``: (T, 7) recently measured configurations, oldest first; the step back towards
     each of them is a candidate (retracing the travelled path is free of the arms that were
-    there then, and often still).
+    there then, and often still). ``ascent``: (7,) a direction that increases the clearance
+    (`clearance_ascent`), a candidate too. ``partial_steps``: fractions (0, 1) of every
+    candidate added as well — near the table or a joint limit a shorter step in a good
+    direction can be valid where the full one is not.
     """
     axis = np.diag(max_step)
     directions = [axis, -axis, _scaled_to_step((Q_HOME - q_now)[None], max_step)]
     if trail is not None and len(trail):
         directions.append(_scaled_to_step(np.asarray(trail, dtype=float) - q_now, max_step))
+    if ascent is not None:
+        directions.append(_scaled_to_step(np.asarray(ascent, dtype=float)[None], max_step))
     if random_count:
         directions.append(_scaled_to_step(rng.normal(size=(random_count, 7)), max_step))
     steps = np.vstack(directions)
+    steps = np.vstack([steps] + [fraction * steps for fraction in partial_steps])
     return steps[np.max(np.abs(steps), axis=1) > 1e-9]
+
+
+def clearance_ascent(q_now: np.ndarray, clearance: ClearanceFunction,
+                     delta: float = 1e-3) -> np.ndarray | None:
+    """(7,) central-difference gradient of the clearance at ``q_now`` (metres per radian,
+    one batched call of 14 configurations), or None where it is not finite or zero (a
+    self-colliding neighbour, no arm near)."""
+    q_now = np.asarray(q_now, dtype=float)
+    offsets = np.vstack([np.eye(7), -np.eye(7)]) * delta
+    values = np.asarray(clearance(q_now + offsets), dtype=float)
+    gradient = (values[:7] - values[7:]) / (2 * delta)
+    if not np.all(np.isfinite(gradient)) or not np.any(gradient):
+        return None
+    return gradient
 
 
 def choose_retreat(
