@@ -8,7 +8,7 @@ import threading
 import pytest
 from hrc_motion.ros import conversions as motion_conversions
 from hrc_task_rl.ros import conversions as task_conversions
-from hrc_task_rl.ros.ros_env import ServerLost, _wait_future
+from hrc_task_rl.ros.waiting import ServerLost, wait_future
 from rclpy.task import Future
 
 from hrc_interfaces.action import ExecuteTask
@@ -35,7 +35,7 @@ def test_other_results_are_not_faults(result):
 def test_wait_returns_the_result_of_a_done_future():
     future = Future()
     future.set_result(42)
-    assert _wait_future(future, 1.0, "a test", server_alive=lambda: False) == 42
+    assert wait_future(future, 1.0, "a test", server_alive=lambda: False) == 42
 
 
 def test_wait_raises_server_lost_when_the_server_leaves_the_graph():
@@ -46,7 +46,7 @@ def test_wait_raises_server_lost_when_the_server_leaves_the_graph():
         return len(polls) < 3  # present twice, then gone
 
     with pytest.raises(ServerLost, match="left the ROS graph while waiting for a test"):
-        _wait_future(Future(), 30.0, "a test", server_alive=alive, check_period=0.01)
+        wait_future(Future(), 30.0, "a test", server_alive=alive, check_period=0.01)
     assert len(polls) == 4  # gone on two polls in a row
 
 
@@ -60,7 +60,7 @@ def test_one_missing_poll_is_not_a_lost_server():
     timer = threading.Timer(0.1, future.set_result, args=("answer",))
     timer.start()
     try:
-        assert _wait_future(future, 5.0, "a test", server_alive=alive,
+        assert wait_future(future, 5.0, "a test", server_alive=alive,
                             check_period=0.01) == "answer"
     finally:
         timer.cancel()
@@ -68,4 +68,4 @@ def test_one_missing_poll_is_not_a_lost_server():
 
 def test_wait_times_out_with_the_server_present():
     with pytest.raises(TimeoutError, match="no answer from a test within 0.1 s"):
-        _wait_future(Future(), 0.1, "a test", server_alive=lambda: True, check_period=0.02)
+        wait_future(Future(), 0.1, "a test", server_alive=lambda: True, check_period=0.02)
