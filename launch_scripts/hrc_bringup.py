@@ -13,6 +13,10 @@ left. A node that exits is reported with its exit code; if its entry says `resta
 started again (at most `max_restarts` times), otherwise the rest of the graph is stopped (exit
 status 0 when that node ended with 0 — e.g. a task_planner with episodes:=N — else 1).
 
+Nodes get a 4 s DDS participant lease (fastdds_lease.xml; FastDDS's default is 20 s) so a
+crashed node leaves the others' ROS graph within seconds; set FASTRTPS_DEFAULT_PROFILES_FILE to
+use a profile of your own.
+
 --real starts everything but sim_node (graph.yaml lists what the robot driver, the camera and
 the skeleton source must provide). --demo is the `make run` job (launch_scripts/hrc_demo.py).
 """
@@ -31,6 +35,7 @@ import yaml
 from hrc_graph import Graph, NodeProcess, find_executable
 
 HERE = Path(__file__).resolve().parent
+LEASE_PROFILE = HERE / "fastdds_lease.xml"
 ENTRY_KEYS = {"name", "package", "executable", "config", "params", "remaps", "namespace",
               "profiles", "restart", "max_restarts"}
 DEFAULT_MAX_RESTARTS = 3
@@ -187,6 +192,7 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
     graph = Graph(log_dir, domain_id=options.domain)
+    graph.env.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(LEASE_PROFILE))
     exit_code = 0
     try:
         for node in nodes:

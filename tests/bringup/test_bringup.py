@@ -20,6 +20,7 @@ from hrc_bringup import load_graph, parse_overrides
 ROOT = Path(__file__).resolve().parents[2]
 BRINGUP = ROOT / "launch_scripts" / "hrc_bringup.py"
 GRAPH = ROOT / "launch_scripts" / "graph.yaml"
+LEASE_PROFILE = ROOT / "launch_scripts" / "fastdds_lease.xml"
 
 
 def test_profiles_of_the_shipped_graph():
@@ -130,6 +131,10 @@ def test_sim_graph_comes_up_works_and_sigterm_leaves_nothing(shm_guard, domain_i
         bringup.expect(r"4 nodes up", 60)
         nodes = bringup.children()
         assert len(nodes) == 4, bringup.output
+        # Every node runs with the bring-up's short DDS lease profile (a crash is noticed soon).
+        for pid in nodes:
+            environ = Path(f"/proc/{pid}/environ").read_bytes().split(b"\0")
+            assert f"FASTRTPS_DEFAULT_PROFILES_FILE={LEASE_PROFILE}".encode() in environ
         # The whole chain works: camera + skeleton -> perception, and a step of the planner
         # through the motion server.
         ros_peer.wait_for(lambda: len(tasks) > 0, 90, "tasks from perception_node")
@@ -142,6 +147,9 @@ def test_sim_graph_comes_up_works_and_sigterm_leaves_nothing(shm_guard, domain_i
         bringup.expect(r"SIGTERM: stopping the graph", 5)
         assert code == 0, "".join(bringup.output)
         assert alive_in_groups(nodes) == [], "orphan node processes"
+        logs = "".join(path.read_text(errors="replace")
+                       for path in (tmp_path / "logs").glob("*.log"))
+        assert "XMLPARSER" not in logs and "Error parsing" not in logs, logs[-2000:]
     finally:
         bringup.kill()
 
