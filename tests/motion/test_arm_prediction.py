@@ -52,3 +52,12 @@ def test_a_jump_in_the_data_is_capped_at_the_speed_bound():
     for capsule in added:
         source = next(c for c in now.capsules if (c.side, c.kind) == (capsule.side, capsule.kind))
         assert np.linalg.norm(capsule.start - source.start) <= 0.6 * PERIOD + 1e-9
+
+
+def test_copies_cover_a_long_horizon_without_gaps():
+    before = arms(0.0, [[0.40, -0.20], [0.70, 0.30]])
+    now = arms(PERIOD, [[0.41, -0.20], [0.70, 0.30]])
+    swept = swept_arms(before, now, 9 * PERIOD, max_speed=1.0, copies=9)
+    spheres = [c for c in swept.capsules[len(now.capsules):] if c.kind == now.capsules[1].kind]
+    offsets = [c.start[0] - now.capsules[1].start[0] for c in spheres]
+    np.testing.assert_allclose(offsets, 0.01 * np.arange(1, 10), atol=1e-9)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 
+import pytest
 from hrc_task_rl.core.inproc import PickAndDropTaskExecutor, make_inproc_env
 from hrc_task_rl.core.rollout import run_episode
 from hrc_task_rl.core.strategies import make_strategy
@@ -48,15 +49,18 @@ def test_the_seed_had_a_contact_while_the_robot_held_in_place():
     assert truth.contact_events >= 1 and truth.min_distance < 0.0
 
 
-def test_study_episode_cornered_at_a_low_grasp_has_no_contact():
-    # bench/safety_study.py, logical / uniform / seed 5024: after a failed task the robot
-    # stood folded at a low grasp near its base (joint 4 at its limit); the retreat found no
-    # accepted full step and the hand walked into it (41 ticks in contact, -0.035 m). Now the
-    # retreat also tries the clearance gradient, shorter steps and the last move's trail.
+@pytest.mark.parametrize("strategy, seed", [("logical", 5024), ("sequential", 5003)])
+def test_study_episodes_where_the_robot_was_cornered_have_no_contact(strategy, seed):
+    # bench/safety_study.py, uniform arms: logical/5024 (run 1) — after a failed task the robot
+    # stood folded at a low grasp near its base (joint 4 at its limit) and found no accepted
+    # retreat step; sequential/5003 (run 2) — holding a block at grasp height while replanning
+    # the lift, each retreat step gained less than the forearm's 1 cm per tick. Both ended in
+    # contact (41 and 32 ticks, down to -0.081 m). The retreat now also tries the clearance
+    # gradient, shorter steps and the last move's trail, and evades the arms swept 0.3 s ahead.
     env = make_inproc_env(human_model="uniform", motion=MOTION)
     try:
-        strategy = make_strategy("logical", env.task.actions, env.goal_check, seed=5024)
-        run_episode(env, strategy, 5024)
+        chosen = make_strategy(strategy, env.task.actions, env.goal_check, seed=seed)
+        run_episode(env, chosen, seed)
         truth = env.world.world.safety
     finally:
         env.close()

@@ -24,13 +24,15 @@ def _same_layout(a: HumanArmsState, b: HumanArmsState) -> bool:
 
 
 def swept_arms(previous: HumanArmsState | None, current: HumanArmsState, horizon: float,
-               max_speed: float) -> HumanArmsState:
+               max_speed: float, copies: int = 1) -> HumanArmsState:
     """``current``'s primitives plus each moved on by ``horizon`` seconds of its velocity.
 
     The velocity of each primitive's two end points comes from ``previous`` -> ``current``
     (same primitives in the same order; otherwise, or without an earlier stamp, no
     prediction); its displacement is capped at ``max_speed * horizon`` metres (a jump in the
-    data is not extrapolated into a leap). Returns a HumanArmsState stamped like ``current``.
+    data is not extrapolated into a leap). ``copies`` > 1 also adds the primitive at
+    k / copies of that displacement (k = 1 .. copies - 1), so a long horizon is covered
+    without gaps. Returns a HumanArmsState stamped like ``current``.
     """
     if (previous is None or previous.stamp >= current.stamp
             or not _same_layout(previous, current)):
@@ -45,6 +47,8 @@ def swept_arms(previous: HumanArmsState | None, current: HumanArmsState, horizon
             length = float(np.linalg.norm(step))
             moves.append(step * (cap / length) if length > cap else step)
         if max(float(np.linalg.norm(m)) for m in moves) > _STILL:
-            predicted.append(Capsule(now.side, now.kind, now.start + moves[0],
-                                     now.end + moves[1], now.radius))
+            for k in range(1, copies + 1):
+                f = k / copies
+                predicted.append(Capsule(now.side, now.kind, now.start + f * moves[0],
+                                         now.end + f * moves[1], now.radius))
     return HumanArmsState(current.stamp, tuple(current.capsules) + tuple(predicted))

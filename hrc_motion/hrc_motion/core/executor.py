@@ -21,8 +21,9 @@ time, through a `RobotInterface` (in-process World or ROS: identical logic). Eac
    (the safety rule holds for every strategy).
 4. **Retreat** (beyond the paper; ``retreat``, on by default): whenever step 1-3 would hold
    the robot on *fresh* data (planning latency, a blocked waypoint, an arm inside the
-   inflated robot) and the robot's clearance to the human arms is below ``retreat_margin``,
-   it takes one tick's joint step that maximises the clearance instead (see retreat.py: only
+   inflated robot) and the robot's clearance to the human arms, swept ``retreat_horizon``
+   seconds ahead at their observed velocity, is below ``retreat_margin``, it takes one
+   tick's joint step that maximises that clearance instead (see retreat.py: only
    to a configuration, through a motion, the checker accepts; within joint position and
    velocity limits). A retreat is not a replanning request; the path is kept and a straight
    connector back to its next waypoint is put in front of it, so the following ticks check
@@ -136,6 +137,7 @@ class Executor:
         # The two latest distinct human-arm observations (older, newer) for the prediction.
         self._observed: tuple[HumanArmsState | None, HumanArmsState | None] = (None, None)
         self._trail: list[np.ndarray] = []  # the last move's travelled trail, oldest first
+        self._arms_ahead = self._arms  # the arms swept over the retreat horizon
 
     # ------------------------------------------------------------------ one move
     def move_to(self, q_goal: np.ndarray) -> MoveResult:
@@ -288,9 +290,25 @@ class Executor:
         elif arms.stamp > newer.stamp:
             older, newer = newer, arms
         self._observed = (older, newer)
-        if self.config.predict_arms:
-            arms = swept_arms(older, arms, self.robot.control_period, self.config.max_human_speed)
+        cfg = self.config
+        # What evasion looks at: the arms swept over `retreat_horizon` (ticks ahead, copies
+        # about every tick); planning and checking see one tick ahead only.
+        horizon_ticks = max(1, round(cfg.retreat_horizon / self.robot.control_period))
+        self._arms_ahead = swept_arms(older, arms, horizon_ticks * self.robot.control_period,
+                                      cfg.max_human_speed, copies=horizon_ticks)
+        if cfg.predict_arms:
+            arms = swept_arms(older, arms, self.robot.control_period, cfg.max_human_speed)
         self._set_arms(arms)
+
+    def _evasion_clearance(self, qs: np.ndarray) -> np.ndarray:
+        """(N,) clearance of (N, 7) configurations to the arms swept ``retreat_horizon``
+        ahead (what the retreat triggers on and maximises)."""
+        arms = self._arms
+        self.checker.set_obstacles(self._arms_ahead)
+        try:
+            return self.clearance(qs)
+        finally:
+            self.checker.set_obstacles(arms)
 
     def _set_arms(self, arms: HumanArmsState) -> None:
         self._arms = arms
@@ -311,16 +329,17 @@ class Executor:
         if not cfg.retreat or self.clearance is None:
             return False
         q_now = self.robot.joint_positions()
-        if float(self.clearance(q_now[None])[0]) >= cfg.retreat_margin:
+        if float(self._evasion_clearance(q_now[None])[0]) >= cfg.retreat_margin:
             return False
         steps = retreat_candidates(q_now, self.retreat_step, state.rng,
                                    cfg.retreat_random_candidates, np.array(state.trail[:-1]),
-                                   ascent=clearance_ascent(q_now, self.clearance),
+                                   ascent=clearance_ascent(q_now, self._evasion_clearance),
                                    partial_steps=_PARTIAL_STEPS)
         # From a rejected start (an arm inside the inflated robot) only the target must be
         # accepted; the way there only has to avoid the table and the bin (retreat.py).
         escape = not self.checker.config_valid(q_now)
-        target, _ = choose_retreat(q_now, steps, self.checker.configs_valid, self.clearance,
+        target, _ = choose_retreat(q_now, steps, self.checker.configs_valid,
+                                   self._evasion_clearance,
                                    cfg.check_resolution,
                                    way_valid=self._static_valid if escape else None)
         if target is None:

@@ -39,6 +39,9 @@ class ExecutorConfig:
             (module doc, step 4); needs a clearance function.
         retreat_margin: metres of robot-human clearance (inflation not subtracted) below
             which a holding robot retreats; keep it above the checker's inflation.
+        retreat_horizon: seconds ahead the arms are swept (at their observed velocity) for the
+            retreat's trigger and score: the robot evades an arm on its way, not only a near
+            one (0: one tick).
         retreat_speed_scale: fraction of the joint velocity limits one retreat step uses.
         retreat_random_candidates: random step directions tried besides the fixed ones.
         retreat_seed: seed of those directions (re-seeded at every move: reproducible).
@@ -64,6 +67,7 @@ class ExecutorConfig:
     check_resolution: float = 0.02
     retreat: bool = True
     retreat_margin: float = 0.06
+    retreat_horizon: float = 0.3
     retreat_speed_scale: float = 1.0
     retreat_random_candidates: int = 16
     retreat_seed: int = 0
@@ -84,7 +88,8 @@ class ExecutorConfig:
         for name in ("lookahead", "replan_period", "settle_ticks"):
             if int(getattr(self, name)) != getattr(self, name) or getattr(self, name) < 1:
                 raise ValueError(f"{name} must be an integer >= 1, got {getattr(self, name)}")
-        for name in ("max_obstacle_age", "max_duration", "goal_tolerance", "fixed_latency"):
+        for name in ("max_obstacle_age", "max_duration", "goal_tolerance", "fixed_latency",
+                     "retreat_horizon"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"{name} must be finite and >= 0, got {value}")
