@@ -6,9 +6,10 @@ and through the task_planner node's StepRecords — and the in-process run's out
 the observations, and whole-episode metrics are compared.)
 
 What holds and what does not (seed 11, measured while writing this): before the motion server
-and the ROS env took the first state of a task or a hold from a message sent after the handover
-(``RosRobot.synchronise``, ``RosTaskExecutor.hold``), 2 of 5 runs in one graph differed in
-replans (0 vs 1) and separation (0.042 vs 0.035 m). Since, every run seen agrees in every
+waited for a state newer than the one it held at a task's start (``RosRobot.synchronise``) and
+HrcRosEnv counted its wait from a state sent after it began (``RosTaskExecutor.hold``), 2 of 5
+runs in one graph differed in replans (0 vs 1) and separation (0.042 vs 0.035 m). Since, every
+run seen agrees in every
 outcome (task, achieved, occupied goal, replans, contacts, reward), but the minimum separation
 is still not bit-repeatable: mostly equal, sometimes off by 1e-13 m, and once a last-bit
 difference grew through a replan to 0.025 vs 0.035 m (not root-caused). So distances are

@@ -74,6 +74,12 @@ PARAMETERS: dict[str, object] = {
 }
 
 
+# Wall seconds a task waits for a state newer than the one held (RosRobot.synchronise): long
+# enough for one in flight, short enough to add little when the held one is the latest (a sync
+# sim only re-publishes its state every sync.republish_period).
+SYNCHRONISE_WAIT = 0.1
+
+
 class MotionServer(Node):
     """Serves ExecuteTask with the re-RRT* (or fixed-k) pick-and-drop."""
 
@@ -99,7 +105,6 @@ class MotionServer(Node):
         if not float(value["control_rate"]) > 0:
             raise ValueError("control_rate must be > 0 Hz")
         self.frame_id = str(value["frame_id"])
-        self.robot_state_timeout = float(value["state_timeout"])
         self.marker_every = max(1, int(value["marker_every"]))
         self.task_wait = max(0.0, float(value["task_wait"]))
 
@@ -207,12 +212,13 @@ class MotionServer(Node):
             self.get_logger().warning(f"task {goal.task_id} rejected: {error}")
             goal_handle.abort()
             return conversions.rejection_msg(error)
-        if not (self.robot.wait_for_state(timeout=5.0)
-                and self.robot.synchronise(timeout=self.robot_state_timeout)):
+        if not self.robot.wait_for_state(timeout=5.0):
             reason = "no /joint_states received: is the robot (or sim) running?"
             self.get_logger().error(f"task {goal.task_id}: {reason}")
             goal_handle.abort()
             return conversions.robot_fault_msg(reason)
+
+        self.robot.synchronise(timeout=SYNCHRONISE_WAIT)
 
         def feedback(phase: str, replans: int) -> None:
             goal_handle.publish_feedback(ExecuteTask.Feedback(phase=phase, replans=replans))

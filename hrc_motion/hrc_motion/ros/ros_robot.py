@@ -179,14 +179,15 @@ class RosRobot:
             return self._condition.wait_for(lambda: self._q is not None, timeout)
 
     def synchronise(self, timeout: float) -> bool:
-        """Wait for a JointState sent after this call, then (``arms_wait``) for its arms.
+        """Wait up to ``timeout`` for a JointState newer than this call, then (``arms_wait``)
+        for its arms; False when none came (the state held is then the latest there is).
 
         A task must start from the state the robot is in now. With a ``sync`` sim the state
-        held here can be a tick older than the one the sim waits on (another controller, the
-        task planner holding, acknowledged it a moment ago): commands computed from it would
-        be applied a tick late and the same seed would no longer give the same run. A sync
-        sim re-publishes the state it waits on (``sync.republish_period``), a realtime robot
-        publishes every period, so this returns within one of those. False on timeout.
+        held here can be a tick older than the one the sim waits on when another controller
+        (the task planner holding, or a reset) advanced it a moment ago: that newer state is
+        then already on its way, and commands computed from the older one would be applied a
+        tick late, so the same seed would not give the same run. A realtime robot publishes
+        every period anyway.
         """
         with self._condition:
             received = self._states_received
