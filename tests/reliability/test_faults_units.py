@@ -16,7 +16,8 @@ from hrc_interfaces.action import ExecuteTask
 
 def test_a_robot_fault_result_reads_as_a_fault_outcome():
     result = motion_conversions.robot_fault_msg("no new /joint_states for 5.0 s")
-    assert not result.success and result.message.startswith("robot not responding: ")
+    assert not result.success and result.fault
+    assert result.message.startswith("robot not responding: ")
     assert motion_conversions.is_robot_fault(result)
     outcome = task_conversions.outcome_from_result(result)
     assert outcome.fault and not outcome.achieved and not outcome.goal_collision
@@ -25,7 +26,8 @@ def test_a_robot_fault_result_reads_as_a_fault_outcome():
 @pytest.mark.parametrize("result", [
     motion_conversions.rejection_msg("unknown task id 3 (known ids: [0, 1])"),
     ExecuteTask.Result(success=False, message="transfer: timeout after 20.0 s"),
-    ExecuteTask.Result(success=True, message="robot not responding: but it succeeded"),
+    ExecuteTask.Result(success=True, fault=True, message="a contradiction: success wins"),
+    ExecuteTask.Result(success=False, message="robot not responding: words, not the flag"),
 ])
 def test_other_results_are_not_faults(result):
     assert not motion_conversions.is_robot_fault(result)

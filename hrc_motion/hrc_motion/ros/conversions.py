@@ -150,19 +150,21 @@ def result_msg(result: TaskResult) -> ExecuteTask.Result:
         contacts=int(result.contacts), message=result.message)
 
 
-# Message prefix of a result aborted because the robot (driver or sim) stopped answering: the
-# robot's state is unknown afterwards, so a client treats that task as a fault, not a failure.
+# Message prefix of a result aborted because the robot (driver or sim) stopped answering (for
+# people reading logs; clients look at the result's ``fault`` flag).
 ROBOT_FAULT_PREFIX = "robot not responding"
 
 
 def robot_fault_msg(reason: str) -> ExecuteTask.Result:
-    """The result of a task aborted because the robot stopped answering (see `is_robot_fault`)."""
-    return rejection_msg(f"{ROBOT_FAULT_PREFIX}: {reason}")
+    """The result of a task aborted because the robot stopped answering (``fault`` set)."""
+    result = rejection_msg(f"{ROBOT_FAULT_PREFIX}: {reason}")
+    result.fault = True
+    return result
 
 
 def is_robot_fault(result: ExecuteTask.Result) -> bool:
-    """True for a result made by `robot_fault_msg` (the robot stopped answering mid-task)."""
-    return not result.success and str(result.message).startswith(ROBOT_FAULT_PREFIX)
+    """True for a failed result whose ``fault`` flag says the robot stopped answering."""
+    return not result.success and bool(result.fault)
 
 
 def rejection_msg(message: str) -> ExecuteTask.Result:
