@@ -72,3 +72,20 @@ def test_with_the_stand_by_the_same_seed_has_no_contact():
     assert truth.contact_events == 0 and truth.contact_ticks == 0
     assert truth.min_distance > 0.0
     assert summary.contacts == 0 and summary.steps >= 1
+
+
+def test_study_episode_whose_settling_jumped_at_the_arm_has_no_contact():
+    # bench/safety_study.py run 3, ppo / gaussian / 5040: with the path used up far from the
+    # goal, the executor sent the goal itself as one tick's target (0.1 rad per tick, the
+    # motion unchecked) and drove the gripper into a forearm. Now it goes there as a path.
+    from hrc_task_rl.policies import default_policy_path
+
+    env = make_inproc_env(human_model="gaussian", motion=MOTION)
+    try:
+        chosen = make_strategy("ppo", env.task.actions, env.goal_check,
+                               model=str(default_policy_path()))
+        run_episode(env, chosen, 5040)
+        truth = env.world.world.safety
+    finally:
+        env.close()
+    assert truth.contact_events == 0 and truth.min_distance > 0.0

@@ -182,7 +182,16 @@ class Executor:
                     return self._finish(
                         state, False, False, "did not converge to the goal configuration"
                     )
-                # The goal was checked free this tick: keep sending it until the robot settles.
+                q_now = self.robot.joint_positions()
+                if np.any(np.abs(q_goal - q_now) > self.max_step):
+                    # Far from the goal (a lagging or displaced robot): a one-tick jump there
+                    # would exceed the speed limit unchecked; go there as a path instead.
+                    state.path = per_tick_waypoints(np.vstack([q_now, q_goal]), self.max_step)
+                    continue
+                if not self._motion_free(q_goal[None]):
+                    self._hold_tick(state, fresh=True)
+                    continue
+                # The goal and the step there are free: keep sending it until it settles.
                 state.settle_ticks += 1
                 self.robot.send(q_goal)
                 self._tick(state)
