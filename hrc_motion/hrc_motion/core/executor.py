@@ -57,7 +57,7 @@ import time
 from collections.abc import Callable
 
 import numpy as np
-from hrc_sim.core.panda import QD_MAX
+from hrc_sim.core.panda import Q_MAX, Q_MIN, QD_MAX
 from hrc_sim.core.types import HumanArmsState
 
 from .arm_prediction import swept_arms
@@ -186,7 +186,8 @@ class Executor:
                 if np.any(np.abs(q_goal - q_now) > self.max_step):
                     # Far from the goal (a lagging or displaced robot): a one-tick jump there
                     # would exceed the speed limit unchecked; go there as a path instead.
-                    state.path = per_tick_waypoints(np.vstack([q_now, q_goal]), self.max_step)
+                    state.path = per_tick_waypoints(
+                        np.vstack([np.clip(q_now, Q_MIN, Q_MAX), q_goal]), self.max_step)
                     continue
                 if not self._motion_free(q_goal[None]):
                     self._hold_tick(state, fresh=True)
@@ -404,8 +405,11 @@ class Executor:
         wall = time.perf_counter() - wall_start
         if outcome.success and len(outcome.path) >= 2:
             path = np.asarray(outcome.path, dtype=float)
-            # The planner starts at q_now; waypoint 0 is the current state, not a target.
-            state.path = per_tick_waypoints(np.vstack([q_now, path[1:]]), self.max_step)
+            # The planner starts at q_now; waypoint 0 is the current state, not a target. A
+            # measured state just past a joint limit is interpolated from the limit, so no
+            # waypoint lies beyond it (the controller rejects such targets: a fault).
+            state.path = per_tick_waypoints(np.vstack([np.clip(q_now, Q_MIN, Q_MAX), path[1:]]),
+                                            self.max_step)
             state.connector = 0
         else:
             state.planning_failures += 1
