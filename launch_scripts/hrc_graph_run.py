@@ -26,6 +26,9 @@ STEPS_TOPIC = "/task_planner/steps"
 # Planner settings that make graph runs repeatable for a seed (an iteration budget, latency
 # charged as a fixed sim time instead of the measured wall time).
 DETERMINISTIC_MOTION = {"planning_iterations": 3000, "latency_charge": "fixed"}
+# Over ROS also: a sync tick waits long enough for the arms of its own instant that a loaded
+# machine does not change the run (waiting only holds the robot; the sim waits for the tick).
+DETERMINISTIC_MOTION_SERVER = {**DETERMINISTIC_MOTION, "arms_wait": 5.0}
 FAST_SIM = {"clock_mode": "sync", "camera_rate": 0.0, "markers_rate": 0.0}
 
 
@@ -72,7 +75,7 @@ class GraphRun:
         self.planner_remaps = dict(planner_remaps or {})
         self.sim = {"name": sim_name, "namespace": sim_namespace, "remaps": sim_remaps,
                     "params": {**FAST_SIM, **(sim_params or {})}}
-        self.motion_params = {**DETERMINISTIC_MOTION, **(motion_params or {})}
+        self.motion_params = {**DETERMINISTIC_MOTION_SERVER, **(motion_params or {})}
         self.graph = Graph(self.out_dir / "logs", domain_id=domain_id)
         self._listener = SpinningNode("hrc_evaluation_recorder", domain_id)
         self.live_records: list = []
@@ -193,5 +196,5 @@ def bag_episodes(bag_path: str | Path) -> list[EpisodeMetrics]:
     return episode_metrics(bag_step_records(bag_path))
 
 
-__all__ = ["DEFAULT_TOPICS", "DETERMINISTIC_MOTION", "FAST_SIM", "GraphRun", "STEPS_TOPIC",
-           "bag_episodes", "bag_step_records", "package_config"]
+__all__ = ["DEFAULT_TOPICS", "DETERMINISTIC_MOTION", "DETERMINISTIC_MOTION_SERVER", "FAST_SIM",
+           "GraphRun", "STEPS_TOPIC", "bag_episodes", "bag_step_records", "package_config"]
