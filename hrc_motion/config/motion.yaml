@@ -16,6 +16,10 @@ motion_server:
     speed_scale: 0.5          # fraction of the Panda's joint velocity limits
     retreat: true             # evade a near arm instead of holding (beyond the paper)
     retreat_margin: 0.06      # m of clearance below which a holding robot retreats
+    retreat_horizon: 0.3      # s ahead the arms are swept (observed velocity) for the retreat
+    rejoin_patience: 0        # ticks a retreated robot waits for its plan to clear; 0 = replan
+    predict_arms: true        # also check the arms one control tick ahead (extrapolated)
+    max_human_speed: 1.0      # m/s cap of that extrapolation
     seed: 1                   # planner random seed (>= 1)
     frame_id: world           # frame of the path markers
     state_timeout: 5.0        # wall s without a new /joint_states before a task fails

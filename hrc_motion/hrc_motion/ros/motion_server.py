@@ -60,6 +60,10 @@ PARAMETERS: dict[str, object] = {
     "speed_scale": 0.5,
     "retreat": True,
     "retreat_margin": 0.06,
+    "retreat_horizon": 0.3,
+    "rejoin_patience": 0,
+    "predict_arms": True,
+    "max_human_speed": 1.0,
     "seed": 1,
     "frame_id": "world",
     "state_timeout": 5.0,
@@ -96,7 +100,11 @@ class MotionServer(Node):
             max_duration=float(value["max_duration"]), speed_scale=float(value["speed_scale"]),
             latency_charge=value["latency_charge"],
             fixed_latency=float(value["fixed_latency"]),
-            retreat=bool(value["retreat"]), retreat_margin=float(value["retreat_margin"]))
+            retreat=bool(value["retreat"]), retreat_margin=float(value["retreat_margin"]),
+            retreat_horizon=float(value["retreat_horizon"]),
+            rejoin_patience=int(value["rejoin_patience"]),
+            predict_arms=bool(value["predict_arms"]),
+            max_human_speed=float(value["max_human_speed"]))
         self.stack_config = MotionStackConfig(
             planner=value["planner"], planning_time=float(value["planning_time"]),
             planning_iterations=int(value["planning_iterations"]),
