@@ -32,9 +32,11 @@ from pathlib import Path
 
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "launch_scripts"))
+from hrc_graph_run import DETERMINISTIC_MOTION  # noqa: E402 - the graph evaluation's settings
+
 STRATEGIES = ("ppo", "random", "logical", "sequential")
 HUMAN_MODELS = ("gaussian", "uniform")
-DETERMINISTIC_MOTION = {"planning_iterations": 3000, "latency_charge": "fixed"}
 
 
 @dataclass(frozen=True)
