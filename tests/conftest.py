@@ -26,6 +26,19 @@ from hrc_graph import Graph, SpinningNode, dead_fastdds_segments, fastdds_segmen
 # discovery, so tests use 50..101 (not 42, the workspace default, nor 77, the benches').
 TEST_DOMAINS = tuple(d for d in range(50, 102) if d not in (42, 77))
 _LOCK_DIR = Path(tempfile.gettempdir()) / "hrc_ros_domains"
+_UDP_TABLES = (Path("/proc/net/udp"), Path("/proc/net/udp6"))
+
+
+def domain_in_use(domain: int) -> bool:
+    """True while a UDP port of the domain's FastDDS range (7400 + 250 * domain, + 250) is bound:
+    a graph no lock file knows of (another tool, an orphan) is running there."""
+    base = 7400 + 250 * domain
+    for table in _UDP_TABLES:
+        if table.exists():
+            for line in table.read_text().splitlines()[1:]:
+                if base <= int(line.split()[1].rsplit(":", 1)[1], 16) < base + 250:
+                    return True
+    return False
 
 
 @contextlib.contextmanager
@@ -41,6 +54,10 @@ def claimed_domain(timeout: float = 120.0):
             try:
                 fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except BlockingIOError:
+                handle.close()
+                continue
+            if domain_in_use(domain):
+                fcntl.flock(handle, fcntl.LOCK_UN)
                 handle.close()
                 continue
             try:
