@@ -141,16 +141,18 @@ def test_an_episode_reset_through_the_ros_env_clears_perceptions_old_layout(ros_
     assert len(new_ids) == 5
 
     def after_reset():
+        # Frames of the new episode: the sim's own list of that stamp shows the new layout (a
+        # frame stamped before the reset may still arrive after it).
         return [(m, t) for m, t in perceived_vs_truth(topics, ros_peer, 1)
-                if key(m.header.stamp) not in before]
+                if key(m.header.stamp) not in before
+                and {o.id for o in t.objects if o.state == ON_TABLE} == new_ids]
 
     wait_counts(ros_peer, topics, lambda: len(after_reset()) >= 2, 60,
                 "perceived frames of the new layout")
-    # Every list after the reset shows the new layout only: no block of the old one lingers
+    # Every list of the new episode shows the new layout only: no block of the old one lingers
     # for the tracker's gone_after while its marker is missing.
     for perceived, truth in after_reset():
         expected = {o.id: o for o in truth.objects if o.state == ON_TABLE}
-        assert set(expected) == new_ids
         assert {o.id for o in perceived.objects} <= new_ids
         for obj in perceived.objects:
             error = np.linalg.norm(vec(obj.pose.position) - vec(expected[obj.id].pose.position))

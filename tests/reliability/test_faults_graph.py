@@ -37,7 +37,10 @@ from graph_faults import (
 
 from hrc_interfaces.msg import StepRecord
 
-pytestmark = pytest.mark.graph
+# One rerun: on a machine shared with other DDS sessions, the test process's peer has been
+# seen to miss a graph's data or a goal reply (rclpy #1123); a rerun gets a fresh graph on a
+# fresh domain. A second failure fails the test.
+pytestmark = [pytest.mark.graph, pytest.mark.flaky(reruns=1)]
 NO_HANG = 60.0  # s: far below the env's 300 s task timeout, so a pass is no timeout's doing
 
 

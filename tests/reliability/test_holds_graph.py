@@ -15,7 +15,10 @@ import pytest
 from graph_faults import MOVING, ArmsRelay, RobotRecorder, clear_block, make_env, start_motion
 from graph_faults import start_sim as start_sync_sim
 
-pytestmark = pytest.mark.graph
+# One rerun: on a machine shared with other DDS sessions, the test process's peer has been
+# seen to miss a graph's data or a goal reply (rclpy #1123); a rerun gets a fresh graph on a
+# fresh domain. A second failure fails the test.
+pytestmark = [pytest.mark.graph, pytest.mark.flaky(reruns=1)]
 PERIOD = 1.0 / 30.0  # s, the sim's default control period
 TIMEOUT = 60.0
 
