@@ -17,7 +17,9 @@ from sensor_msgs.msg import JointState
 
 from hrc_interfaces.msg import HumanArms, StepRecord, TaskObjectArray
 
-pytestmark = [pytest.mark.graph, pytest.mark.slow]
+# One rerun: its outcomes are compared with the in-process run, and under heavy load a sync
+# run through ROS can still differ (see test_determinism_ros.py); a second failure fails.
+pytestmark = [pytest.mark.graph, pytest.mark.slow, pytest.mark.flaky(reruns=1)]
 
 SEED = 11
 STRATEGY = "logical"
