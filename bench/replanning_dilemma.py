@@ -6,7 +6,11 @@ the arms get in the way; bit-identical for a seed, whatever the robot does) and 
 from a start to a goal on opposite sides of the table, both free at t = 0.
 
 Strategies: ``re-rrt`` (replan only when one of the next m waypoints is occupied) and
-``fixed-k`` for k in {1, 5, 20, 50} (replan after every k ticks of following). The robot
+``fixed-k`` for k in {1, 5, 20, 50} (replan after every k ticks of following), both as the
+paper's Fig. 3 runs it (``blind-k``: its path is not checked between replans, so a low rate
+is unsafe) and with our per-tick check of the next waypoint (``fixed-k``: holds instead of
+sending a rejected one). The last lines name, for each, the cheapest rate with no more
+contacts than re-RRT* and its replans as a multiple of re-RRT*'s (the issue's target). The robot
 holds while planning; the latency is charged in sim time (measured planner wall time by
 default; ``--deterministic``: an iteration budget and a fixed charge).
 
@@ -39,8 +43,11 @@ from hrc_sim.core.human_motion import GaussianModel
 from hrc_sim.core.scene import SceneConfig
 from hrc_sim.core.world import World
 
-STRATEGIES: tuple[tuple[str, int], ...] = (("fixed-k", 1), ("fixed-k", 5), ("fixed-k", 20),
-                                           ("fixed-k", 50), ("re-rrt", 0))
+# (executor strategy, k); "blind-k" is fixed-k as the paper's Fig. 3 runs it: its path is not
+# checked between replans (ExecutorConfig.fixed_k_checks=False).
+STRATEGIES: tuple[tuple[str, int], ...] = (
+    ("blind-k", 1), ("blind-k", 5), ("blind-k", 20), ("blind-k", 50),
+    ("fixed-k", 1), ("fixed-k", 5), ("fixed-k", 20), ("fixed-k", 50), ("re-rrt", 0))
 
 
 @dataclass
@@ -87,12 +94,40 @@ def human_model(scene: SceneConfig, args) -> MidpathGaussian:
 
 
 def key(strategy: str, k: int) -> str:
-    """Command-line name of a strategy: re-rrt, fixed-1, fixed-5, ..."""
-    return strategy if strategy == "re-rrt" else f"fixed-{k}"
+    """Command-line name of a strategy: re-rrt, fixed-1, ..., blind-1, ..."""
+    return strategy if strategy == "re-rrt" else f"{strategy.split('-')[0]}-{k}"
 
 
 def label(strategy: str, k: int) -> str:
-    return "re-RRT*" if strategy == "re-rrt" else f"fixed k={k}"
+    if strategy == "re-rrt":
+        return "re-RRT*"
+    return f"fixed k={k}" + (" blind" if strategy == "blind-k" else "")
+
+
+def equal_safety_ratio(results: list[dict]) -> str:
+    """The issue's figure: replans of the cheapest fixed-rate setting with no more contacts
+    than re-RRT*, divided by re-RRT*'s, for the blind (paper) and the checked fixed-k."""
+    ours = next((r for r in results if r["strategy"] == "re-RRT*"), None)
+    if ours is None:
+        return ""
+    lines = []
+    for kind, blind in (("blind (paper's baseline)", True), ("checked", False)):
+        safe = [r for r in results if r["strategy"] != "re-RRT*"
+                and r["strategy"].endswith(" blind") == blind
+                and r["contacts"] <= ours["contacts"]]
+        if not any(r["strategy"].endswith(" blind") == blind for r in results
+                   if r["strategy"] != "re-RRT*"):
+            continue
+        if not safe:
+            lines.append(f"fixed-rate {kind}: no setting is as safe as re-RRT* "
+                         f"({ours['contacts']} contacts)")
+            continue
+        best = min(safe, key=lambda r: r["replans_per_reach"])
+        ratio = best["replans_per_reach"] / max(ours["replans_per_reach"], 1e-9)
+        lines.append(f"fixed-rate {kind}: cheapest setting as safe as re-RRT* is "
+                     f"{best['strategy']} with {best['replans_per_reach']:.2f} replans/reach = "
+                     f"{ratio:.1f}x re-RRT*'s {ours['replans_per_reach']:.2f}")
+    return "\n".join(lines)
 
 
 def make_reaches(seeds, scene: SceneConfig, args) -> list[Reach]:
@@ -128,7 +163,9 @@ def run_strategy(reaches, strategy: str, k: int, args, scene: SceneConfig) -> di
         for reach in reaches:
             world.reset(reach.seed, num_blocks=0, human_motion=human_model(scene, args))
             world.set_joint_positions(reach.q_start)
-            motion = dict(strategy=strategy, replan_period=max(k, 1), lookahead=args.lookahead,
+            motion = dict(strategy="fixed-k" if strategy == "blind-k" else strategy,
+                          fixed_k_checks=strategy != "blind-k",
+                          replan_period=max(k, 1), lookahead=args.lookahead,
                           planner=args.planner, planning_time=args.planning_time,
                           inflation=args.inflation, seed=reach.seed + 1,
                           max_duration=args.max_duration, retreat=not args.no_retreat,
@@ -162,7 +199,7 @@ def run_strategy(reaches, strategy: str, k: int, args, scene: SceneConfig) -> di
     }
 
 
-COLUMNS = (("strategy", "{:<11}"), ("reaches", "{:>7d}"), ("replans_per_reach", "{:>8.2f}"),
+COLUMNS = (("strategy", "{:<17}"), ("reaches", "{:>7d}"), ("replans_per_reach", "{:>8.2f}"),
            ("success", "{:>7.2f}"), ("goal_collision", "{:>8.2f}"),
            ("planning_failure_ratio", "{:>8.3f}"), ("ee_path_length", "{:>8.3f}"),
            ("reach_time", "{:>7.2f}"), ("contacts", "{:>8d}"), ("moving_contacts", "{:>8d}"),
@@ -256,6 +293,7 @@ def main(argv=None) -> int:
         print(f"  {label(strategy, k)}: {time.perf_counter() - start:.0f} s wall",
               file=sys.stderr)
     print_table(results)
+    print(equal_safety_ratio(results))
     plot(results, args.out, f"Replanning dilemma: {len(reaches)} reaches, moving Gaussian arms")
     print(f"figure written to {args.out}")
     return 0

@@ -49,7 +49,8 @@ def test_the_seed_had_a_contact_while_the_robot_held_in_place():
     assert truth.contact_events >= 1 and truth.min_distance < 0.0
 
 
-@pytest.mark.parametrize("strategy, seed", [("logical", 5024), ("sequential", 5003)])
+@pytest.mark.parametrize("strategy, seed",
+                         [("logical", 5024), ("sequential", 5003), ("random", 12025)])
 def test_study_episodes_where_the_robot_was_cornered_have_no_contact(strategy, seed):
     # bench/safety_study.py, uniform arms: logical/5024 (run 1) — after a failed task the robot
     # stood folded at a low grasp near its base (joint 4 at its limit) and found no accepted
@@ -57,6 +58,10 @@ def test_study_episodes_where_the_robot_was_cornered_have_no_contact(strategy, s
     # the lift, each retreat step gained less than the forearm's 1 cm per tick. Both ended in
     # contact (41 and 32 ticks, down to -0.081 m). The retreat now also tries the clearance
     # gradient, shorter steps and the last move's trail, and evades the arms swept 0.3 s ahead.
+    # random/12025 (run 4): waiting after an occupied goal with the gripper low near the base,
+    # the greedy steps folded joint 4 onto its limit and the hand walked in (35 ticks,
+    # -2.1 mm); the retreat now also tries lifting the hand (Cartesian up, through the
+    # Jacobian), which clears the arms' band over the table.
     env = make_inproc_env(human_model="uniform", motion=MOTION)
     try:
         chosen = make_strategy(strategy, env.task.actions, env.goal_check, seed=seed)

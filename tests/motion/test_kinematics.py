@@ -128,3 +128,23 @@ def test_ik_is_deterministic():
     first = kinematics.solve_grasp_ik((0.55, 0.2, 0.05), rng=np.random.default_rng(5))
     second = kinematics.solve_grasp_ik((0.55, 0.2, 0.05), rng=np.random.default_rng(5))
     np.testing.assert_array_equal(first.q, second.q)
+
+
+def test_cartesian_directions_move_the_grasp_point_along_each_direction():
+    # The retreat's lift candidates: a small step along each joint direction moves the
+    # grasp point (nearly) along the asked Cartesian direction.
+    rng = np.random.default_rng(3)
+    wanted = np.array([[0, 0, 1], [1, 0, 1], [0, -1, 1]], float)
+    for _ in range(20):
+        # Where the retreat needs it: the gripper down over the table (random configurations
+        # include near-singular ones, where the damping bends the direction by up to ~25 deg).
+        target = (rng.uniform(0.3, 0.7), rng.uniform(-0.35, 0.35), rng.uniform(0.02, 0.2))
+        q = kinematics.solve_grasp_ik(target, yaw=rng.uniform(-1, 1)).q
+        directions = kinematics.cartesian_directions(q, wanted)
+        assert directions.shape == (3, 7)
+        before = kinematics.grasp_pose(q)[:3, 3]
+        for dq, axis in zip(directions, wanted):
+            step = 1e-4 * dq / np.max(np.abs(dq))
+            moved = kinematics.grasp_pose(q + step)[:3, 3] - before
+            cosine = moved @ axis / (np.linalg.norm(moved) * np.linalg.norm(axis))
+            assert cosine > 0.99

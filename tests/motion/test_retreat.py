@@ -99,3 +99,15 @@ def test_deep_in_the_inflated_zone_only_the_escape_rule_finds_a_way_out():
     way = Q_GRASP + fractions * (target - Q_GRASP)
     assert np.all(model.min_distances(way) > before)
     assert not static.path_in_collision(way).any()
+
+
+def test_lift_directions_become_candidates_within_one_tick():
+    from hrc_motion.core.kinematics import cartesian_directions, grasp_pose
+
+    lift = cartesian_directions(Q_GRASP, np.array([[0.0, 0.0, 1.0]]))
+    without = retreat_candidates(Q_GRASP, STEP, np.random.default_rng(0), 0)
+    steps = retreat_candidates(Q_GRASP, STEP, np.random.default_rng(0), 0, lift=lift)
+    assert len(steps) == len(without) + 1
+    up = steps[-1]
+    assert np.all(np.abs(up) <= STEP + 1e-12) and np.isclose(np.max(np.abs(up) / STEP), 1.0)
+    assert grasp_pose(Q_GRASP + up)[2, 3] > grasp_pose(Q_GRASP)[2, 3] + 0.005

@@ -18,7 +18,10 @@ time, through a `RobotInterface` (in-process World or ROS: identical logic). Eac
    regardless of the arms (ticks spent holding for the planning latency do not count, or a
    k shorter than the latency would never move); between replans follow — but the next
    waypoint is still checked and the robot holds instead of sending one the checker rejects
-   (the safety rule holds for every strategy).
+   (the safety rule holds for every strategy). ``fixed_k_checks=False`` is the paper's
+   fixed-frequency baseline of Fig. 3 as published — between replans it follows its path
+   without checking it (no waypoint, engulfment or settle check; the goal is still checked):
+   a comparison for bench/replanning_dilemma.py only, which no node exposes.
 4. **Retreat** (beyond the paper; ``retreat``, on by default): whenever step 1-3 would hold
    the robot on *fresh* data (planning latency, a blocked waypoint, an arm inside the
    inflated robot) and the robot's clearance to the human arms, swept ``retreat_horizon``
@@ -108,6 +111,8 @@ class Executor:
         should_stop: polled every tick; True aborts the move (action cancel).
         clearance: batched robot-human clearance (N, 7) -> (N,) metres for the retreat (see
             retreat.py); without it no retreat happens.
+        lift: (7,) configuration -> (L, 7) joint directions raising the hand, extra retreat
+            candidates (retreat.py); None: none.
     """
 
     def __init__(
@@ -120,6 +125,7 @@ class Executor:
         distance: DistanceFunction | None = None,
         should_stop: Callable[[], bool] | None = None,
         clearance: ClearanceFunction | None = None,
+        lift: Callable[[np.ndarray], np.ndarray] | None = None,
     ) -> None:
         self.robot = robot
         self.checker = checker
@@ -129,6 +135,7 @@ class Executor:
         self.distance = distance
         self.should_stop = should_stop or (lambda: False)
         self.clearance = clearance
+        self.lift = lift
         self.max_step = QD_MAX * self.config.speed_scale * robot.control_period
         self.retreat_step = QD_MAX * self.config.retreat_speed_scale * robot.control_period
         # Called after every tick with the current (K, 7) remaining path (for visualisation).
@@ -166,7 +173,8 @@ class Executor:
             if not self.checker.config_valid(q_goal):
                 self.robot.hold()
                 return self._finish(state, False, True, "goal occupied by a human arm")
-            if not self.checker.config_valid(self.robot.joint_positions()):
+            if self._checks_own_path() and not self.checker.config_valid(
+                    self.robot.joint_positions()):
                 # A human arm reached into the (inflated) robot: no plan can start here and
                 # moving is unsafe, so hold until it withdraws (not a replanning request).
                 state.engulfed_ticks += 1
@@ -189,7 +197,7 @@ class Executor:
                     state.path = per_tick_waypoints(
                         np.vstack([np.clip(q_now, Q_MIN, Q_MAX), q_goal]), self.max_step)
                     continue
-                if not self._motion_free(q_goal[None]):
+                if self._checks_own_path() and not self._motion_free(q_goal[None]):
                     self._hold_tick(state, fresh=True)
                     continue
                 # The goal and the step there are free: keep sending it until it settles.
@@ -208,7 +216,7 @@ class Executor:
                 if state.ticks_since_plan >= cfg.replan_period:
                     self._request_plan(state, q_goal, counts_as_replan=True)
                     continue
-                if not self._motion_free(state.path[:1]):
+                if cfg.fixed_k_checks and not self._motion_free(state.path[:1]):
                     self._hold_tick(state, fresh=True)
                     continue
             self._follow_tick(state)
@@ -222,6 +230,10 @@ class Executor:
         if trail and np.max(np.abs(trail[-1] - self.robot.joint_positions())) <= _TRAIL_GAP:
             state.trail = list(trail)
         return state
+
+    def _checks_own_path(self) -> bool:
+        """False only for the paper's blind fixed-k baseline (``fixed_k_checks`` off)."""
+        return self.config.strategy == "re-rrt" or self.config.fixed_k_checks
 
     def _motion_free(self, window: np.ndarray) -> bool:
         """Collision_Check of the (K, 7) upcoming waypoints and of the motion through them
@@ -333,6 +345,11 @@ class Executor:
         finally:
             self.checker.set_obstacles(arms)
 
+    def _touch_free(self, qs: np.ndarray) -> np.ndarray:
+        """(N,) configurations free of the table and the bin and not touching the arms the
+        checker holds (clearance > 0 without the inflation)."""
+        return self._static_valid(qs) & (np.asarray(self.clearance(qs), dtype=float) > 0.0)
+
     def _retreat_tick(self, state: MoveState) -> bool:
         """One retreat step (module doc, step 4) if needed and possible; False: hold."""
         cfg = self.config
@@ -344,14 +361,23 @@ class Executor:
         steps = retreat_candidates(q_now, self.retreat_step, state.rng,
                                    cfg.retreat_random_candidates, np.array(state.trail[:-1]),
                                    ascent=clearance_ascent(q_now, self._evasion_clearance),
-                                   partial_steps=_PARTIAL_STEPS)
+                                   partial_steps=_PARTIAL_STEPS,
+                                   lift=None if self.lift is None else self.lift(q_now))
         # From a rejected start (an arm inside the inflated robot) only the target must be
         # accepted; the way there only has to avoid the table and the bin (retreat.py).
         escape = not self.checker.config_valid(q_now)
+        drift = q_now - state.trail[-2] if len(state.trail) >= 2 else None
         target, _ = choose_retreat(q_now, steps, self.checker.configs_valid,
-                                   self._evasion_clearance,
-                                   cfg.check_resolution,
-                                   way_valid=self._static_valid if escape else None)
+                                   self._evasion_clearance, cfg.check_resolution,
+                                   way_valid=self._static_valid if escape else None,
+                                   drift=drift)
+        if target is None and escape:
+            # No step leaves the inflated band within a tick. Every option, holding included,
+            # then commands a configuration the inflated checker rejects; take the one that
+            # does not touch the arms (no inflation) and gains the most clearance (retreat.py).
+            target, _ = choose_retreat(q_now, steps, self._touch_free, self._evasion_clearance,
+                                       cfg.check_resolution, way_valid=self._static_valid,
+                                       drift=drift)
         if target is None:
             return False
         self.robot.send(target)

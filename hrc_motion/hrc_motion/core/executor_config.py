@@ -52,6 +52,10 @@ class ExecutorConfig:
             beyond the paper).
         max_human_speed: m/s, cap of that extrapolation (a jump in the data is not
             extrapolated into a leap).
+        fixed_k_checks: fixed-k checks the next waypoint each tick and holds rather than
+            send one the checker rejects (default). False: the paper's blind fixed-frequency
+            baseline, which follows its path unchecked between replans — for the replanning
+            dilemma bench only (it breaks the safety rule; no node exposes it).
     """
 
     strategy: str = "re-rrt"
@@ -74,6 +78,7 @@ class ExecutorConfig:
     rejoin_patience: int = 0
     predict_arms: bool = True
     max_human_speed: float = 1.0
+    fixed_k_checks: bool = True
 
     def __post_init__(self) -> None:
         if self.strategy not in STRATEGIES:

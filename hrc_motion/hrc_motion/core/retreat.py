@@ -13,11 +13,15 @@ joint velocity limit, and only if every sampled configuration of the motion is f
 the arms than the start; otherwise the robot holds as before. When an arm has already reached
 into the inflated robot (the start is rejected), the way out necessarily crosses the inflated
 band: then the configurations on the way (not the target, which the checker must accept) are
-only required to be free of the table and the bin and farther from the arm than the start.
+only required to be free of the table and the bin and farther from the arm than the start;
+and when no target within one tick leaves the inflated band (every option, holding included,
+is then a configuration the inflated checker rejects), the executor takes the best target
+that does not touch the arms without the inflation.
 
 Candidates (`retreat_candidates`), all one tick's step at most ``max_step`` per joint:
 each joint alone in both directions; back along the recently travelled path; towards the home
-pose (up and back from the table); up the clearance's gradient (`clearance_ascent`); and
+pose (up and back from the table); up the clearance's gradient (`clearance_ascent`); the hand
+straight up and up-and-sideways (Cartesian, through the Jacobian); and
 ``random_count`` random directions (seeded); plus shorter copies of each (``partial_steps``).
 """
 
@@ -51,6 +55,7 @@ def retreat_candidates(
     trail: np.ndarray | None = None,
     ascent: np.ndarray | None = None,
     partial_steps: tuple[float, ...] = (),
+    lift: np.ndarray | None = None,
 ) -> np.ndarray:
     """(C, 7) candidate steps (radians, |step_j| <= max_step_j) from the (7,) ``q_now``.
 
@@ -59,7 +64,9 @@ def retreat_candidates(
     there then, and often still). ``ascent``: (7,) a direction that increases the clearance
     (`clearance_ascent`), a candidate too. ``partial_steps``: fractions (0, 1) of every
     candidate added as well — near the table or a joint limit a shorter step in a good
-    direction can be valid where the full one is not.
+    direction can be valid where the full one is not. ``lift``: (L, 7) joint directions that
+    raise the hand (`kinematics.cartesian_directions`): the human arms move over the table,
+    so up is the way out that no joint limit or base corners (a greedy step sideways can).
     """
     axis = np.diag(max_step)
     directions = [axis, -axis, _scaled_to_step((Q_HOME - q_now)[None], max_step)]
@@ -67,6 +74,8 @@ def retreat_candidates(
         directions.append(_scaled_to_step(np.asarray(trail, dtype=float) - q_now, max_step))
     if ascent is not None:
         directions.append(_scaled_to_step(np.asarray(ascent, dtype=float)[None], max_step))
+    if lift is not None and len(lift):
+        directions.append(_scaled_to_step(np.asarray(lift, dtype=float), max_step))
     if random_count:
         directions.append(_scaled_to_step(rng.normal(size=(random_count, 7)), max_step))
     steps = np.vstack(directions)
@@ -95,6 +104,7 @@ def choose_retreat(
     clearance: ClearanceFunction,
     resolution: float,
     way_valid: ValidityFunction | None = None,
+    drift: np.ndarray | None = None,
 ) -> tuple[np.ndarray | None, float]:
     """The best retreat target from ``q_now`` among ``q_now + steps``, or None.
 
@@ -105,6 +115,10 @@ def choose_retreat(
     ``q_now`` (otherwise holding is at least as good). One batched call of each function.
     ``way_valid``: given, it replaces ``configs_valid`` for the configurations before the
     target (the escape from a rejected start, module doc).
+    ``drift``: (7,) the robot's displacement over the last tick. A moving robot does not
+    turn on the spot: its real path bends from this drift towards the target (a full-speed
+    reversal lags by up to a tick's step in the simulated Panda), so the motion from
+    ``q_now + drift`` to the target is sampled, checked and scored as well.
 
     Returns:
         ((7,) target or None, the winner's clearance in metres or -inf).
@@ -119,6 +133,16 @@ def choose_retreat(
     samples_per_move = max(1, int(np.ceil(np.max(np.abs(moves)) / resolution)))
     fractions = np.arange(1, samples_per_move + 1) / samples_per_move  # target last
     samples = q_now + fractions[None, :, None] * moves[:, None, :]  # (C, S, 7)
+    if drift is not None and np.max(np.abs(drift)) > 1e-9:
+        drifted = np.clip(q_now + np.asarray(drift, dtype=float), Q_MIN, Q_MAX)
+        bends = targets - drifted
+        count = max(1, int(np.ceil(np.max(np.abs(bends)) / resolution)))
+        # Strictly between the drifted state (the unavoidable part: holding drifts the same)
+        # and the target.
+        bend_fractions = np.arange(1, count) / count
+        if count > 1:
+            bent = drifted + bend_fractions[None, :, None] * bends[:, None, :]  # (C, B, 7)
+            samples = np.concatenate([bent, samples], axis=1)  # the target stays last
     flat = samples.reshape(-1, 7)
     if way_valid is None:
         valid = np.asarray(configs_valid(flat), dtype=bool).reshape(len(targets), -1)

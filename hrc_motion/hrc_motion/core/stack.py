@@ -22,7 +22,7 @@ from hrc_sim.core.types import HumanArmsState
 
 from .collision import CollisionModel, held_block_radius
 from .executor import Executor, ExecutorConfig, PlanOutcome
-from .kinematics import GRASP_FRAME, forward_kinematics_batch
+from .kinematics import GRASP_FRAME, cartesian_directions, forward_kinematics_batch
 from .pick_and_drop import PickAndDrop, PickAndDropConfig
 from .planner import Planner, PlannerConfig
 from .robot_interface import InProcessRobot, RobotInterface
@@ -62,6 +62,9 @@ class MotionStackConfig:
 # Metres added to the held cube's enclosing sphere: the sim's grasp is a constraint of finite
 # force, and the block trails the hand by up to 1.2 cm in the fastest moves (measured).
 HELD_BLOCK_SLACK = 0.02
+# Hand directions (base frame) every retreat also tries: up, and up at 45 degrees each way
+# (the human arms move over the table; see retreat.py).
+LIFT_DIRECTIONS = np.array([[0, 0, 1], [1, 0, 1], [-1, 0, 1], [0, 1, 1], [0, -1, 1]], float)
 
 _EXECUTOR_FIELDS = {f.name for f in fields(ExecutorConfig)}
 _STACK_FIELDS = {f.name for f in fields(MotionStackConfig)} - {"executor", "pick_and_drop"}
@@ -201,6 +204,7 @@ def build_stack(
         distance=checker.distance,
         should_stop=should_stop,
         clearance=checker.clearances,
+        lift=lambda q: cartesian_directions(q, LIFT_DIRECTIONS),
     )
     pick = PickAndDrop(executor, scene, config.pick_and_drop)
     return MotionStack(robot, checker, planner, executor, pick, config)
