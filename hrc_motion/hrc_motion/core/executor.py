@@ -315,12 +315,16 @@ class Executor:
         cfg = self.config
         # What evasion looks at: the arms swept over `retreat_horizon` (ticks ahead, copies
         # about every tick); planning and checking see one tick ahead only.
-        horizon_ticks = max(1, round(cfg.retreat_horizon / self.robot.control_period))
+        horizon_ticks = self._horizon_ticks()
         self._arms_ahead = swept_arms(older, arms, horizon_ticks * self.robot.control_period,
                                       cfg.max_human_speed, copies=horizon_ticks)
         if cfg.predict_arms:
             arms = swept_arms(older, arms, self.robot.control_period, cfg.max_human_speed)
         self._set_arms(arms)
+
+    def _horizon_ticks(self) -> int:
+        """Control ticks in ``retreat_horizon`` (at least one)."""
+        return max(1, round(self.config.retreat_horizon / self.robot.control_period))
 
     def _evasion_clearance(self, qs: np.ndarray) -> np.ndarray:
         """(N,) clearance of (N, 7) configurations to the arms swept ``retreat_horizon``
@@ -367,17 +371,19 @@ class Executor:
         # accepted; the way there only has to avoid the table and the bin (retreat.py).
         escape = not self.checker.config_valid(q_now)
         drift = q_now - state.trail[-2] if len(state.trail) >= 2 else None
+        # Directions are judged by where they lead over the evasion horizon too.
+        lead = dict(drift=drift, extend_ticks=self._horizon_ticks(),
+                    extend_valid=self._static_valid)
         target, _ = choose_retreat(q_now, steps, self.checker.configs_valid,
                                    self._evasion_clearance, cfg.check_resolution,
-                                   way_valid=self._static_valid if escape else None,
-                                   drift=drift)
+                                   way_valid=self._static_valid if escape else None, **lead)
         if target is None and escape:
             # No step leaves the inflated band within a tick. Every option, holding included,
             # then commands a configuration the inflated checker rejects; take the one that
             # does not touch the arms (no inflation) and gains the most clearance (retreat.py).
             target, _ = choose_retreat(q_now, steps, self._touch_free, self._evasion_clearance,
                                        cfg.check_resolution, way_valid=self._static_valid,
-                                       drift=drift)
+                                       **lead)
         if target is None:
             return False
         self.robot.send(target)

@@ -91,7 +91,8 @@ def clearance_ascent(q_now: np.ndarray, clearance: ClearanceFunction,
     q_now = np.asarray(q_now, dtype=float)
     offsets = np.vstack([np.eye(7), -np.eye(7)]) * delta
     values = np.asarray(clearance(q_now + offsets), dtype=float)
-    gradient = (values[:7] - values[7:]) / (2 * delta)
+    with np.errstate(invalid="ignore"):  # inf - inf: no arm within range
+        gradient = (values[:7] - values[7:]) / (2 * delta)
     if not np.all(np.isfinite(gradient)) or not np.any(gradient):
         return None
     return gradient
@@ -105,6 +106,8 @@ def choose_retreat(
     resolution: float,
     way_valid: ValidityFunction | None = None,
     drift: np.ndarray | None = None,
+    extend_ticks: int = 0,
+    extend_valid: ValidityFunction | None = None,
 ) -> tuple[np.ndarray | None, float]:
     """The best retreat target from ``q_now`` among ``q_now + steps``, or None.
 
@@ -118,7 +121,13 @@ def choose_retreat(
     ``drift``: (7,) the robot's displacement over the last tick. A moving robot does not
     turn on the spot: its real path bends from this drift towards the target (a full-speed
     reversal lags by up to a tick's step in the simulated Panda), so the motion from
-    ``q_now + drift`` to the target is sampled, checked and scored as well.
+    ``q_now + drift`` to the target is sampled, checked and scored as well; the bar a
+    candidate must beat is then holding's, whose motion drifts too (the clearance at
+    ``q_now`` and along the drift).
+    ``extend_ticks``: a candidate also scores no more than the clearance at ``q_now +
+    extend_ticks * step`` (joint-clipped; -inf where ``extend_valid`` rejects it), so a
+    direction that leads out of the arms' sweep beats one that gains a millimetre into a
+    corner; the winner must still gain on ``q_now`` over its one-tick motion.
 
     Returns:
         ((7,) target or None, the winner's clearance in metres or -inf).
@@ -133,8 +142,11 @@ def choose_retreat(
     samples_per_move = max(1, int(np.ceil(np.max(np.abs(moves)) / resolution)))
     fractions = np.arange(1, samples_per_move + 1) / samples_per_move  # target last
     samples = q_now + fractions[None, :, None] * moves[:, None, :]  # (C, S, 7)
+    drifting = np.zeros((0, 7))
     if drift is not None and np.max(np.abs(drift)) > 1e-9:
         drifted = np.clip(q_now + np.asarray(drift, dtype=float), Q_MIN, Q_MAX)
+        count = max(1, int(np.ceil(np.max(np.abs(drifted - q_now)) / resolution)))
+        drifting = q_now + (np.arange(1, count + 1) / count)[:, None] * (drifted - q_now)
         bends = targets - drifted
         count = max(1, int(np.ceil(np.max(np.abs(bends)) / resolution)))
         # Strictly between the drifted state (the unavoidable part: holding drifts the same)
@@ -151,10 +163,25 @@ def choose_retreat(
         valid = np.hstack([way.reshape(len(targets), -1),
                            np.asarray(configs_valid(targets), dtype=bool)[:, None]])
     valid = valid.all(axis=1)
-    both = np.asarray(clearance(np.vstack([q_now[None], flat])), dtype=float)
-    current, along = both[0], both[1:].reshape(len(targets), -1).min(axis=1)
+    ahead = np.zeros((0, 7))
+    if extend_ticks > 0:
+        ahead = np.clip(q_now + extend_ticks * moves, Q_MIN, Q_MAX)
+    both = np.asarray(clearance(np.vstack([q_now[None], drifting, ahead, flat])), dtype=float)
+    # The bar is holding's clearance; holding does not stop a moving robot either: it drifts
+    # on towards the last command.
+    current = both[: 1 + len(drifting)].min()
+    both = both[len(drifting):]
+    along = both[1 + len(ahead):].reshape(len(targets), -1).min(axis=1)
     score = np.where(valid, along, -np.inf)
+    if extend_ticks > 0:
+        # Where the direction leads: its clearance ``extend_ticks`` steps on (a way out, not
+        # one tick's gain into a corner), where the robot can be (free of table and bin).
+        reachable = (np.ones(len(ahead), dtype=bool) if extend_valid is None
+                     else np.asarray(extend_valid(ahead), dtype=bool))
+        leads = np.where(reachable, both[1:1 + len(ahead)], -np.inf)
+        if np.any(np.isfinite(np.minimum(score, leads))):
+            score = np.minimum(score, leads)
     best = int(np.argmax(score))
-    if not np.isfinite(score[best]) or score[best] <= current:
+    if not np.isfinite(score[best]) or along[best] <= current:
         return None, -np.inf
     return targets[best], float(score[best])
