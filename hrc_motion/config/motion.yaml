@@ -13,6 +13,7 @@ motion_server:
     latency_charge: measured  # measured (planner wall time) | fixed (fixed_latency per request)
     fixed_latency: 0.1        # s charged per planning request when latency_charge is fixed
     max_duration: 20.0        # s of robot time per move before it fails
+    max_stand_by: 60.0        # s of robot time: the longest StandBy goal accepted
     speed_scale: 0.5          # fraction of the Panda's joint velocity limits
     retreat: true             # evade a near arm instead of holding (beyond the paper)
     retreat_margin: 0.06      # m of clearance below which a holding robot retreats

@@ -1,6 +1,6 @@
 """A whole in-process episode that had a robot-arm contact (PyBullet truth), and has none now.
 
-Seed 1000, uniform arms, the logical baseline, deterministic motion: the task planner's wait
+Seed 1006, uniform arms, the logical baseline, deterministic motion: the task planner's wait
 after an occupied goal used to hold the robot in place (robot.hold + tick) while a simulated
 hand, which ignores the robot, walked into it. That wait now goes through the executor's
 stand-by, which retreats on fresh data (tests/motion/test_stand_by.py has the scripted scene).
@@ -15,7 +15,7 @@ from hrc_task_rl.core.inproc import PickAndDropTaskExecutor, make_inproc_env
 from hrc_task_rl.core.rollout import run_episode
 from hrc_task_rl.core.strategies import make_strategy
 
-SEED = 1000
+SEED = 1006  # seed 1000 until the retreat changes of 38a3b41 moved the robot elsewhere
 MOTION = {"planning_iterations": 3000, "latency_charge": "fixed"}
 ENV = {"human_model": "uniform", "num_to_pick": 3, "max_steps": 6, "motion": MOTION}
 
@@ -49,10 +49,12 @@ def test_the_seed_had_a_contact_while_the_robot_held_in_place():
     assert truth.contact_events >= 1 and truth.min_distance < 0.0
 
 
-@pytest.mark.parametrize("strategy, seed",
-                         [("logical", 5024), ("sequential", 5003), ("random", 12025)])
-def test_study_episodes_where_the_robot_was_cornered_have_no_contact(strategy, seed):
-    # bench/safety_study.py, uniform arms: logical/5024 (run 1) — after a failed task the robot
+@pytest.mark.parametrize("strategy, human_model, seed",
+                         [("logical", "uniform", 5024), ("sequential", "uniform", 5003),
+                          ("random", "uniform", 12025), ("logical", "gaussian", 40015)])
+def test_study_episodes_where_the_robot_was_cornered_have_no_contact(strategy, human_model,
+                                                                      seed):
+    # bench/safety_study.py: logical/5024 (run 1) — after a failed task the robot
     # stood folded at a low grasp near its base (joint 4 at its limit) and found no accepted
     # retreat step; sequential/5003 (run 2) — holding a block at grasp height while replanning
     # the lift, each retreat step gained less than the forearm's 1 cm per tick. Both ended in
@@ -61,8 +63,11 @@ def test_study_episodes_where_the_robot_was_cornered_have_no_contact(strategy, s
     # random/12025 (run 4): waiting after an occupied goal with the gripper low near the base,
     # the greedy steps folded joint 4 onto its limit and the hand walked in (35 ticks,
     # -2.1 mm); the retreat now also tries lifting the hand (Cartesian up, through the
-    # Jacobian), which clears the arms' band over the table.
-    env = make_inproc_env(human_model="uniform", motion=MOTION)
+    # Jacobian), which clears the arms' band over the table. logical/gaussian/40015 (run on
+    # 38a3b41): after a retreat the robot followed the way back to its plan at full following
+    # speed straight towards the arm it had evaded; the arm came on, the robot could not stop
+    # (2 ticks, -1.7 mm). It now stands while that step would bring it closer to the swept arms.
+    env = make_inproc_env(human_model=human_model, motion=MOTION)
     try:
         chosen = make_strategy(strategy, env.task.actions, env.goal_check, seed=seed)
         run_episode(env, chosen, seed)

@@ -5,12 +5,12 @@ message, a second goal is rejected while one runs, cancel works, the server keep
 from __future__ import annotations
 
 import math
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
+from action_client import ActionTestClient
 from action_msgs.msg import GoalStatus
 from hrc_motion.core.pick_and_drop import PHASES
 from hrc_motion.ros.motion_server import PARAMETERS
@@ -45,43 +45,21 @@ def start_graph(ros_graph, clock_mode: str) -> None:
         "human.static_positions": HANDS})
 
 
-class Client:
-    """ExecuteTask client, plus the task list and path markers seen (on the test peer).
-
-    The action client lives on a node of its own that only the test thread spins: an action
-    client spun by another thread can miss its goal/result responses (rclpy issue #1123, the
-    response is taken before the request is registered). Created before the graph starts, so
-    its subscriptions are known to the sim from its first state on (a sync-mode sim publishes
-    a state once, then only re-publishes while it waits).
+class Client(ActionTestClient):
+    """ExecuteTask client (tests/action_client.py), plus the task list and path markers seen
+    (on the test peer). Created before the graph starts, so its subscriptions are known to the
+    sim from its first state on (a sync-mode sim publishes a state once, then only
+    re-publishes while it waits).
     """
 
     def __init__(self, peer) -> None:
-        import rclpy
-        from rclpy.action import ActionClient
-        from rclpy.executors import SingleThreadedExecutor
-
         self.peer = peer
         self.tasks = peer.collect(TaskObjectArray, "/sim/tasks")
         self.markers = peer.collect(MarkerArray, "/motion/path_markers")
-        self.node = rclpy.create_node("motion_test_client", context=peer.context)
-        self.executor = SingleThreadedExecutor(context=peer.context)
-        self.executor.add_node(self.node)
-        self.action = ActionClient(self.node, ExecuteTask, "/motion/execute_task")
-
-    def close(self) -> None:
-        self.action.destroy()
-        self.executor.shutdown()
-        self.node.destroy_node()
-
-    def spin_until(self, predicate, timeout: float, what: str) -> None:
-        deadline = time.monotonic() + timeout
-        while not predicate():
-            if time.monotonic() > deadline:
-                raise AssertionError(f"timed out after {timeout:.0f} s waiting for {what}")
-            self.executor.spin_once(timeout_sec=0.02)
+        super().__init__(peer, ExecuteTask, "/motion/execute_task", "motion_test_client")
 
     def wait_ready(self) -> Client:
-        self.spin_until(self.action.server_is_ready, 60, "the motion_server action")
+        self.wait_server()
         self.peer.wait_for(lambda: self.tasks, 60, "/sim/tasks")
         return self
 
@@ -95,15 +73,7 @@ class Client:
     def send(self, task_id: int, target, feedback: list | None = None):
         goal = ExecuteTask.Goal(task_id=int(task_id))
         goal.target.x, goal.target.y, goal.target.z = (float(v) for v in target)
-        callback = None if feedback is None else (lambda f: feedback.append(f.feedback))
-        future = self.action.send_goal_async(goal, feedback_callback=callback)
-        self.spin_until(future.done, 60, "goal response")
-        return future.result()
-
-    def result(self, handle, timeout: float = 120.0):
-        future = handle.get_result_async()
-        self.spin_until(future.done, timeout, "action result")
-        return future.result().status, future.result().result
+        return super().send(goal, feedback)
 
     def run(self, task_id: int, target, feedback: list | None = None):
         handle = self.send(task_id, target, feedback)

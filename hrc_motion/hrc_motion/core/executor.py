@@ -32,7 +32,9 @@ time, through a `RobotInterface` (in-process World or ROS: identical logic). Eac
    connector back to its next waypoint is put in front of it, so the following ticks check
    (and, if it is occupied, replan around) the way back like any other waypoint; when only
    the way back is blocked and the plan's own next m waypoints are free, re-RRT* stands (hold
-   or retreat) up to ``rejoin_patience`` ticks for it to clear before it replans. Stale data
+   or retreat) up to ``rejoin_patience`` ticks for it to clear before it replans; and while
+   the way back's next step would bring the robot closer to the swept arms and within the
+   margin, it stands up to ``rejoin_stand_limit`` ticks (after a retreat). Stale data
    never moves the robot: no retreat then. ``MoveResult.retreat_ticks`` counts them.
    The robot also stands this way outside moves: `Executor.stand_by` (the task planner's
    wait after an occupied goal).
@@ -205,6 +207,9 @@ class Executor:
                 self.robot.send(q_goal)
                 self._tick(state)
                 continue
+            if self._stands_before_rejoining(state):
+                self._hold_tick(state, fresh=True)
+                continue
             if cfg.strategy == "re-rrt":
                 if not self._motion_free(state.path[: cfg.lookahead]):
                     if self._waiting_to_rejoin(state):
@@ -271,6 +276,22 @@ class Executor:
         if state.connector == 0 or state.rejoin_wait >= self.config.rejoin_patience:
             return False
         state.rejoin_wait += 1
+        return True
+
+    def _stands_before_rejoining(self, state: MoveState) -> bool:
+        """Off the plan after a retreat, the next step of the way back would bring the robot
+        closer to the arms swept ``retreat_horizon`` ahead, and within ``retreat_margin`` of
+        them: stand (hold, or retreat) instead, up to ``rejoin_stand_limit`` ticks per
+        retreat. Stepping straight back towards the arm it just evaded at following speed
+        left the robot no time to stop when the arm came on (bench/safety_study.py)."""
+        if (state.connector == 0 or not self._checks_own_path() or self.clearance is None
+                or state.rejoin_stand >= self.config.rejoin_stand_limit):
+            return False
+        now, step = self._evasion_clearance(
+            np.vstack([self.robot.joint_positions(), state.path[0]]))
+        if step >= self.config.retreat_margin or step >= now:
+            return False
+        state.rejoin_stand += 1
         return True
 
     def _follow_tick(self, state: MoveState) -> None:
@@ -396,6 +417,7 @@ class Executor:
             connector = per_tick_waypoints(np.vstack([target, resume[0]]), self.max_step)[:-1]
             state.path = np.vstack([connector, resume])
             state.connector = len(connector)
+            state.rejoin_stand = 0
         self._tick(state)
         return True
 

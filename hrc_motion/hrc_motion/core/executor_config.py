@@ -47,6 +47,8 @@ class ExecutorConfig:
         retreat_seed: seed of those directions (re-seeded at every move: reproducible).
         rejoin_patience: ticks a re-RRT* robot that retreated off its plan stands (hold or
             retreat) while only the way back is blocked, before it replans (0: at once).
+        rejoin_stand_limit: ticks a robot that retreated stands, per retreat, rather than step
+            back towards the arms' sweep (executor.py, step 4); then it follows again.
         predict_arms: the checker also holds the arms as they will be one control tick
             later, extrapolated from the two latest observations (arm_prediction.py;
             beyond the paper).
@@ -76,6 +78,7 @@ class ExecutorConfig:
     retreat_random_candidates: int = 16
     retreat_seed: int = 0
     rejoin_patience: int = 0
+    rejoin_stand_limit: int = 30
     predict_arms: bool = True
     max_human_speed: float = 1.0
     fixed_k_checks: bool = True
@@ -90,6 +93,10 @@ class ExecutorConfig:
         if int(self.rejoin_patience) != self.rejoin_patience or self.rejoin_patience < 0:
             raise ValueError(f"rejoin_patience must be an integer >= 0, got "
                              f"{self.rejoin_patience}")
+        if int(self.rejoin_stand_limit) != self.rejoin_stand_limit or (
+                self.rejoin_stand_limit < 0):
+            raise ValueError(f"rejoin_stand_limit must be an integer >= 0, got "
+                             f"{self.rejoin_stand_limit}")
         for name in ("lookahead", "replan_period", "settle_ticks"):
             if int(getattr(self, name)) != getattr(self, name) or getattr(self, name) < 1:
                 raise ValueError(f"{name} must be an integer >= 1, got {getattr(self, name)}")

@@ -17,12 +17,34 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from visualization_msgs.msg import Marker, MarkerArray
 
-from hrc_interfaces.action import ExecuteTask
+from hrc_interfaces.action import ExecuteTask, StandBy
 from hrc_interfaces.msg import HumanArms, TaskObjectArray
 
+from ..core.executor import ExecutorConfig, MoveResult
 from ..core.pick_and_drop import TaskResult
+from ..core.stack import MotionStackConfig
 
 BLOCK_STATES = frozenset(int(s) for s in BlockState)
+
+
+def stack_config_from_parameters(value: dict) -> MotionStackConfig:
+    """The motion server's parameter values (name -> value) -> its motion stack config."""
+    executor_config = ExecutorConfig(
+        strategy=value["strategy"], lookahead=int(value["lookahead"]),
+        replan_period=int(value["replan_period"]),
+        max_obstacle_age=float(value["max_obstacle_age"]),
+        max_duration=float(value["max_duration"]), speed_scale=float(value["speed_scale"]),
+        latency_charge=value["latency_charge"], fixed_latency=float(value["fixed_latency"]),
+        retreat=bool(value["retreat"]), retreat_margin=float(value["retreat_margin"]),
+        retreat_horizon=float(value["retreat_horizon"]),
+        rejoin_patience=int(value["rejoin_patience"]),
+        predict_arms=bool(value["predict_arms"]),
+        max_human_speed=float(value["max_human_speed"]))
+    return MotionStackConfig(
+        planner=value["planner"], planning_time=float(value["planning_time"]),
+        planning_iterations=int(value["planning_iterations"]),
+        inflation=float(value["inflation"]), seed=int(value["seed"]),
+        executor=executor_config)
 
 
 def stamp_seconds(stamp) -> float:
@@ -172,3 +194,32 @@ def rejection_msg(message: str) -> ExecuteTask.Result:
     return ExecuteTask.Result(success=False, goal_collision=False, replans=0,
                               ee_path_length=0.0, duration=0.0, min_distance=1e9, contacts=0,
                               message=message)
+
+
+def stand_by_duration_error(duration: float, max_duration: float) -> str:
+    """Why a StandBy goal's ``duration`` (robot s) cannot be stood ("" if it can)."""
+    if not math.isfinite(duration):
+        return f"stand-by duration must be finite, got {duration}"
+    if not 0.0 <= duration <= max_duration:
+        return (f"stand-by duration must be in [0, {max_duration:g}] s (max_stand_by), "
+                f"got {duration:g}")
+    return ""
+
+
+def stand_by_result_msg(result: MoveResult) -> StandBy.Result:
+    """The executor's stand-by MoveResult -> StandBy.Result (min_distance inf is sent as 1e9,
+    as in ExecuteTask results)."""
+    min_distance = result.min_distance if math.isfinite(result.min_distance) else 1e9
+    return StandBy.Result(
+        success=bool(result.success), fault=False, message=result.message,
+        ticks=int(result.ticks), retreat_ticks=int(result.retreat_ticks),
+        min_distance=float(min_distance), contacts=int(result.contacts))
+
+
+def stand_by_rejection_msg(message: str, fault: bool = False) -> StandBy.Result:
+    """A StandBy.Result for a goal refused before the robot stood (``fault``: because the
+    robot stopped answering; the message then starts with ROBOT_FAULT_PREFIX)."""
+    if fault:
+        message = f"{ROBOT_FAULT_PREFIX}: {message}"
+    return StandBy.Result(success=False, fault=fault, message=message, ticks=0,
+                          retreat_ticks=0, min_distance=1e9, contacts=0)

@@ -1,16 +1,25 @@
-"""motion_server: the ExecuteTask action over the re-RRT* executor (pick-and-drop of one block).
+"""motion_server: the ExecuteTask action over the re-RRT* executor (pick-and-drop of one block)
+and the StandBy action (the robot waits, retreating from a near arm).
 
-Action ``/motion/execute_task`` (hrc_interfaces/ExecuteTask). One goal at a time: a goal that
-arrives while another runs is **rejected** (the running task is never interrupted half-way
-through a grasp). Feedback carries the phase (approach | descend | grasp | lift | transfer |
-release | done) and the replans so far. Cancel is honoured at the next control tick: the
-robot holds, a held block is released, the goal ends CANCELED.
+Action ``/motion/execute_task`` (hrc_interfaces/ExecuteTask). One goal at a time, across both
+actions: a goal that arrives while another runs — a task or a stand-by — is **rejected** (the
+running task is never interrupted half-way through a grasp). Feedback carries the phase
+(approach | descend | grasp | lift | transfer | release | done) and the replans so far.
+Cancel is honoured at the next control tick: the robot holds, a held block is released, the
+goal ends CANCELED.
 
 Bad goals — NaN/inf targets, a target outside the table workspace, an unknown task id (not in
 the latest ``/perception/tasks``), an IK failure — are accepted and immediately ABORTED with a
 result whose ``message`` says why; the robot does not move. An executed task ends SUCCEEDED
 when the block was dropped in the bin, ABORTED otherwise (``goal_collision`` and ``message``
 say why); the result fields are filled in either case.
+
+Action ``/motion/stand_by`` (hrc_interfaces/StandBy): the executor's ``stand_by(duration)``,
+the wait of the task planner after an occupied goal — every control tick the robot holds, or,
+on fresh arm data closer than ``retreat_margin``, takes a checked retreat step away from the
+arm (as in-process). ``duration`` (robot s) must be finite and in [0, ``max_stand_by``]; a bad
+one is accepted and ABORTED with a message. Feedback counts the ticks done; cancel ends the
+goal CANCELED at the next tick; a robot that stops answering ABORTs it with ``fault`` set.
 
 Topics: subscribes ``/joint_states``, ``/perception/human_arms`` (remap to ``/sim/human_arms``
 for ground truth) and ``/perception/tasks`` (remap to ``/sim/tasks``) — arms and task lists
@@ -23,6 +32,7 @@ The same code runs with the sim in ``realtime`` and ``sync`` clock mode (see ros
 
 from __future__ import annotations
 
+import math
 import threading
 
 import numpy as np
@@ -34,12 +44,11 @@ from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from visualization_msgs.msg import MarkerArray
 
-from hrc_interfaces.action import ExecuteTask
+from hrc_interfaces.action import ExecuteTask, StandBy
 from hrc_interfaces.msg import TaskObjectArray
 
-from ..core.executor import ExecutorConfig
 from ..core.kinematics import GRASP_FRAME, forward_kinematics_batch
-from ..core.stack import MotionStackConfig, build_stack
+from ..core.stack import build_stack
 from . import conversions
 from .ros_robot import RobotTimeout, RosRobot
 
@@ -57,6 +66,7 @@ PARAMETERS: dict[str, object] = {
     "latency_charge": "measured",
     "fixed_latency": 0.1,
     "max_duration": 20.0,
+    "max_stand_by": 60.0,  # robot s, the longest StandBy goal accepted
     "speed_scale": 0.5,
     "retreat": True,
     "retreat_margin": 0.06,
@@ -93,28 +103,16 @@ class MotionServer(Node):
             self.declare_parameter(name, default)
         value = {name: self.get_parameter(name).value for name in PARAMETERS}
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        executor_config = ExecutorConfig(
-            strategy=value["strategy"], lookahead=int(value["lookahead"]),
-            replan_period=int(value["replan_period"]),
-            max_obstacle_age=float(value["max_obstacle_age"]),
-            max_duration=float(value["max_duration"]), speed_scale=float(value["speed_scale"]),
-            latency_charge=value["latency_charge"],
-            fixed_latency=float(value["fixed_latency"]),
-            retreat=bool(value["retreat"]), retreat_margin=float(value["retreat_margin"]),
-            retreat_horizon=float(value["retreat_horizon"]),
-            rejoin_patience=int(value["rejoin_patience"]),
-            predict_arms=bool(value["predict_arms"]),
-            max_human_speed=float(value["max_human_speed"]))
-        self.stack_config = MotionStackConfig(
-            planner=value["planner"], planning_time=float(value["planning_time"]),
-            planning_iterations=int(value["planning_iterations"]),
-            inflation=float(value["inflation"]), seed=int(value["seed"]),
-            executor=executor_config)
+        self.stack_config = conversions.stack_config_from_parameters(value)
+        executor_config = self.stack_config.executor
         if not float(value["control_rate"]) > 0:
             raise ValueError("control_rate must be > 0 Hz")
         self.frame_id = str(value["frame_id"])
         self.marker_every = max(1, int(value["marker_every"]))
         self.task_wait = max(0.0, float(value["task_wait"]))
+        self.max_stand_by = float(value["max_stand_by"])
+        if not (math.isfinite(self.max_stand_by) and self.max_stand_by >= 0):
+            raise ValueError("max_stand_by must be finite and >= 0 s")
 
         self.group = ReentrantCallbackGroup()
         self.robot = RosRobot(self, 1.0 / float(value["control_rate"]), self.group,
@@ -125,11 +123,12 @@ class MotionServer(Node):
         self._goal_lock = threading.Lock()
         self._busy = False
         self._cancel_requested = False
+        self._on_stop_poll = None  # called at each should_stop poll (once per tick)
         self._blocks: dict = {}
         self._blocks_changed = threading.Condition()
         self._path_calls = 0
         stack = build_stack(self.robot, self.stack_config,
-                            should_stop=lambda: self._cancel_requested)
+                            should_stop=self._should_stop)
         self.executor_core = stack.executor
         self.executor_core.on_path = self._publish_path
         self.pick_and_drop = stack.pick_and_drop
@@ -138,8 +137,15 @@ class MotionServer(Node):
         self.create_subscription(TaskObjectArray, "/perception/tasks", self._on_tasks, 10,
                                  callback_group=self.group)
         self.action_server = ActionServer(
-            self, ExecuteTask, "/motion/execute_task", execute_callback=self._execute,
-            goal_callback=self._on_goal, cancel_callback=self._on_cancel,
+            self, ExecuteTask, "/motion/execute_task",
+            execute_callback=self._gated(self._run_goal),
+            goal_callback=lambda goal: self._claim(f"task {goal.task_id}"),
+            cancel_callback=self._on_cancel,
+            callback_group=self.group)
+        self.stand_by_server = ActionServer(
+            self, StandBy, "/motion/stand_by", execute_callback=self._gated(self._run_stand_by),
+            goal_callback=lambda goal: self._claim(f"stand-by of {goal.duration} s"),
+            cancel_callback=self._on_cancel,
             callback_group=self.group)
         self.get_logger().info(
             f"motion_server ready: strategy {executor_config.strategy}, planner "
@@ -174,16 +180,34 @@ class MotionServer(Node):
         self.marker_pub.publish(conversions.path_markers(
             points, self.frame_id, self.get_clock().now().to_msg(), replanned=False))
 
-    # ------------------------------------------------------------------ action
-    def _on_goal(self, goal_request) -> GoalResponse:
+    # ------------------------------------------------------------------ actions
+    def _claim(self, what: str) -> GoalResponse:
+        """The one-goal-at-a-time gate of both actions: accept ``what`` if no goal runs."""
         with self._goal_lock:
             if self._busy:
-                self.get_logger().warning(
-                    f"rejecting task {goal_request.task_id}: another task is running")
+                self.get_logger().warning(f"rejecting {what}: another goal is running")
                 return GoalResponse.REJECT
             self._busy = True
             self._cancel_requested = False
         return GoalResponse.ACCEPT
+
+    def _gated(self, run):
+        """An execute callback: ``run(goal_handle)``, then open the gate for the next goal."""
+        def execute(goal_handle):
+            try:
+                return run(goal_handle)
+            finally:
+                with self._goal_lock:
+                    self._on_stop_poll = None
+                    self._busy = False
+        return execute
+
+    def _should_stop(self) -> bool:
+        """The executor's cancel poll (once per control tick)."""
+        if self._on_stop_poll is not None:
+            self._on_stop_poll()
+        return self._cancel_requested
+
 
     def _on_cancel(self, goal_handle) -> CancelResponse:
         self._cancel_requested = True
@@ -206,12 +230,12 @@ class MotionServer(Node):
             return f"unknown task id {goal.task_id} (known ids: {sorted(self._blocks)})", None
         return "", float(block.yaw)
 
-    def _execute(self, goal_handle):
-        try:
-            return self._run_goal(goal_handle)
-        finally:
-            with self._goal_lock:
-                self._busy = False
+    def _robot_ready(self) -> str:
+        """Wait for the robot's state and catch up with it ("" when ready, else why not)."""
+        if not self.robot.wait_for_state(timeout=5.0):
+            return "no /joint_states received: is the robot (or sim) running?"
+        self.robot.synchronise(timeout=SYNCHRONISE_WAIT)
+        return ""
 
     def _run_goal(self, goal_handle):
         goal = goal_handle.request
@@ -220,13 +244,11 @@ class MotionServer(Node):
             self.get_logger().warning(f"task {goal.task_id} rejected: {error}")
             goal_handle.abort()
             return conversions.rejection_msg(error)
-        if not self.robot.wait_for_state(timeout=5.0):
-            reason = "no /joint_states received: is the robot (or sim) running?"
+        reason = self._robot_ready()
+        if reason:
             self.get_logger().error(f"task {goal.task_id}: {reason}")
             goal_handle.abort()
             return conversions.robot_fault_msg(reason)
-
-        self.robot.synchronise(timeout=SYNCHRONISE_WAIT)
 
         def feedback(phase: str, replans: int) -> None:
             goal_handle.publish_feedback(ExecuteTask.Feedback(phase=phase, replans=replans))
@@ -251,6 +273,42 @@ class MotionServer(Node):
             f"task {goal.task_id}: {result.message} (replans {result.replans}, planning "
             f"failures {result.planning_failures}, {result.duration:.2f} s)")
         return message
+
+    def _run_stand_by(self, goal_handle):
+        duration = float(goal_handle.request.duration)
+        error = conversions.stand_by_duration_error(duration, self.max_stand_by)
+        if error:
+            self.get_logger().warning(f"stand-by rejected: {error}")
+            goal_handle.abort()
+            return conversions.stand_by_rejection_msg(error)
+        reason = self._robot_ready()
+        if reason:
+            self.get_logger().error(f"stand-by: {reason}")
+            goal_handle.abort()
+            return conversions.stand_by_rejection_msg(reason, fault=True)
+        polls = 0
+
+        def feedback() -> None:  # polled before each tick: the ticks done so far
+            nonlocal polls
+            if polls:
+                goal_handle.publish_feedback(StandBy.Feedback(ticks_done=polls))
+            polls += 1
+
+        self._on_stop_poll = feedback
+        try:
+            result = self.executor_core.stand_by(duration)
+        except RobotTimeout as exc:
+            self.get_logger().error(f"stand-by: {exc}")
+            goal_handle.abort()
+            return conversions.stand_by_rejection_msg(str(exc), fault=True)
+        if self._cancel_requested:
+            goal_handle.canceled()
+        else:
+            goal_handle.succeed()
+        if result.retreat_ticks:
+            self.get_logger().info(f"stand-by of {duration:g} s: {result.ticks} ticks, "
+                                   f"{result.retreat_ticks} retreating from an arm")
+        return conversions.stand_by_result_msg(result)
 
 
 def main(args=None) -> None:
