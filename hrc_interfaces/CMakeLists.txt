@@ -18,6 +18,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "srv/ResetEpisode.srv"
   "srv/GripperCommand.srv"
   "action/ExecuteTask.action"
+  "action/StandBy.action"
   DEPENDENCIES std_msgs geometry_msgs action_msgs
 )
 

@@ -24,7 +24,7 @@ from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from hrc_interfaces.action import ExecuteTask
+from hrc_interfaces.action import ExecuteTask, StandBy
 from hrc_interfaces.msg import (
     ArmCapsule,
     HumanArms,
@@ -300,6 +300,13 @@ def bad_goal(draw, known_ids=(0,)) -> ExecuteTask.Goal:
     else:
         goal.task_id = draw(st.integers(-2**31, 2**31 - 1).filter(lambda i: i not in known_ids))
     return goal
+
+
+def bad_stand_by(max_stand_by: float = 60.0) -> st.SearchStrategy:
+    """A StandBy goal motion_server must abort before the robot stands (its duration not
+    finite, negative or over ``max_stand_by`` s)."""
+    over = st.floats(max_stand_by, 1e300, exclude_min=True) | huge.filter(lambda d: d > 0)
+    return st.builds(StandBy.Goal, duration=non_finite | negative | over)
 
 
 # ------------------------------------------------------------------------------ perception

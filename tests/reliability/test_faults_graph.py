@@ -2,7 +2,8 @@
 
 - motion_server killed during a task: the env (HrcRosEnv, what task_planner runs) and the
   task_planner node mark the step failed and the episode faulted once the server leaves the
-  graph, keep running, and use the restarted server;
+  graph, keep running, and use the restarted server; killed during a hold (a StandBy goal),
+  the hold fails as a fault in bounded time and the next hold uses the restarted server;
 - sim_node killed during a task and restarted: motion_server aborts the goal with a clear
   "robot not responding" result, the env marks the step a fault, the next episode runs; a sim
   restarted between two steps faults the next step (its scene is a new one);
@@ -72,6 +73,28 @@ def test_killed_motion_server_faults_the_step_and_the_env_uses_the_restarted_one
     block = clear_block(env)
     _, _, _, _, info = env.step(action_for(env, block))
     assert info["achieved"] and not info["executor_fault"] and info["executor_faults"] == 0
+
+
+def test_killed_motion_server_faults_the_hold_and_the_next_hold_uses_the_restarted_one(
+        shm_guard, ros_graph, ros_peer):
+    use_short_lease(ros_graph)
+    robot = RobotRecorder(ros_peer)
+    motion = start_motion(ros_graph)
+    start_sim(ros_graph)
+    env = make_env(ros_peer.node)
+    env.reset(seed=4)
+    with ThreadPoolExecutor(1) as pool:
+        hold = pool.submit(env.executor.hold, 30.0)
+        # A standing robot is commanded every tick too (it re-sends its hold target).
+        ros_peer.wait_for(lambda: len(robot.commands) >= MOVING or hold.done(), NO_HANG,
+                          "the robot standing by")
+        assert not hold.done(), "the hold ended before the fault was injected"
+        motion.kill()
+        killed = time.monotonic()
+        start_motion(ros_graph, label="motion_server_restarted")
+        assert hold.result(timeout=NO_HANG) is False
+    print(f"hold failed {time.monotonic() - killed:.1f} s after SIGKILL (2 s lease)")
+    assert env.executor.hold(0.5) is True and env.executor.last_hold.ticks == 15
 
 
 def test_a_dead_server_still_listed_beside_its_restart_does_not_fault_the_next_step(

@@ -32,6 +32,7 @@ from fuzz_inputs import (
     bad_reset,
     bad_sim_safety,
     bad_skeleton,
+    bad_stand_by,
     bad_task_list,
     bad_trajectory,
     skeleton,
@@ -205,6 +206,37 @@ def test_motion_refuses_bad_goals(motion, goal):
     assert motion_state(motion) == before
 
 
+class _GoalHandle:
+    """What an rclpy ServerGoalHandle gives an execute callback: the request, the end calls."""
+
+    def __init__(self, request) -> None:
+        self.request, self.ended = request, []
+
+    def abort(self) -> None:
+        self.ended.append("aborted")
+
+    def succeed(self) -> None:
+        self.ended.append("succeeded")
+
+    def canceled(self) -> None:
+        self.ended.append("canceled")
+
+    def publish_feedback(self, _feedback) -> None:
+        self.ended.append("feedback")
+
+
+@FUZZ
+@given(goal=bad_stand_by())
+def test_motion_aborts_bad_stand_bys(motion, goal):
+    TALLY.add("motion_server /motion/stand_by (goal)", goal)
+    before = motion_state(motion)
+    handle = _GoalHandle(goal)
+    result = motion._run_stand_by(handle)
+    assert handle.ended == ["aborted"] and not result.success and not result.fault
+    assert "stand-by duration" in result.message and result.ticks == 0
+    assert motion_state(motion) == before
+
+
 @FUZZ
 @given(msg=bad_task_list())
 def test_motion_drops_bad_task_lists(motion, msg):
@@ -266,8 +298,8 @@ def test_motion_arbitrary_joint_states_never_raise(motion, values, sec):
 
 
 def test_motion_counts_and_still_serves(motion):
-    for name in ("/motion/execute_task (goal)", "/perception/tasks", "/joint_states",
-                 "/perception/human_arms", "/sim/safety"):
+    for name in ("/motion/execute_task (goal)", "/motion/stand_by (goal)", "/perception/tasks",
+                 "/joint_states", "/perception/human_arms", "/sim/safety"):
         tried(f"motion_server {name}")
     tried("motion_server frame_id", 50)
     goal_error, yaw = motion._goal_error(bad_goal_valid())

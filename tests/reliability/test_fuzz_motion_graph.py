@@ -1,13 +1,14 @@
 """Bad input through DDS: motion_server (a real process, with sim_node in sync mode) under
-hypothesis samples on its action and every topic it subscribes.
+hypothesis samples on its actions (ExecuteTask, StandBy) and every topic it subscribes.
 
 One graph for the module. The test peer plays the perception side: it publishes the task list
 on /perception/tasks (valid, then bad ones) and bad messages on /joint_states, /sim/human_arms
 (the server's arm input, ground truth) and /sim/safety next to the sim's own. Observable
-contracts: a bad goal is ABORTED with a message and the robot does not move (the sync sim's
-clock stands still); after bad task lists carrying id 999 the server still knows exactly the
-last valid list (a goal for 999 is aborted as unknown, naming the known ids); after everything
-a valid goal is accepted, moves the robot and can be cancelled.
+contracts: a bad goal (a task or a stand-by) is ABORTED with a message and the robot does not
+move (the sync sim's clock stands still); after bad task lists carrying id 999 the server
+still knows exactly the last valid list (a goal for 999 is aborted as unknown, naming the known
+ids); after everything a valid stand-by stands its ticks, and a valid task goal is accepted,
+moves the robot and can be cancelled.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import re
 import time
 
 import pytest
+from action_client import ActionTestClient
 from action_msgs.msg import GoalStatus
 from fuzz_inputs import (
     Tally,
@@ -24,17 +26,19 @@ from fuzz_inputs import (
     bad_human_arms,
     bad_joint_state,
     bad_sim_safety,
+    bad_stand_by,
     bad_task_list,
     capsule,
 )
 from geometry_msgs.msg import Point
+from hrc_motion.ros.motion_server import PARAMETERS
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 
-from hrc_interfaces.action import ExecuteTask
+from hrc_interfaces.action import ExecuteTask, StandBy
 from hrc_interfaces.msg import HumanArms, SimSafety, TaskObject, TaskObjectArray
 
 pytestmark = pytest.mark.graph
@@ -53,52 +57,18 @@ def ns(msg: Clock) -> int:
     return msg.clock.sec * 10**9 + msg.clock.nanosec
 
 
-class Client:
-    """ExecuteTask client on a node only the test thread spins (rclpy issue #1123: an action
-    client spun by another thread can miss its responses)."""
-
-    def __init__(self, peer) -> None:
-        import rclpy
-        from rclpy.action import ActionClient
-        from rclpy.executors import SingleThreadedExecutor
-
-        self.node = rclpy.create_node("fuzz_motion_client", context=peer.context)
-        self.executor = SingleThreadedExecutor(context=peer.context)
-        self.executor.add_node(self.node)
-        self.action = ActionClient(self.node, ExecuteTask, "/motion/execute_task")
-
-    def close(self) -> None:
-        self.action.destroy()
-        self.executor.shutdown()
-        self.node.destroy_node()
-
-    def spin_until(self, predicate, timeout: float, what: str) -> None:
-        deadline = time.monotonic() + timeout
-        while not predicate():
-            if time.monotonic() > deadline:
-                raise AssertionError(f"timed out after {timeout:.0f} s waiting for {what}")
-            self.executor.spin_once(timeout_sec=0.02)
-
-    def send(self, goal: ExecuteTask.Goal, feedback: list | None = None):
-        callback = None if feedback is None else (lambda f: feedback.append(f.feedback))
-        future = self.action.send_goal_async(goal, feedback_callback=callback)
-        self.spin_until(future.done, 60, "goal response")
-        return future.result()
-
-    def result(self, handle, timeout: float = 60.0):
-        future = handle.get_result_async()
-        self.spin_until(future.done, timeout, "action result")
-        return future.result().status, future.result().result
-
-    def run(self, goal: ExecuteTask.Goal):
-        handle = self.send(goal)
-        assert handle.accepted, "goals are accepted, then aborted when bad"
-        return self.result(handle)
+@pytest.fixture
+def client(ros_peer):
+    motion_client = ActionTestClient(ros_peer, ExecuteTask, "/motion/execute_task",
+                                     "fuzz_motion_client")
+    yield motion_client
+    motion_client.close()
 
 
 @pytest.fixture
-def client(ros_peer):
-    motion_client = Client(ros_peer)
+def stand_by_client(ros_peer):
+    motion_client = ActionTestClient(ros_peer, StandBy, "/motion/stand_by",
+                                     "fuzz_stand_by_client")
     yield motion_client
     motion_client.close()
 
@@ -112,7 +82,8 @@ def known_ids(message: str) -> list[int] | None:
     return None if match is None else [int(v) for v in match.group(1).split(",") if v.strip()]
 
 
-def test_motion_server_survives_bad_input_over_dds(ros_graph, ros_peer, client):
+def test_motion_server_survives_bad_input_over_dds(ros_graph, ros_peer, client,
+                                                   stand_by_client):
     tally = Tally()
     states = ros_peer.collect(Clock, "/clock")  # the sim's time (the peer sends no /clock)
     sim_tasks = ros_peer.collect(TaskObjectArray, "/sim/tasks")
@@ -125,7 +96,8 @@ def test_motion_server_survives_bad_input_over_dds(ros_graph, ros_peer, client):
     sim = ros_graph.start("hrc_sim", "sim_node", params={
         "clock_mode": "sync", "camera_rate": 0.0, "markers_rate": 0.0, "seed": 4,
         "num_blocks": 4, "human.model": "static", "human.static_positions": HANDS})
-    client.spin_until(client.action.server_is_ready, 60, "the motion_server action")
+    client.wait_server()
+    stand_by_client.wait_server()
     ros_peer.wait_for(lambda: states and sim_tasks, 60, "the sim's state and tasks")
     valid = TaskObjectArray(header=Header(frame_id="world"), objects=sim_tasks[-1].objects)
     ids = sorted(o.id for o in valid.objects)
@@ -166,6 +138,16 @@ def test_motion_server_survives_bad_input_over_dds(ros_graph, ros_peer, client):
         assert status == GoalStatus.STATUS_ABORTED and not result.success and result.message
         assert ns(states[-1]) == before, "the robot moved for a bad goal"
 
+    @through_dds(SAMPLES)
+    @given(goal=bad_stand_by(PARAMETERS["max_stand_by"]))
+    def bad_stand_bys_are_aborted_without_ticks(goal):
+        tally.add("/motion/stand_by", goal)
+        before = ns(states[-1])
+        status, result = stand_by_client.run(goal)
+        assert status == GoalStatus.STATUS_ABORTED and not result.success and result.message
+        assert not result.fault and result.ticks == 0
+        assert ns(states[-1]) == before, "the sim ticked for a bad stand-by"
+
     def dropped(topic: str, strategy):
         @through_dds(SAMPLES)
         @given(msg=strategy)
@@ -176,6 +158,7 @@ def test_motion_server_survives_bad_input_over_dds(ros_graph, ros_peer, client):
 
     bad_task_lists_are_dropped()
     bad_goals_are_aborted_without_motion()
+    bad_stand_bys_are_aborted_without_ticks()
     dropped("/joint_states", bad_joint_state())
     dropped("/sim/human_arms", bad_human_arms())
     dropped("/sim/human_arms", st.builds(lambda f: arms_msg([capsule()], frame_id=f),
@@ -184,7 +167,10 @@ def test_motion_server_survives_bad_input_over_dds(ros_graph, ros_peer, client):
     dropped("/sim/safety", bad_sim_safety())
     assert motion.poll() is None and sim.poll() is None, motion.log_text()[-3000:]
 
-    # Still serving: a valid goal is accepted, moves the robot, and cancels cleanly.
+    # Still serving: a valid stand-by stands its ticks; a valid task goal is accepted,
+    # moves the robot, and cancels cleanly.
+    status, result = stand_by_client.run(StandBy.Goal(duration=0.2))
+    assert status == GoalStatus.STATUS_SUCCEEDED and result.ticks == 6, result.message
     block = max(valid.objects, key=lambda o: o.pose.position.x)
     target = goal_for(block.id, block.pose.position.x, block.pose.position.y,
                       block.pose.position.z + 0.025)
@@ -202,6 +188,7 @@ def test_motion_server_survives_bad_input_over_dds(ros_graph, ros_peer, client):
                     "dropping sim safety"):
         assert warning in log, warning
     print("\nmotion_server over DDS\n" + tally.table())
-    for name in ("/perception/tasks", "/motion/execute_task", "/joint_states",
+    for name in ("/perception/tasks", "/motion/execute_task", "/motion/stand_by",
+                 "/joint_states",
                  "/sim/human_arms", "/sim/safety"):
         assert tally.count(name) >= 20, tally.table()

@@ -1,4 +1,5 @@
-"""HrcRosEnv against a real sim_node process: reset, observation, hold (sync-mode acks)."""
+"""HrcRosEnv against real sim_node (and motion_server) processes: reset, observation, hold
+(a StandBy goal to the motion server)."""
 
 from __future__ import annotations
 
@@ -42,15 +43,22 @@ def test_reset_observes_the_same_scene_as_the_in_process_world(ros_graph, ros_pe
         world.close()
 
 
-def test_hold_advances_the_sync_sim_by_acknowledging_ticks(ros_graph, ros_peer):
+def test_hold_stands_the_robot_by_through_the_motion_server(ros_graph, ros_peer):
+    """A hold is one StandBy goal: the motion server stands ceil(duration / period) ticks,
+    each one sync-sim tick, and the human moves on with the clock."""
+    ros_graph.start("hrc_motion", "motion_server",
+                    remaps={"/perception/human_arms": "/sim/human_arms",
+                            "/perception/tasks": "/sim/tasks"})
     ros_graph.start("hrc_sim", "sim_node", params={"clock_mode": "sync", "camera_rate": 0.0})
     env = HrcRosEnv(ros_peer.node, goal_check="column", timeout=30.0)
     env.reset(seed=2)
     before = env.world.human_arms().stamp
-    env.executor.hold(0.5)
-    state = env.executor._state.value[0]
-    assert state >= before + 0.5 - 1e-6
-    assert env.world.human_arms().stamp > before  # the human moved on with the clock
+    assert env.executor.hold(0.5) is True
+    assert env.executor.last_hold.ticks == 15 and env.executor.last_hold.success
+    ros_peer.wait_for(lambda: env.executor._state.value[0] >= before + 0.5 - 1e-6, 10,
+                      "the sim state after the stand-by")
+    ros_peer.wait_for(lambda: env.world.human_arms().stamp > before, 10,
+                      "the human moving on with the clock")
 
 
 @pytest.mark.slow

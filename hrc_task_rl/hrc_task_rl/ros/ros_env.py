@@ -2,6 +2,7 @@
 
 - reset: the ``/sim/reset_episode`` service (ResetEpisode);
 - step: one ``/motion/execute_task`` action goal (ExecuteTask) per assigned task;
+- hold (the wait after an occupied goal): one ``/motion/stand_by`` action goal (StandBy);
 - observation: the task list and human arms topics — ground truth (``/sim/tasks``,
   ``/sim/human_arms``) or perception (``/perception/tasks``, ``/perception/human_arms``),
   by ``source``.

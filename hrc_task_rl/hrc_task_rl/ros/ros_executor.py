@@ -1,6 +1,7 @@
 """RosTaskExecutor: pick-and-drop tasks over the motion server's ExecuteTask action, and holds
-on the sim clock; faults (a server that left the graph, a robot that stopped answering, a sim
-that restarted) are reported as ``fault`` outcomes."""
+over its StandBy action (the robot stands by, retreating from a near arm, as in-process);
+faults (a server that left the graph, a robot that stopped answering, a sim that restarted)
+are reported as ``fault`` outcomes."""
 
 from __future__ import annotations
 
@@ -12,9 +13,8 @@ from rclpy.action import ActionClient
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Header
 
-from hrc_interfaces.action import ExecuteTask
+from hrc_interfaces.action import ExecuteTask, StandBy
 
 from ..core.types import TaskOutcome
 from . import conversions
@@ -23,27 +23,28 @@ from .waiting import Latest, ServerLost, wait_future
 
 
 class RosTaskExecutor:
-    """:class:`~hrc_task_rl.core.types.TaskExecutor` over the ExecuteTask action.
+    """:class:`~hrc_task_rl.core.types.TaskExecutor` over the ExecuteTask and StandBy actions.
 
     Args:
         node: the node (spun elsewhere).
         world: told which blocks went into the bin.
-        action_name: the motion server's action.
+        action_name: the motion server's ExecuteTask action.
         block_size: cube edge (the goal target is the block's top face), metres.
         timeout: wall seconds to wait for the server and for a goal's acceptance.
-        task_timeout: wall seconds one pick-and-drop may take before it is cancelled.
-        joint_states_topic, tick_ack_topic: the sim clock and the sync-mode acknowledgement
-            (see :meth:`hold`).
+        task_timeout: wall seconds one pick-and-drop (or stand-by) may take before it is
+            cancelled.
+        joint_states_topic: the sim clock (a clock that goes back is a restarted sim).
+        stand_by_action: the motion server's StandBy action (see :meth:`hold`).
     """
 
     def __init__(self, node: Node, world: RosTaskWorld, action_name: str = "/motion/execute_task",
                  block_size: float = 0.05, timeout: float = 30.0, task_timeout: float = 300.0,
                  callback_group=None, joint_states_topic: str = "/joint_states",
-                 tick_ack_topic: str = "/sim/tick_ack") -> None:
+                 stand_by_action: str = "/motion/stand_by") -> None:
         self.node, self.world = node, world
         self.block_size = float(block_size)
         self.timeout, self.task_timeout = float(timeout), float(task_timeout)
-        self.action_name = action_name
+        self.action_name, self.stand_by_action = action_name, stand_by_action
         # rclpy's ActionClient registers a request's future only after sending it, so a reply
         # handled meanwhile by another executor thread is dropped (goal "never accepted").
         # Requests are therefore issued from a guard-condition callback in the client's own
@@ -51,6 +52,8 @@ class RosTaskExecutor:
         self._action_group = MutuallyExclusiveCallbackGroup()
         self._client = ActionClient(node, ExecuteTask, action_name,
                                     callback_group=self._action_group)
+        self._stand_by_client = ActionClient(node, StandBy, stand_by_action,
+                                             callback_group=self._action_group)
         self._requests: queue.SimpleQueue = queue.SimpleQueue()
         self._guard = node.create_guard_condition(self._issue_requests,
                                                   callback_group=self._action_group)
@@ -58,10 +61,10 @@ class RosTaskExecutor:
         # Sim time is monotonic across episodes, so a clock that goes back is a restarted sim
         # (a new scene): counted, and compared with the count at the episode's start.
         self.sim_restarts = 0
+        self.last_hold = None  # StandBy.Result of the latest successful hold
         self.restarts_at_episode_start = 0
         node.create_subscription(JointState, joint_states_topic, self._on_joint_state, 10,
                                  callback_group=callback_group)
-        self._ack_pub = node.create_publisher(Header, tick_ack_topic, 10)
 
     def _issue_requests(self) -> None:
         while not self._requests.empty():
@@ -81,9 +84,12 @@ class RosTaskExecutor:
         return holder[0]
 
     def missing(self) -> str | None:
-        """What this executor still waits for (None when the action server is up)."""
-        return None if self._client.server_is_ready() else f"action {self.action_name} " \
-            "(motion_server)"
+        """What this executor still waits for (None when both action servers are up)."""
+        for client, name in ((self._client, self.action_name),
+                             (self._stand_by_client, self.stand_by_action)):
+            if not client.server_is_ready():
+                return f"action {name} (motion_server)"
+        return None
 
     def execute(self, block: Block) -> TaskOutcome:
         """One ExecuteTask goal. A motion server that dies meanwhile (it leaves the graph,
@@ -96,7 +102,7 @@ class RosTaskExecutor:
         if self.sim_restarted():
             return self._sim_restart_fault(block)
         goal = conversions.goal_msg(block, self.block_size)
-        alive = self._server_alive_check()
+        alive = self._server_alive_check(self.action_name, self._client)
         handle = None
         try:
             handle = wait_future(self._request(lambda: self._client.send_goal_async(goal)),
@@ -130,8 +136,9 @@ class RosTaskExecutor:
         self.node.get_logger().error(f"task {block.id}: {message}")
         return TaskOutcome(achieved=False, message=message, fault=True)
 
-    def _server_alive_check(self):
-        """A callable: is the action server that serves this goal still in the ROS graph?
+    def _server_alive_check(self, action_name: str, client: ActionClient):
+        """A callable: is the server of ``action_name`` that serves this goal still in the ROS
+        graph? (``client``: its action client.)
 
         The server is known by the endpoints of its status publisher when the goal is sent: a
         restarted server is a new endpoint, so a goal whose server was killed is noticed even
@@ -139,7 +146,7 @@ class RosTaskExecutor:
         The server is lost once none of those endpoints is left (a goal sent while a dead and
         a live server were both listed went to the live one).
         """
-        status_topic = self.node.resolve_topic_name(self.action_name) + "/_action/status"
+        status_topic = self.node.resolve_topic_name(action_name) + "/_action/status"
 
         def endpoints() -> frozenset:
             return frozenset(bytes(info.endpoint_gid)
@@ -147,43 +154,44 @@ class RosTaskExecutor:
 
         serving = endpoints()
         if not serving:  # not listed yet: fall back on any server being there
-            return self._client.server_is_ready
+            return client.server_is_ready
         return lambda: bool(serving & endpoints())
 
     def hold(self, duration: float) -> bool:
-        """Let ``duration`` seconds of sim time pass with the robot holding.
-
-        Waits on ``/joint_states`` stamps (the sim clock). Every new state is acknowledged on
-        ``/sim/tick_ack`` (a Header with that state's stamp): in the sim's ``sync`` mode that is
-        what advances one control period with no new command (the motion server is idle
-        between tasks); in ``realtime`` mode the sim does not listen and time runs anyway.
-        Returns False (an executor fault, logged) when the clock stops for ``timeout`` wall
-        seconds or goes back (the sim restarted: this episode's scene is gone).
-        """
-        if duration <= 0:
-            return True
-        state = self._state
-        with state.condition:
-            # Count from a state sent after this call: the one held here may be a tick older
-            # than the one a sync sim waits on (the motion server's last tick just advanced
-            # it), which would shorten the hold by a tick now and then (not repeatable).
-            received = state.count
-            if not state.condition.wait_for(lambda: state.count > received, self.timeout):
-                return self._hold_fault(f"no /joint_states within {self.timeout:.0f} s: "
-                                        "is sim_node running?")
-            start = state.value[0]
-        while True:
-            with state.condition:
-                (seconds, stamp), count = state.value, state.count
-            if seconds >= start + duration - 1e-6:
-                return True
-            if seconds < start:
-                return self._hold_fault("the sim clock went back while holding: the sim "
-                                        "restarted")
-            self._ack_pub.publish(Header(stamp=stamp))
-            if not state.wait_newer(count, self.timeout):
-                return self._hold_fault(f"the sim clock did not advance within "
-                                        f"{self.timeout:.0f} s while holding")
+        """Stand by for ``duration`` sim seconds: one StandBy goal to the motion server, which
+        holds the robot every control tick or retreats it from an arm closer than its margin
+        (the in-process executor's ``stand_by``; in the sim's ``sync`` mode its commands are
+        what advances the clock). True when the stand-by succeeded; False (an executor fault,
+        logged) when it failed or faulted, the server left the graph or did not answer, or the
+        sim restarted (this episode's scene is gone)."""
+        name = self.stand_by_action
+        if not self._stand_by_client.wait_for_server(timeout_sec=self.timeout):
+            return self._hold_fault(f"action server {name} is not available after "
+                                    f"{self.timeout:.0f} s: is motion_server running?")
+        if self.sim_restarted():
+            return self._hold_fault("sim_node restarted during the episode")
+        goal = StandBy.Goal(duration=float(duration))
+        alive = self._server_alive_check(name, self._stand_by_client)
+        handle = None
+        try:
+            handle = wait_future(
+                self._request(lambda: self._stand_by_client.send_goal_async(goal)),
+                self.timeout, f"{name} (goal acceptance)", alive)
+            if not handle.accepted:
+                return self._hold_fault(f"{name} rejected the goal (another goal running?)")
+            response = wait_future(self._request(handle.get_result_async), self.task_timeout,
+                                   f"{name} (result of a {duration:g} s stand-by)", alive)
+        except (ServerLost, TimeoutError) as exc:
+            if handle is not None and handle.accepted:
+                self._request(handle.cancel_goal_async)  # in case it runs on after all
+            return self._hold_fault(f"motion server lost: {exc}")
+        result = response.result
+        if not result.success:
+            return self._hold_fault(result.message)
+        if self.sim_restarted():
+            return self._hold_fault("sim_node restarted while standing by")
+        self.last_hold = result
+        return True
 
     def _hold_fault(self, reason: str) -> bool:
         self.node.get_logger().error(f"hold: {reason}")

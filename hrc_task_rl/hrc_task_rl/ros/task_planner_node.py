@@ -1,11 +1,12 @@
 """task_planner: runs a task-picking strategy (PPO or a baseline) in the live ROS graph.
 
 Episodes run back to back through :class:`~hrc_task_rl.ros.ros_env.HrcRosEnv` (reset via
-``/sim/reset_episode``, one ``/motion/execute_task`` goal per step) and every step is published
-as a StepRecord on ``/task_planner/steps``. With ``episodes > 0`` the node exits after that many
+``/sim/reset_episode``, one ``/motion/execute_task`` goal per step, a ``/motion/stand_by`` goal
+for the wait after an occupied goal) and every step is published as a StepRecord on
+``/task_planner/steps``. With ``episodes > 0`` the node exits after that many
 (exit code 0; 1 when the graph was not there or an episode failed), with 0 it runs until stopped.
 Before the first episode it waits up to ``startup_timeout`` seconds for the sim's reset service
-and the motion server's action, saying which one it is waiting for.
+and the motion server's actions, saying which one it is waiting for.
 """
 
 from __future__ import annotations
