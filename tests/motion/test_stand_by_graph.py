@@ -2,7 +2,7 @@
 mode, so every control tick is exact): a stand-by holds the robot for ceil(duration / period)
 ticks, bad durations are aborted with a message without a tick, a stand-by and a task exclude
 each other (the one-goal gate), cancel works, and a standing robot retreats from an arm that
-comes at it (the executor's stand-by, as in-process)."""
+comes at it, tick for tick as the in-process executor's stand-by."""
 
 from __future__ import annotations
 
@@ -11,27 +11,34 @@ import threading
 
 import numpy as np
 import pytest
+import yaml
 from action_client import ActionTestClient
 from action_msgs.msg import GoalStatus
 from hrc_motion.core.kinematics import GRASP_FRAME, forward_kinematics_batch
+from hrc_motion.core.robot_interface import InProcessRobot
+from hrc_motion.core.stack import build_executor
+from hrc_motion.ros.conversions import stack_config_from_parameters
 from hrc_motion.ros.motion_server import PARAMETERS
 from hrc_sim.core.panda import Q_HOME
+from hrc_sim.core.types import Capsule, CapsuleKind, HumanArmsState, Side
+from hrc_sim.core.world import World
+from hrc_sim.ros.conversions import human_arms_msg
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Header
 from test_motion_server import HANDS, MOTION_CONFIG, Client, top
 
 from hrc_interfaces.action import StandBy
-from hrc_interfaces.msg import ArmCapsule, HumanArms
+from hrc_interfaces.msg import HumanArms
 
 pytestmark = pytest.mark.graph
 PERIOD = 1.0 / PARAMETERS["control_rate"]  # s, the control period (the sim's default)
 MAX_STAND_BY = PARAMETERS["max_stand_by"]
+MOTION_OVERRIDES = {"planning_iterations": 3000, "latency_charge": "fixed"}
 
 
 def start_graph(ros_graph, arms_topic: str = "/sim/human_arms") -> None:
     """motion_server (arms from ``arms_topic``) and a sync sim_node with static far hands."""
-    ros_graph.start("hrc_motion", "motion_server", param_files=[str(MOTION_CONFIG)], params={
-        "planning_iterations": 3000, "latency_charge": "fixed"},
+    ros_graph.start("hrc_motion", "motion_server", param_files=[str(MOTION_CONFIG)],
+                    params=MOTION_OVERRIDES,
         remaps={"/perception/human_arms": arms_topic, "/perception/tasks": "/sim/tasks"})
     ros_graph.start("hrc_sim", "sim_node", params={
         "clock_mode": "sync", "camera_rate": 0.0, "markers_rate": 0.0, "seed": 4,
@@ -150,35 +157,57 @@ HAND_FROM, HAND_TO = GRASP_HOME + [0.40, 0.0, 0.0], GRASP_HOME + [0.10, 0.0, 0.0
 HAND_ARRIVES = 1.0  # s after the stand-by starts: the hand stops 10 cm before the gripper
 
 
-def approaching_arm(stamp, t_start: float) -> HumanArms:
-    """The left arm (forearm + hand), its hand moving from HAND_FROM to HAND_TO over
-    HAND_ARRIVES s of sim time from ``t_start``; observed at ``stamp``."""
-    t = stamp.sec + 1e-9 * stamp.nanosec
+def approaching_arm(t: float, t_start: float) -> HumanArmsState:
+    """The left arm (forearm + hand) observed at ``t`` (sim s), its hand moving from HAND_FROM
+    to HAND_TO over HAND_ARRIVES s from ``t_start``."""
     progress = min(1.0, max(0.0, (t - t_start) / HAND_ARRIVES))
     hand = HAND_FROM + progress * (HAND_TO - HAND_FROM)
     elbow = hand + [0.25, 0.0, 0.0]
-
-    def point(p):
-        from geometry_msgs.msg import Point
-
-        return Point(x=float(p[0]), y=float(p[1]), z=float(p[2]))
-
-    return HumanArms(header=Header(stamp=stamp, frame_id="world"),
-                     source=HumanArms.SOURCE_PERCEPTION, capsules=[
-        ArmCapsule(side=ArmCapsule.SIDE_LEFT, kind=ArmCapsule.KIND_CYLINDER,
-                   start=point(elbow), end=point(hand), radius=0.04),
-        ArmCapsule(side=ArmCapsule.SIDE_LEFT, kind=ArmCapsule.KIND_SPHERE,
-                   start=point(hand), end=point(hand), radius=0.05)])
+    return HumanArmsState(t, (Capsule(Side.LEFT, CapsuleKind.CYLINDER, elbow, hand, 0.04),
+                              Capsule(Side.LEFT, CapsuleKind.SPHERE, hand, hand, 0.05)))
 
 
-def test_stand_by_retreats_from_an_arm_coming_at_the_robot(ros_graph, ros_peer, stand_by):
+class ApproachedRobot(InProcessRobot):
+    """The in-process robot seeing the approaching arm instead of the World's human."""
+
+    def __init__(self, world) -> None:
+        super().__init__(world)
+        self.t_start = world.time
+
+    def human_arms(self) -> HumanArmsState:
+        return approaching_arm(self.now(), self.t_start)
+
+
+def in_process_stand_by(duration: float):
+    """The same stand-by in-process: (MoveResult, final (7,) joint positions)."""
+    params = {**PARAMETERS, **yaml.safe_load(MOTION_CONFIG.read_text())["motion_server"][
+        "ros__parameters"], **MOTION_OVERRIDES}
+    world = World(control_period=PERIOD)
+    try:
+        world.reset(4, 4, "static", static_positions=HANDS)
+        robot = ApproachedRobot(world)
+        executor = build_executor(robot, stack_config_from_parameters(params))
+        return executor.stand_by(duration), robot.joint_positions()
+    finally:
+        world.close()
+
+
+def test_stand_by_retreats_from_an_arm_coming_at_the_robot_as_in_process(ros_graph, ros_peer,
+                                                                         stand_by):
     """The motion server sees a perceived arm (published by the test at each sim state, like
-    perception) walking at the gripper of the standing robot: it retreats instead of holding.
-    The sim's own human stays far (its truth: no contact)."""
+    perception) walking at the gripper of the standing robot: it retreats instead of holding,
+    tick for tick as the in-process executor does. The sim's own human stays far (its truth:
+    no contact)."""
     states = States(ros_peer)
     arms_pub = ros_peer.node.create_publisher(HumanArms, "/test/human_arms", 10)
     t_start = [math.inf]  # the arm stays at HAND_FROM until the stand-by starts
-    states.listeners.append(lambda stamp: arms_pub.publish(approaching_arm(stamp, t_start[0])))
+
+    def publish_arms(stamp) -> None:
+        t = stamp.sec + 1e-9 * stamp.nanosec
+        arms_pub.publish(human_arms_msg(approaching_arm(t, t_start[0]),
+                                        stamp.sec * 10**9 + stamp.nanosec, "world"))
+
+    states.listeners.append(publish_arms)
     start_graph(ros_graph, arms_topic="/test/human_arms")
     stand_by.wait_server()
     ros_peer.wait_for(lambda: states.states, 60, "/joint_states")
@@ -195,3 +224,13 @@ def test_stand_by_retreats_from_an_arm_coming_at_the_robot(ros_graph, ros_peer, 
     grasp = forward_kinematics_batch(q[[0, -1]])[:, GRASP_FRAME, :3, 3]
     assert np.linalg.norm(grasp[1] - HAND_TO) > np.linalg.norm(grasp[0] - HAND_TO) + 0.02, \
         "the gripper did not get away from the arm"
+
+    local, q_local = in_process_stand_by(duration)
+    assert (result.ticks, result.retreat_ticks, result.contacts) == (
+        local.ticks, local.retreat_ticks, local.contacts)
+    assert result.min_distance == pytest.approx(local.min_distance, abs=1e-6)
+    np.testing.assert_allclose(q[-1], q_local, atol=1e-6)
+    away = np.linalg.norm(grasp - HAND_TO, axis=1)
+    print(f"\nstand-by with an arm coming at the robot: {result.ticks} ticks, "
+          f"{result.retreat_ticks} retreating (in-process {local.retreat_ticks}), gripper "
+          f"{away[0]:.3f} -> {away[1]:.3f} m from the hand's stop")
