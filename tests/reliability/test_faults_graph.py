@@ -26,6 +26,7 @@ from concurrent.futures import ThreadPoolExecutor
 import pytest
 from graph_faults import (
     MOVING,
+    TRAJECTORY_TOPIC,
     ArmsRelay,
     RobotRecorder,
     action_for,
@@ -128,6 +129,10 @@ def test_task_planner_survives_a_motion_server_restart(ros_graph, ros_peer):
     robot = RobotRecorder(ros_peer)
     motion = start_motion(ros_graph)
     start_sim(ros_graph)
+    # The planner's first task takes ~1.5 s wall: the peer must see the robot's commands from
+    # its start, or it may count the second episode's as the first's (seen under load).
+    ros_peer.wait_for(lambda: robot.states and ros_peer.node.count_publishers(
+        TRAJECTORY_TOPIC) >= 1, NO_HANG, "the sim's states and motion_server's commands")
     planner = ros_graph.start("hrc_task_rl", "task_planner", params={
         "strategy": "logical", "episodes": 2, "seed": 3, "num_blocks": 4, "num_to_pick": 1,
         "max_steps": 2, "human_model": "static"})
