@@ -65,7 +65,7 @@ def test_task_planner_completes_an_episode_with_the_sim_swapped_for_a_driver(
     motion["/perception/human_arms"] = DRIVER_NAMES["/sim/human_arms"]
     motion["/perception/tasks"] = DRIVER_NAMES["/sim/tasks"]
     planner = {k: DRIVER_NAMES[k] for k in ("/sim/reset_episode", "/sim/tasks",
-                                            "/sim/human_arms", "/joint_states", "/sim/tick_ack")}
+                                            "/sim/human_arms", "/joint_states")}
     topics = {STEPS_TOPIC: "hrc_interfaces/msg/StepRecord"}
     seen = {}
     with GraphRun(tmp_path, domain_id=domain_id, sim_name="franka_driver",

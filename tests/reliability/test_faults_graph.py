@@ -46,14 +46,21 @@ pytestmark = [pytest.mark.graph, pytest.mark.flaky(reruns=1)]
 NO_HANG = 60.0  # s: far below the env's 300 s task timeout, so a pass is no timeout's doing
 
 
-def test_killed_motion_server_faults_the_step_and_the_env_uses_the_restarted_one(
-        shm_guard, ros_graph, ros_peer):
+def short_lease_env(ros_graph, ros_peer):
+    """(robot command recorder, motion_server process, env reset to seed 4) on a graph whose
+    nodes have a 2 s lease."""
     use_short_lease(ros_graph)
     robot = RobotRecorder(ros_peer)
     motion = start_motion(ros_graph)
     start_sim(ros_graph)
     env = make_env(ros_peer.node)
     env.reset(seed=4)
+    return robot, motion, env
+
+
+def test_killed_motion_server_faults_the_step_and_the_env_uses_the_restarted_one(
+        shm_guard, ros_graph, ros_peer):
+    robot, motion, env = short_lease_env(ros_graph, ros_peer)
     block = clear_block(env)
     with ThreadPoolExecutor(1) as pool:
         step = pool.submit(env.step, action_for(env, block))
@@ -78,12 +85,7 @@ def test_killed_motion_server_faults_the_step_and_the_env_uses_the_restarted_one
 
 def test_killed_motion_server_faults_the_hold_and_the_next_hold_uses_the_restarted_one(
         shm_guard, ros_graph, ros_peer):
-    use_short_lease(ros_graph)
-    robot = RobotRecorder(ros_peer)
-    motion = start_motion(ros_graph)
-    start_sim(ros_graph)
-    env = make_env(ros_peer.node)
-    env.reset(seed=4)
+    robot, motion, env = short_lease_env(ros_graph, ros_peer)
     with ThreadPoolExecutor(1) as pool:
         hold = pool.submit(env.executor.hold, 30.0)
         # A standing robot is commanded every tick too (it re-sends its hold target).
