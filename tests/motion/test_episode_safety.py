@@ -1,6 +1,6 @@
 """A whole in-process episode that had a robot-arm contact (PyBullet truth), and has none now.
 
-Seed 1006, uniform arms, the logical baseline, deterministic motion: the task planner's wait
+Seed 1011, uniform arms, the logical baseline, deterministic motion: the task planner's wait
 after an occupied goal used to hold the robot in place (robot.hold + tick) while a simulated
 hand, which ignores the robot, walked into it. That wait now goes through the executor's
 stand-by, which retreats on fresh data (tests/motion/test_stand_by.py has the scripted scene).
@@ -15,7 +15,7 @@ from hrc_task_rl.core.inproc import PickAndDropTaskExecutor, make_inproc_env
 from hrc_task_rl.core.rollout import run_episode
 from hrc_task_rl.core.strategies import make_strategy
 
-SEED = 1006  # seed 1000 until the retreat changes of 38a3b41 moved the robot elsewhere
+SEED = 1011  # was 1000, then 1006: the retreat and speed changes since move the robot elsewhere
 MOTION = {"planning_iterations": 3000, "latency_charge": "fixed"}
 ENV = {"human_model": "uniform", "num_to_pick": 3, "max_steps": 6, "motion": MOTION}
 
@@ -51,7 +51,8 @@ def test_the_seed_had_a_contact_while_the_robot_held_in_place():
 
 @pytest.mark.parametrize("strategy, human_model, seed",
                          [("logical", "uniform", 5024), ("sequential", "uniform", 5003),
-                          ("random", "uniform", 12025), ("logical", "gaussian", 40015)])
+                          ("random", "uniform", 12025), ("logical", "gaussian", 40015),
+                          ("random", "gaussian", 50098)])
 def test_study_episodes_where_the_robot_was_cornered_have_no_contact(strategy, human_model,
                                                                       seed):
     # bench/safety_study.py: logical/5024 (run 1) — after a failed task the robot
@@ -67,6 +68,9 @@ def test_study_episodes_where_the_robot_was_cornered_have_no_contact(strategy, h
     # 38a3b41): after a retreat the robot followed the way back to its plan at full following
     # speed straight towards the arm it had evaded; the arm came on, the robot could not stop
     # (2 ticks, -1.7 mm). It now stands while that step would bring it closer to the swept arms.
+    # random/gaussian/50098 (run on 630c487): descending at full following speed past a hand,
+    # the robot overshot its last checked waypoint by ~2 cm and grazed it (1 tick); it now
+    # approaches waypoints near the arms' sweep at half speed (speed and separation).
     env = make_inproc_env(human_model=human_model, motion=MOTION)
     try:
         chosen = make_strategy(strategy, env.task.actions, env.goal_check, seed=seed)

@@ -202,7 +202,8 @@ HAND_NEAR = script((0.0, CLEAR), (0.3, CLEAR), (1.2, NEAR_GRIPPER), (1.8, NEAR_G
 
 def slow_planner_stack(retreat: bool) -> MotionStackConfig:
     return MotionStackConfig(planning_iterations=3000, seed=3, executor=ExecutorConfig(
-        latency_charge="fixed", fixed_latency=3.0, max_duration=8.0, retreat=retreat))
+        # 12 s: two 3 s plans, and the robot slows near the hand (speed and separation).
+        latency_charge="fixed", fixed_latency=3.0, max_duration=12.0, retreat=retreat))
 
 
 def test_without_retreat_a_hand_walks_into_the_holding_robot(world):

@@ -296,11 +296,29 @@ class Executor:
 
     def _follow_tick(self, state: MoveState) -> None:
         state.rejoin_wait = 0
+        state.ticks_since_plan += 1
+        q_now = np.clip(self.robot.joint_positions(), Q_MIN, Q_MAX)
+        if self._slows_near_arms(q_now, state.path[0]):
+            # Speed and separation: near the arms' sweep the robot covers only part of the
+            # way to the next waypoint this tick (on the checked motion there), so a fast
+            # approach cannot overshoot a waypoint into an arm.
+            self.robot.send(q_now + self.config.slow_fraction * (state.path[0] - q_now))
+            self._tick(state)
+            return
         self.robot.send(state.path[0])
         state.path = state.path[1:]
         state.connector = max(0, state.connector - 1)
-        state.ticks_since_plan += 1
         self._tick(state)
+
+    def _slows_near_arms(self, q_now: np.ndarray, waypoint: np.ndarray) -> bool:
+        """The next waypoint is closer than ``slow_distance`` to the arms swept
+        ``retreat_horizon`` ahead and more than half a step away (ISO/TS 15066-style speed
+        and separation monitoring, beyond the paper)."""
+        cfg = self.config
+        if (cfg.slow_fraction >= 1.0 or self.clearance is None or not self._checks_own_path()
+                or np.max(np.abs(waypoint - q_now) / self.max_step) <= 0.5):
+            return False
+        return float(self._evasion_clearance(waypoint[None])[0]) < cfg.slow_distance
 
     def _hold_tick(self, state: MoveState, fresh: bool) -> None:
         """Hold for one tick, or retreat instead when ``fresh`` (the checker holds this

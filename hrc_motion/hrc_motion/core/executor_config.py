@@ -49,6 +49,10 @@ class ExecutorConfig:
             retreat) while only the way back is blocked, before it replans (0: at once).
         rejoin_stand_limit: ticks a robot that retreated stands, per retreat, rather than step
             back towards the arms' sweep (executor.py, step 4); then it follows again.
+        slow_distance: metres; a waypoint closer than this to the arms swept
+            ``retreat_horizon`` ahead is approached at ``slow_fraction`` of the speed.
+        slow_fraction: fraction (0, 1] of the way to such a waypoint covered per tick
+            (1: no slowing).
         predict_arms: the checker also holds the arms as they will be one control tick
             later, extrapolated from the two latest observations (arm_prediction.py;
             beyond the paper).
@@ -79,6 +83,8 @@ class ExecutorConfig:
     retreat_seed: int = 0
     rejoin_patience: int = 0
     rejoin_stand_limit: int = 30
+    slow_distance: float = 0.10
+    slow_fraction: float = 0.5
     predict_arms: bool = True
     max_human_speed: float = 1.0
     fixed_k_checks: bool = True
@@ -101,13 +107,13 @@ class ExecutorConfig:
             if int(getattr(self, name)) != getattr(self, name) or getattr(self, name) < 1:
                 raise ValueError(f"{name} must be an integer >= 1, got {getattr(self, name)}")
         for name in ("max_obstacle_age", "max_duration", "goal_tolerance", "fixed_latency",
-                     "retreat_horizon"):
+                     "retreat_horizon", "slow_distance"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"{name} must be finite and >= 0, got {value}")
         if not (math.isfinite(self.check_resolution) and self.check_resolution > 0.0):
             raise ValueError(f"check_resolution must be > 0 rad, got {self.check_resolution}")
-        for name in ("speed_scale", "retreat_speed_scale"):
+        for name in ("speed_scale", "retreat_speed_scale", "slow_fraction"):
             if not (0.0 < getattr(self, name) <= 1.0):
                 raise ValueError(f"{name} must be in (0, 1], got {getattr(self, name)}")
         if not (math.isfinite(self.max_human_speed) and self.max_human_speed > 0.0):
