@@ -103,3 +103,18 @@ def test_study_episode_whose_settling_jumped_at_the_arm_has_no_contact():
     finally:
         env.close()
     assert truth.contact_events == 0 and truth.min_distance > 0.0
+
+
+@pytest.mark.xfail(strict=True, reason="open (issue 8): sequential/gaussian/60063 on 722dc65 — "
+                   "standing by after an occupied goal, the retreat steps lose ~2 cm per tick "
+                   "to an arm coming on; 3 contact ticks, -7.5 mm")
+def test_open_study_contact_standing_by_while_an_arm_comes_on():
+    env = make_inproc_env(human_model="gaussian", motion=MOTION)
+    try:
+        chosen = make_strategy("sequential", env.task.actions, env.goal_check, seed=60060)
+        for seed in range(60060, 60064):  # the study's chunk: the env carries the robot's pose
+            run_episode(env, chosen, seed)
+        truth = env.world.world.safety
+    finally:
+        env.close()
+    assert truth.contact_events == 0 and truth.min_distance > 0.0
