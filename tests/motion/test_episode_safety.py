@@ -105,10 +105,13 @@ def test_study_episode_whose_settling_jumped_at_the_arm_has_no_contact():
     assert truth.contact_events == 0 and truth.min_distance > 0.0
 
 
-@pytest.mark.xfail(strict=True, reason="open (issue 8): sequential/gaussian/60063 on 722dc65 — "
-                   "standing by after an occupied goal, the retreat steps lose ~2 cm per tick "
-                   "to an arm coming on; 3 contact ticks, -7.5 mm")
-def test_open_study_contact_standing_by_while_an_arm_comes_on():
+def test_study_episode_retreating_ahead_of_an_arm_coming_on_has_no_contact():
+    # bench/safety_study.py run on 722dc65, sequential / gaussian / 60063: standing by after
+    # an occupied goal, a hand came on at 1 cm per tick; every retreat direction stayed
+    # inside the arms swept 0.3 s ahead, so the scores ranked depths in that sweep, the
+    # chosen direction changed every tick and the robot lost ~2 cm per tick (3 ticks,
+    # -7.5 mm). The retreat now judges directions in time (the robot k ticks on against the
+    # arms k ticks on) and keeps its separation (> 4.5 cm over the episode).
     env = make_inproc_env(human_model="gaussian", motion=MOTION)
     try:
         chosen = make_strategy("sequential", env.task.actions, env.goal_check, seed=60060)

@@ -23,6 +23,27 @@ def _same_layout(a: HumanArmsState, b: HumanArmsState) -> bool:
         (x.side, x.kind) == (y.side, y.kind) for x, y in zip(a.capsules, b.capsules))
 
 
+def _displacements(previous: HumanArmsState | None, current: HumanArmsState, horizon: float,
+                   max_speed: float) -> list[tuple[np.ndarray, np.ndarray]] | None:
+    """Per primitive of ``current``, the (3,) displacements of its start and end over
+    ``horizon`` seconds at the velocity ``previous`` -> ``current`` (each capped at
+    ``max_speed * horizon`` metres); None without a usable ``previous``."""
+    if (previous is None or previous.stamp >= current.stamp
+            or not _same_layout(previous, current)):
+        return None
+    scale = horizon / (current.stamp - previous.stamp)
+    cap = max_speed * horizon
+    result = []
+    for before, now in zip(previous.capsules, current.capsules):
+        moves = []
+        for a, b in ((before.start, now.start), (before.end, now.end)):
+            step = (np.asarray(b) - np.asarray(a)) * scale
+            length = float(np.linalg.norm(step))
+            moves.append(step * (cap / length) if length > cap else step)
+        result.append((moves[0], moves[1]))
+    return result
+
+
 def swept_arms(previous: HumanArmsState | None, current: HumanArmsState, horizon: float,
                max_speed: float, copies: int = 1) -> HumanArmsState:
     """``current``'s primitives plus each moved on by ``horizon`` seconds of its velocity.
@@ -34,21 +55,27 @@ def swept_arms(previous: HumanArmsState | None, current: HumanArmsState, horizon
     k / copies of that displacement (k = 1 .. copies - 1), so a long horizon is covered
     without gaps. Returns a HumanArmsState stamped like ``current``.
     """
-    if (previous is None or previous.stamp >= current.stamp
-            or not _same_layout(previous, current)):
+    displacements = _displacements(previous, current, horizon, max_speed)
+    if displacements is None:
         return current
-    scale = horizon / (current.stamp - previous.stamp)
-    cap = max_speed * horizon
     predicted = []
-    for before, now in zip(previous.capsules, current.capsules):
-        moves = []
-        for a, b in ((before.start, now.start), (before.end, now.end)):
-            step = (np.asarray(b) - np.asarray(a)) * scale
-            length = float(np.linalg.norm(step))
-            moves.append(step * (cap / length) if length > cap else step)
+    for now, moves in zip(current.capsules, displacements):
         if max(float(np.linalg.norm(m)) for m in moves) > _STILL:
             for k in range(1, copies + 1):
                 f = k / copies
                 predicted.append(Capsule(now.side, now.kind, now.start + f * moves[0],
                                          now.end + f * moves[1], now.radius))
     return HumanArmsState(current.stamp, tuple(current.capsules) + tuple(predicted))
+
+
+def arms_after(previous: HumanArmsState | None, current: HumanArmsState, horizon: float,
+               max_speed: float) -> HumanArmsState:
+    """``current``'s primitives each moved on by ``horizon`` seconds of its velocity (the
+    arms where they will be then, not swept; velocity and cap as in `swept_arms`), stamped
+    like ``current``; ``current`` itself without a usable ``previous``."""
+    displacements = _displacements(previous, current, horizon, max_speed)
+    if displacements is None:
+        return current
+    return HumanArmsState(current.stamp, tuple(
+        Capsule(now.side, now.kind, now.start + moves[0], now.end + moves[1], now.radius)
+        for now, moves in zip(current.capsules, displacements)))

@@ -65,7 +65,7 @@ import numpy as np
 from hrc_sim.core.panda import Q_MAX, Q_MIN, QD_MAX
 from hrc_sim.core.types import HumanArmsState
 
-from .arm_prediction import swept_arms
+from .arm_prediction import arms_after, swept_arms
 from .executor_config import (
     LATENCY_CHARGES,
     STRATEGIES,
@@ -375,6 +375,22 @@ class Executor:
         finally:
             self.checker.set_obstacles(arms)
 
+    def _timed_clearance(self, qs: np.ndarray) -> np.ndarray:
+        """(K, N) clearance of (K, N, 7) configurations, row k against the arms predicted
+        k + 1 control ticks ahead (`arms_after`; the observed arms without a velocity)."""
+        older, newer = self._observed
+        arms = self._arms
+        period = self.robot.control_period
+        result = np.empty(qs.shape[:2])
+        try:
+            for k, row in enumerate(qs):
+                self.checker.set_obstacles(arms_after(older, newer, (k + 1) * period,
+                                                      self.config.max_human_speed))
+                result[k] = self.clearance(row)
+        finally:
+            self.checker.set_obstacles(arms)
+        return result
+
     def _set_arms(self, arms: HumanArmsState) -> None:
         self._arms = arms
         self.checker.set_obstacles(arms)
@@ -410,17 +426,19 @@ class Executor:
         # accepted; the way there only has to avoid the table and the bin (retreat.py).
         escape = not self.checker.config_valid(q_now)
         drift = q_now - state.trail[-2] if len(state.trail) >= 2 else None
-        # Directions are judged by where they lead over the evasion horizon too.
+        # Directions are judged by where they lead over the evasion horizon, in time (the
+        # robot k ticks on against the arms k ticks on); the one-tick motion against the
+        # arms the checker holds.
         lead = dict(drift=drift, extend_ticks=self._horizon_ticks(),
-                    extend_valid=self._static_valid)
+                    extend_valid=self._static_valid, timed_clearance=self._timed_clearance)
         target, _ = choose_retreat(q_now, steps, self.checker.configs_valid,
-                                   self._evasion_clearance, cfg.check_resolution,
+                                   self.clearance, cfg.check_resolution,
                                    way_valid=self._static_valid if escape else None, **lead)
         if target is None and escape:
             # No step leaves the inflated band within a tick. Every option, holding included,
             # then commands a configuration the inflated checker rejects; take the one that
             # does not touch the arms (no inflation) and gains the most clearance (retreat.py).
-            target, _ = choose_retreat(q_now, steps, self._touch_free, self._evasion_clearance,
+            target, _ = choose_retreat(q_now, steps, self._touch_free, self.clearance,
                                        cfg.check_resolution, way_valid=self._static_valid,
                                        **lead)
         if target is None:

@@ -37,6 +37,9 @@ from hrc_sim.core.panda import Q_HOME, Q_MAX, Q_MIN
 ClearanceFunction = Callable[[np.ndarray], np.ndarray]
 # (N, 7) configurations -> (N,) bool, True when the collision checker accepts them.
 ValidityFunction = Callable[[np.ndarray], np.ndarray]
+# (K, N, 7) configurations -> (K, N) metres: row k against the human arms as predicted k + 1
+# control ticks ahead (not swept; inflation not subtracted).
+TimedClearanceFunction = Callable[[np.ndarray], np.ndarray]
 
 _LIMIT_SLACK = 1e-3  # radians kept from the joint limits (the world rejects waypoints beyond)
 
@@ -108,6 +111,7 @@ def choose_retreat(
     drift: np.ndarray | None = None,
     extend_ticks: int = 0,
     extend_valid: ValidityFunction | None = None,
+    timed_clearance: TimedClearanceFunction | None = None,
 ) -> tuple[np.ndarray | None, float]:
     """The best retreat target from ``q_now`` among ``q_now + steps``, or None.
 
@@ -128,6 +132,14 @@ def choose_retreat(
     extend_ticks * step`` (joint-clipped; -inf where ``extend_valid`` rejects it), so a
     direction that leads out of the arms' sweep beats one that gains a millimetre into a
     corner; the winner must still gain on ``q_now`` over its one-tick motion.
+    ``timed_clearance`` (with ``extend_ticks`` K): where the direction leads is judged in
+    time instead: the robot at ``q_now + k * step`` against the arms as predicted k ticks on
+    (k = 1 .. K; it stops at the last configuration ``extend_valid`` accepts), scored by the
+    smallest of those K clearances; holding (the robot stays at ``q_now + drift``) is scored
+    the same way, and the winner must beat holding's score, not only gain on ``q_now`` over
+    one tick. Against a moving arm the swept region holds the whole horizon at once, so a
+    robot inside it sees every direction as bad; in time, retreating ahead of the arm faster
+    than it comes is a gain (``clearance`` then judges the one-tick motion only).
 
     Returns:
         ((7,) target or None, the winner's clearance in metres or -inf).
@@ -163,6 +175,9 @@ def choose_retreat(
         valid = np.hstack([way.reshape(len(targets), -1),
                            np.asarray(configs_valid(targets), dtype=bool)[:, None]])
     valid = valid.all(axis=1)
+    if timed_clearance is not None and extend_ticks > 0:
+        return _choose_in_time(q_now, targets, moves, flat, valid, drift, drifting, clearance,
+                               extend_ticks, extend_valid, timed_clearance)
     ahead = np.zeros((0, 7))
     if extend_ticks > 0:
         ahead = np.clip(q_now + extend_ticks * moves, Q_MIN, Q_MAX)
@@ -183,5 +198,31 @@ def choose_retreat(
             score = np.minimum(score, leads)
     best = int(np.argmax(score))
     if not np.isfinite(score[best]) or along[best] <= current:
+        return None, -np.inf
+    return targets[best], float(score[best])
+
+
+def _choose_in_time(q_now, targets, moves, flat, valid, drift, drifting, clearance,
+                    ticks, extend_valid, timed_clearance) -> tuple[np.ndarray | None, float]:
+    """`choose_retreat`'s scoring with ``timed_clearance`` (see there)."""
+    count = len(targets)
+    ks = np.arange(1, ticks + 1)
+    ahead = np.clip(q_now + ks[:, None, None] * moves[None], Q_MIN, Q_MAX)  # (K, C, 7)
+    if extend_valid is not None:
+        reachable = np.asarray(extend_valid(ahead.reshape(-1, 7)), dtype=bool).reshape(ticks,
+                                                                                      count)
+        # The robot goes on while the way is free of the table and the bin, then stays.
+        last = np.maximum(np.cumprod(reachable, axis=0).sum(axis=0) - 1, 0)  # (C,)
+        ahead = ahead[np.minimum(ks[:, None] - 1, last[None]), np.arange(count)[None]]
+    held = q_now if drift is None else np.clip(q_now + np.asarray(drift, dtype=float),
+                                               Q_MIN, Q_MAX)
+    timed = np.asarray(timed_clearance(np.concatenate(
+        [np.broadcast_to(held, (ticks, 1, 7)), ahead], axis=1)), dtype=float)  # (K, 1 + C)
+    now = np.asarray(clearance(np.vstack([q_now[None], drifting, flat])), dtype=float)
+    along = now[1 + len(drifting):].reshape(count, -1).min(axis=1)
+    holding = min(float(now[: 1 + len(drifting)].min()), float(timed[:, 0].min()))
+    score = np.where(valid, np.minimum(along, timed[:, 1:].min(axis=0)), -np.inf)
+    best = int(np.argmax(score))
+    if not np.isfinite(score[best]) or score[best] <= holding:
         return None, -np.inf
     return targets[best], float(score[best])
