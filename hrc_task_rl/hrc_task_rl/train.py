@@ -14,7 +14,7 @@ import json
 import sys
 from pathlib import Path
 
-from .core.training import PAPER_HYPERPARAMETERS, TrainConfig, train
+from .core.training import PAPER_HYPERPARAMETERS, POLICIES, TrainConfig, train
 
 BACKENDS = ("inproc", "ros")
 
@@ -38,6 +38,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--n-steps", type=int, default=PAPER_HYPERPARAMETERS["n_steps"],
                         help="env steps per policy update, over all envs")
     parser.add_argument("--batch-size", type=int, default=PAPER_HYPERPARAMETERS["batch_size"])
+    parser.add_argument("--policy", choices=POLICIES, default="mlp",
+                        help="mlp: the paper's MlpPolicy; spatial: conv score map whose "
+                             "soft-argmax is the action mean (hrc_task_rl.core.policy_net)")
     parser.add_argument("--ppo-kwargs", type=json.loads, default={},
                         help='further PPO arguments as JSON, e.g. \'{"gamma": 0.5}\'')
     parser.add_argument("--checkpoint-every", type=int, default=1000,
@@ -55,7 +58,7 @@ def main(argv: list[str] | None = None) -> int:
         seed=args.seed, total_steps=args.total_steps, learning_rate=args.learning_rate,
         n_steps=args.n_steps, batch_size=args.batch_size,
         checkpoint_every=args.checkpoint_every, resume=args.resume, ppo_kwargs=args.ppo_kwargs,
-        progress_bar=not args.no_progress_bar)
+        progress_bar=not args.no_progress_bar, policy=args.policy)
     if args.backend == "ros":
         from .ros.ros_training import train_over_ros
 

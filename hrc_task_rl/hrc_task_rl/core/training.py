@@ -5,6 +5,8 @@ PPO defaults (n_epochs 10, gamma 0.99, gae_lambda 0.95, clip_range 0.2, ent_coef
 0.5, max_grad_norm 0.5, a [64, 64] tanh MLP for policy and value) — the paper names no others.
 ``n_steps`` is the rollout of one policy update, as with the paper's single environment: with
 ``n_envs`` vectorised environments each collects ``n_steps // n_envs`` steps per update.
+``policy`` selects the network: ``"mlp"`` (the paper's) or ``"spatial"`` (a conv soft-argmax
+actor-critic, :mod:`hrc_task_rl.core.policy_net`); the PPO algorithm is the same for both.
 """
 
 from __future__ import annotations
@@ -21,6 +23,23 @@ PAPER_HYPERPARAMETERS = {"learning_rate": 5e-4, "n_steps": 200, "batch_size": 50
 # PPO arguments a TrainConfig sets itself (not through ppo_kwargs).
 RESERVED_PPO_KWARGS = frozenset({"policy", "env", "learning_rate", "n_steps", "batch_size",
                                  "seed", "device", "tensorboard_log", "verbose"})
+POLICIES = ("mlp", "spatial")
+
+
+def policy_spec(name: str) -> tuple[str | type, dict]:
+    """The SB3 ``policy`` argument and default ``policy_kwargs`` of a network by name.
+
+    ``"mlp"``: the paper's MlpPolicy (SB3 defaults). ``"spatial"``:
+    :class:`~hrc_task_rl.core.policy_net.SpatialSoftArgmaxPolicy` (imported only then: it
+    needs torch).
+    """
+    if name == "mlp":
+        return "MlpPolicy", {}
+    if name == "spatial":
+        from .policy_net import SpatialSoftArgmaxPolicy
+
+        return SpatialSoftArgmaxPolicy, {}
+    raise ValueError(f"unknown policy {name!r}; choose one of {POLICIES}")
 
 
 @dataclass(frozen=True)
@@ -43,6 +62,8 @@ class TrainConfig:
         ppo_kwargs: further PPO constructor arguments beyond Table I (e.g. ``gamma``,
             ``policy_kwargs``); empty = SB3's defaults. Ignored when resuming (the model
             keeps its own).
+        policy: network name (:data:`POLICIES`); its default
+            ``policy_kwargs`` are updated by ``ppo_kwargs["policy_kwargs"]``.
     """
 
     out_dir: Path
@@ -59,8 +80,11 @@ class TrainConfig:
     progress_bar: bool = True
     torch_threads: int = 1
     ppo_kwargs: dict = field(default_factory=dict)
+    policy: str = "mlp"
 
     def __post_init__(self) -> None:
+        if self.policy not in POLICIES:
+            raise ValueError(f"policy must be one of {POLICIES}, got {self.policy!r}")
         if self.n_envs < 1:
             raise ValueError(f"n_envs must be >= 1, got {self.n_envs}")
         if self.total_steps < 1:
@@ -112,10 +136,13 @@ def train(config: TrainConfig,
             model = PPO.load(str(config.resume), env=vec_env, device="cpu",
                              tensorboard_log=str(out_dir / "tb"))
         else:
-            model = PPO("MlpPolicy", vec_env, learning_rate=config.learning_rate,
+            policy, policy_kwargs = policy_spec(config.policy)
+            ppo_kwargs = dict(config.ppo_kwargs)
+            ppo_kwargs["policy_kwargs"] = {**policy_kwargs, **ppo_kwargs.get("policy_kwargs", {})}
+            model = PPO(policy, vec_env, learning_rate=config.learning_rate,
                         n_steps=config.n_steps // config.n_envs, batch_size=config.batch_size,
                         seed=config.seed, device="cpu", tensorboard_log=str(out_dir / "tb"),
-                        verbose=0, **config.ppo_kwargs)
+                        verbose=0, **ppo_kwargs)
         callbacks = [EpisodeMetricsCallback(), EpisodeCsvCallback(out_dir / "episodes.csv")]
         if config.checkpoint_every > 0:
             callbacks.append(CheckpointCallback(
