@@ -162,6 +162,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--eval-every", type=int, default=1000)
     parser.add_argument("--train-seed", type=int, default=0)
     parser.add_argument("--n-envs", type=int, default=1)
+    parser.add_argument("--learning-rate", type=float, default=None, help="default: Table I")
     parser.add_argument("--ppo-kwargs", type=json.loads, default={})
     args = parser.parse_args(argv)
     seeds = [args.seed + k for k in range(args.episodes)]
@@ -182,7 +183,8 @@ def main(argv: list[str] | None = None) -> int:
     kwargs = dict(args.ppo_kwargs)
     kwargs["policy_kwargs"] = {**policy_kwargs, **kwargs.get("policy_kwargs", {})}
     vec = make_vec_env(make_surrogate_env, n_envs=args.n_envs, seed=args.train_seed)
-    model = PPO(policy, vec, learning_rate=PAPER_HYPERPARAMETERS["learning_rate"],
+    learning_rate = args.learning_rate or PAPER_HYPERPARAMETERS["learning_rate"]
+    model = PPO(policy, vec, learning_rate=learning_rate,
                 n_steps=PAPER_HYPERPARAMETERS["n_steps"] // args.n_envs,
                 batch_size=PAPER_HYPERPARAMETERS["batch_size"], seed=args.train_seed,
                 device="cpu", verbose=0, **kwargs)

@@ -45,6 +45,8 @@ def build_parser() -> argparse.ArgumentParser:
                         help='further PPO arguments as JSON, e.g. \'{"gamma": 0.5}\'')
     parser.add_argument("--checkpoint-every", type=int, default=1000,
                         help="env steps between checkpoints (0: none)")
+    parser.add_argument("--max-wall-minutes", type=float, default=0.0,
+                        help="stop and save after this much wall time (0: no limit)")
     parser.add_argument("--resume", type=Path, default=None, help="model zip to continue")
     parser.add_argument("--no-progress-bar", action="store_true")
     return parser
@@ -58,7 +60,8 @@ def main(argv: list[str] | None = None) -> int:
         seed=args.seed, total_steps=args.total_steps, learning_rate=args.learning_rate,
         n_steps=args.n_steps, batch_size=args.batch_size,
         checkpoint_every=args.checkpoint_every, resume=args.resume, ppo_kwargs=args.ppo_kwargs,
-        progress_bar=not args.no_progress_bar, policy=args.policy)
+        progress_bar=not args.no_progress_bar, policy=args.policy,
+        max_wall_minutes=args.max_wall_minutes)
     if args.backend == "ros":
         from .ros.ros_training import train_over_ros
 

@@ -79,3 +79,14 @@ def test_policy_names(tmp_path):
         policy_spec("cnn")
     with pytest.raises(ValueError):
         TrainConfig(out_dir=tmp_path, policy="cnn")
+
+
+def test_wall_clock_limit_stops_training_early_and_still_saves(tmp_path):
+    from stable_baselines3 import PPO
+
+    config = TrainConfig(out_dir=tmp_path / "run", total_steps=400, n_steps=40, batch_size=20,
+                         checkpoint_every=0, progress_bar=False, max_wall_minutes=1e-9)
+    model = PPO.load(str(train(config, env_factory=make_scripted_env)))
+    assert 1 <= model.num_timesteps < 400
+    with pytest.raises(ValueError):
+        TrainConfig(out_dir=tmp_path, max_wall_minutes=-1.0)

@@ -92,3 +92,28 @@ class EpisodeCsvCallback(BaseCallback):
         if self._file is not None:
             self._file.close()
             self._file = None
+
+
+class WallClockLimitCallback(BaseCallback):
+    """Stops training once ``max_seconds`` of wall time have passed since it started.
+
+    SB3 then ends ``learn`` after the current env step, so the final model is saved as usual
+    (a training budget in wall time, e.g. "PPO within 30 minutes").
+    """
+
+    def __init__(self, max_seconds: float, verbose: int = 0) -> None:
+        super().__init__(verbose)
+        if not (math.isfinite(max_seconds) and max_seconds > 0):
+            raise ValueError(f"max_seconds must be finite and > 0, got {max_seconds}")
+        self.max_seconds = float(max_seconds)
+        self._start = 0.0
+        self.stopped_at: int | None = None  # timesteps when the limit stopped training
+
+    def _on_training_start(self) -> None:
+        self._start = time.monotonic()
+
+    def _on_step(self) -> bool:
+        if time.monotonic() - self._start < self.max_seconds:
+            return True
+        self.stopped_at = self.num_timesteps
+        return False

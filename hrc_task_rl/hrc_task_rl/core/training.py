@@ -12,6 +12,7 @@ actor-critic, :mod:`hrc_task_rl.core.policy_net`); the PPO algorithm is the same
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from functools import partial
@@ -64,6 +65,8 @@ class TrainConfig:
             keeps its own).
         policy: network name (:data:`POLICIES`); its default
             ``policy_kwargs`` are updated by ``ppo_kwargs["policy_kwargs"]``.
+        max_wall_minutes: stop (and save) once this much wall time has passed, even before
+            ``total_steps`` (0: no limit).
     """
 
     out_dir: Path
@@ -81,10 +84,13 @@ class TrainConfig:
     torch_threads: int = 1
     ppo_kwargs: dict = field(default_factory=dict)
     policy: str = "mlp"
+    max_wall_minutes: float = 0.0
 
     def __post_init__(self) -> None:
         if self.policy not in POLICIES:
             raise ValueError(f"policy must be one of {POLICIES}, got {self.policy!r}")
+        if not (math.isfinite(self.max_wall_minutes) and self.max_wall_minutes >= 0):
+            raise ValueError(f"max_wall_minutes must be >= 0, got {self.max_wall_minutes}")
         if self.n_envs < 1:
             raise ValueError(f"n_envs must be >= 1, got {self.n_envs}")
         if self.total_steps < 1:
@@ -121,7 +127,7 @@ def train(config: TrainConfig,
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
-    from .callbacks import EpisodeCsvCallback, EpisodeMetricsCallback
+    from .callbacks import EpisodeCsvCallback, EpisodeMetricsCallback, WallClockLimitCallback
 
     torch.set_num_threads(config.torch_threads)
     out_dir = Path(config.out_dir)
@@ -148,6 +154,8 @@ def train(config: TrainConfig,
             callbacks.append(CheckpointCallback(
                 save_freq=max(1, config.checkpoint_every // config.n_envs),
                 save_path=str(out_dir / "checkpoints"), name_prefix="ppo_hrc"))
+        if config.max_wall_minutes > 0:
+            callbacks.append(WallClockLimitCallback(60.0 * config.max_wall_minutes))
         model.learn(total_timesteps=config.total_steps, callback=CallbackList(callbacks),
                     progress_bar=config.progress_bar, tb_log_name="ppo",
                     reset_num_timesteps=config.resume is None)
