@@ -1,10 +1,11 @@
-"""swept_arms: the observed arms plus each primitive moved on by one tick of its velocity."""
+"""swept_arms: the observed arms plus each primitive moved on by one tick of its velocity;
+arms_after: the arms where they will be (not swept)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from hrc_motion.core.arm_prediction import swept_arms
+from hrc_motion.core.arm_prediction import arms_after, swept_arms
 from hrc_sim.core.arms import arms_state
 from hrc_sim.core.scene import SceneConfig
 from hrc_sim.core.types import HumanArmsState
@@ -61,3 +62,38 @@ def test_copies_cover_a_long_horizon_without_gaps():
     spheres = [c for c in swept.capsules[len(now.capsules):] if c.kind == now.capsules[1].kind]
     offsets = [c.start[0] - now.capsules[1].start[0] for c in spheres]
     np.testing.assert_allclose(offsets, 0.01 * np.arange(1, 10), atol=1e-9)
+
+
+def test_arms_after_moves_every_primitive_and_keeps_none_of_the_old():
+    before = arms(0.0, [[0.40, -0.20], [0.70, 0.30]])
+    now = arms(PERIOD, [[0.41, -0.20], [0.70, 0.30]])  # left hand: 0.3 m/s along +x
+    later = arms_after(before, now, 3 * PERIOD, max_speed=1.0)
+    assert later.stamp == now.stamp and len(later.capsules) == len(now.capsules)
+    for moved, source in zip(later.capsules, now.capsules):
+        assert (moved.side, moved.kind, moved.radius) == (source.side, source.kind, source.radius)
+        expected = [0.03, 0.0, 0.0] if source.side == now.capsules[0].side else [0.0, 0.0, 0.0]
+        np.testing.assert_allclose(moved.start - source.start, expected, atol=1e-9)
+    assert arms_after(None, now, PERIOD, 1.0) is now
+
+
+def test_arms_after_caps_a_jump_like_the_sweep():
+    before = arms(0.0, [[0.30, -0.20], [0.70, 0.30]])
+    now = arms(PERIOD, [[0.60, -0.20], [0.70, 0.30]])
+    later = arms_after(before, now, PERIOD, max_speed=0.6)
+    for moved, source in zip(later.capsules, now.capsules):
+        assert np.linalg.norm(moved.start - source.start) <= 0.6 * PERIOD + 1e-9
+
+
+def test_a_moved_capsule_equals_one_built_and_validated_there():
+    now = arms(PERIOD, [[0.41, -0.20], [0.70, 0.30]])
+    shift = np.array([0.01, -0.02, 0.0])
+    for source in now.capsules:
+        moved = source.moved(shift, 2 * shift)
+        built = type(source)(source.side, source.kind, source.start + shift,
+                             source.end + 2 * shift, source.radius)
+        assert np.array_equal(moved.start, built.start)
+        assert np.array_equal(moved.end, built.end)
+        assert (moved.side, moved.kind, moved.radius) == (built.side, built.kind, built.radius)
+        assert not moved.start.flags.writeable and not moved.end.flags.writeable
+        with pytest.raises(ValueError, match="finite"):
+            source.moved(np.array([np.nan, 0.0, 0.0]), shift)

@@ -240,6 +240,23 @@ def test_exact_checker_follows_every_arms_update_although_built_lazily():
     assert checked > 200
 
 
+def test_swapping_back_to_an_earlier_arms_state_answers_as_for_a_fresh_one():
+    # set_human_arms restores a recently seen HumanArmsState from a cache: every answer after a
+    # swap back must equal a fresh model's, and an equal-looking new state is derived anew.
+    samples = [HumanArmsState(float(i), arms)
+               for i, (_, arms) in enumerate(random_scene_samples(12, seed=11))]
+    qs = np.array([q for q, _ in random_scene_samples(30, seed=12)])
+    model = CollisionModel(inflation=0.02)
+    for index in [0, 1, 0, 2, 1, 3, 4, 5, 0, 5, 1, 6, 7, 2, 8, 0]:
+        model.set_human_arms(samples[index])
+        fresh = CollisionModel(inflation=0.02)
+        fresh.set_human_arms(HumanArmsState(samples[index].stamp, samples[index].capsules))
+        np.testing.assert_array_equal(model.min_distances(qs), fresh.min_distances(qs))
+        np.testing.assert_array_equal(model.path_in_collision(qs), fresh.path_in_collision(qs))
+        assert [model.in_collision(q) for q in qs] == [fresh.in_collision(q) for q in qs]
+        assert model.human_capsules == samples[index].capsules
+
+
 def arms_across_the_table() -> tuple[Capsule, ...]:
     """Both forearms lying along x at y = ±0.1 over the workspace, hands towards the robot."""
     arms = []

@@ -1,6 +1,6 @@
 """A whole in-process episode that had a robot-arm contact (PyBullet truth), and has none now.
 
-Seed 1011, uniform arms, the logical baseline, deterministic motion: the task planner's wait
+Seed 1015, uniform arms, the logical baseline, deterministic motion: the task planner's wait
 after an occupied goal used to hold the robot in place (robot.hold + tick) while a simulated
 hand, which ignores the robot, walked into it. That wait now goes through the executor's
 stand-by, which retreats on fresh data (tests/motion/test_stand_by.py has the scripted scene).
@@ -15,7 +15,7 @@ from hrc_task_rl.core.inproc import PickAndDropTaskExecutor, make_inproc_env
 from hrc_task_rl.core.rollout import run_episode
 from hrc_task_rl.core.strategies import make_strategy
 
-SEED = 1011  # was 1000, then 1006: the retreat and speed changes since move the robot elsewhere
+SEED = 1015  # was 1000, 1006, 1011: the retreat and speed changes since move the robot elsewhere
 MOTION = {"planning_iterations": 3000, "latency_charge": "fixed"}
 ENV = {"human_model": "uniform", "num_to_pick": 3, "max_steps": 6, "motion": MOTION}
 
@@ -52,7 +52,7 @@ def test_the_seed_had_a_contact_while_the_robot_held_in_place():
 @pytest.mark.parametrize("strategy, human_model, seed",
                          [("logical", "uniform", 5024), ("sequential", "uniform", 5003),
                           ("random", "uniform", 12025), ("logical", "gaussian", 40015),
-                          ("random", "gaussian", 50098)])
+                          ("random", "gaussian", 50098), ("logical", "uniform", 70070)])
 def test_study_episodes_where_the_robot_was_cornered_have_no_contact(strategy, human_model,
                                                                       seed):
     # bench/safety_study.py: logical/5024 (run 1) — after a failed task the robot
@@ -71,6 +71,12 @@ def test_study_episodes_where_the_robot_was_cornered_have_no_contact(strategy, h
     # random/gaussian/50098 (run on 630c487): descending at full following speed past a hand,
     # the robot overshot its last checked waypoint by ~2 cm and grazed it (1 tick); it now
     # approaches waypoints near the arms' sweep at half speed (speed and separation).
+    # logical/uniform/70070 (run on a368a29): a hand came on at 1 cm per tick while the robot
+    # went on towards its goal (at half speed) until the goal was taken, 2 cm from the hand;
+    # the retreat from there changed direction every tick, the PD-driven arm stalled, and a
+    # finger grazed the hand mid-tick (1 tick). The robot now stands (hold or retreat) instead
+    # of stepping towards the arms' sweep within the retreat margin, and the retreat rolls
+    # each direction out from the robot's current motion.
     env = make_inproc_env(human_model=human_model, motion=MOTION)
     try:
         chosen = make_strategy(strategy, env.task.actions, env.goal_check, seed=seed)

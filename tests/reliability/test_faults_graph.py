@@ -58,22 +58,31 @@ def short_lease_env(ros_graph, ros_peer):
     return robot, motion, env
 
 
+def motion_server_killed_during(ros_graph, ros_peer, robot, motion, call, moving: str):
+    """Run ``call`` in a thread; once the robot is commanded, SIGKILL ``motion`` and restart
+    it at once (as bring-up's restart-on-death does: the graph lists the new server while the
+    dead one's lease runs, and the pending goal is still the dead one's). Returns (the call's
+    result, seconds from the kill to that result)."""
+    with ThreadPoolExecutor(1) as pool:
+        running = pool.submit(call)
+        ros_peer.wait_for(lambda: len(robot.commands) >= MOVING or running.done(), NO_HANG,
+                          moving)
+        assert not running.done(), "the call ended before the fault was injected"
+        motion.kill()
+        killed = time.monotonic()
+        start_motion(ros_graph, label="motion_server_restarted")
+        result = running.result(timeout=NO_HANG)
+    return result, time.monotonic() - killed
+
+
 def test_killed_motion_server_faults_the_step_and_the_env_uses_the_restarted_one(
         shm_guard, ros_graph, ros_peer):
     robot, motion, env = short_lease_env(ros_graph, ros_peer)
     block = clear_block(env)
-    with ThreadPoolExecutor(1) as pool:
-        step = pool.submit(env.step, action_for(env, block))
-        ros_peer.wait_for(lambda: len(robot.commands) >= MOVING or step.done(), NO_HANG,
-                          "the robot moving")
-        assert not step.done(), "the task ended before the fault was injected"
-        motion.kill()
-        killed = time.monotonic()
-        # Restarted at once (as bring-up's restart-on-death does): the graph lists the new
-        # server while the dead one's lease runs, and the pending goal is still the dead one's.
-        start_motion(ros_graph, label="motion_server_restarted")
-        _, _, terminated, truncated, info = step.result(timeout=NO_HANG)
-    print(f"step marked failed {time.monotonic() - killed:.1f} s after SIGKILL (2 s lease)")
+    (_, _, terminated, truncated, info), after = motion_server_killed_during(
+        ros_graph, ros_peer, robot, motion, lambda: env.step(action_for(env, block)),
+        "the robot moving")
+    print(f"step marked failed {after:.1f} s after SIGKILL (2 s lease)")
     assert info["executor_fault"] and truncated and not terminated
     assert not info["achieved"] and info["task_id"] == block.id and info["failures"] == 1
 
@@ -86,17 +95,12 @@ def test_killed_motion_server_faults_the_step_and_the_env_uses_the_restarted_one
 def test_killed_motion_server_faults_the_hold_and_the_next_hold_uses_the_restarted_one(
         shm_guard, ros_graph, ros_peer):
     robot, motion, env = short_lease_env(ros_graph, ros_peer)
-    with ThreadPoolExecutor(1) as pool:
-        hold = pool.submit(env.executor.hold, 30.0)
-        # A standing robot is commanded every tick too (it re-sends its hold target).
-        ros_peer.wait_for(lambda: len(robot.commands) >= MOVING or hold.done(), NO_HANG,
-                          "the robot standing by")
-        assert not hold.done(), "the hold ended before the fault was injected"
-        motion.kill()
-        killed = time.monotonic()
-        start_motion(ros_graph, label="motion_server_restarted")
-        assert hold.result(timeout=NO_HANG) is False
-    print(f"hold failed {time.monotonic() - killed:.1f} s after SIGKILL (2 s lease)")
+    # A standing robot is commanded every tick too (it re-sends its hold target).
+    held, after = motion_server_killed_during(ros_graph, ros_peer, robot, motion,
+                                              lambda: env.executor.hold(30.0),
+                                              "the robot standing by")
+    assert held is False
+    print(f"hold failed {after:.1f} s after SIGKILL (2 s lease)")
     assert env.executor.hold(0.5) is True and env.executor.last_hold.ticks == 15
 
 

@@ -13,7 +13,7 @@ nothing (no duplicate primitive), so static scenes are checked exactly as before
 from __future__ import annotations
 
 import numpy as np
-from hrc_sim.core.types import Capsule, HumanArmsState
+from hrc_sim.core.types import HumanArmsState
 
 _STILL = 1e-6  # metres; a primitive that moves less than this per horizon is not duplicated
 
@@ -63,8 +63,7 @@ def swept_arms(previous: HumanArmsState | None, current: HumanArmsState, horizon
         if max(float(np.linalg.norm(m)) for m in moves) > _STILL:
             for k in range(1, copies + 1):
                 f = k / copies
-                predicted.append(Capsule(now.side, now.kind, now.start + f * moves[0],
-                                         now.end + f * moves[1], now.radius))
+                predicted.append(now.moved(f * moves[0], f * moves[1]))
     return HumanArmsState(current.stamp, tuple(current.capsules) + tuple(predicted))
 
 
@@ -77,5 +76,4 @@ def arms_after(previous: HumanArmsState | None, current: HumanArmsState, horizon
     if displacements is None:
         return current
     return HumanArmsState(current.stamp, tuple(
-        Capsule(now.side, now.kind, now.start + moves[0], now.end + moves[1], now.radius)
-        for now, moves in zip(current.capsules, displacements)))
+        now.moved(*moves) for now, moves in zip(current.capsules, displacements)))

@@ -63,6 +63,7 @@ from hrc_motion.core.kinematics import (
     forward_kinematics_batch,
 )
 
+_HUMAN_CACHE_SIZE = 4  # HumanArmsStates whose derived arrays set_human_arms keeps
 _FRAMES = np.array([c.frame for c in PANDA_CAPSULES])
 _LOCAL = np.stack(
     [np.array([c.start, c.end], dtype=np.float64) for c in PANDA_CAPSULES]
@@ -158,36 +159,58 @@ class CollisionModel:
         self._exact = FclScene(self.bin_low, self.bin_high, margin, self.finger_opening)
         self.held_radius: float | None = None
         self.set_finger_opening(finger_opening)
+        # id(arms) -> (arms, derived fields) of the last few HumanArmsStates (set_human_arms).
+        self._human_cache: dict[int, tuple[HumanArmsState, tuple]] = {}
         self.set_human_arms(())
 
     # ---------------------------------------------------------------- obstacles
     def set_human_arms(self, arms: Iterable[Capsule] | HumanArmsState) -> None:
-        """Replace the human primitives (a HumanArmsState or Capsules; empty: no human)."""
+        """Replace the human primitives (a HumanArmsState or Capsules; empty: no human).
+
+        A HumanArmsState seen among the last few is restored from a cache instead of being
+        re-derived (it is immutable): the executor swaps between the arms now and the arms
+        swept ahead several times per control tick."""
+        if isinstance(arms, HumanArmsState):
+            cached = self._human_cache.get(id(arms))
+            if cached is not None and cached[0] is arms:
+                self._restore_human(cached[1])
+                return
+        fields = self._derive_human(arms)
+        if isinstance(arms, HumanArmsState):
+            if len(self._human_cache) >= _HUMAN_CACHE_SIZE:
+                self._human_cache.pop(next(iter(self._human_cache)))
+            self._human_cache[id(arms)] = (arms, fields)
+        self._restore_human(fields)
+
+    def _derive_human(self, arms: Iterable[Capsule] | HumanArmsState) -> tuple:
+        """What the checks need of the human primitives (arrays, bounds), as a tuple."""
         capsules = tuple(arms.capsules if isinstance(arms, HumanArmsState) else arms)
         for capsule in capsules:
             if not isinstance(capsule, Capsule):
                 raise TypeError(f"expected hrc_sim Capsule, got {type(capsule).__name__}")
-        self.human_capsules = capsules
         if capsules:
-            self._human_start = np.stack([c.start for c in capsules])  # (H, 3)
-            self._human_end = np.stack([c.end for c in capsules])
-            self._human_radius = np.array([c.radius for c in capsules])
+            start = np.stack([c.start for c in capsules])  # (H, 3)
+            end = np.stack([c.end for c in capsules])
+            radius = np.array([c.radius for c in capsules])
         else:
-            self._human_start = self._human_end = np.zeros((0, 3))
-            self._human_radius = np.zeros(0)
-        self._human_scalar = [(tuple(c.start), tuple(c.end), c.radius) for c in capsules]
+            start = end = np.zeros((0, 3))
+            radius = np.zeros(0)
+        scalar = [(tuple(c.start), tuple(c.end), c.radius) for c in capsules]
         # Bounding box of all human primitives grown by radius + inflation (empty: inverted).
         if capsules:
-            grow = (self._human_radius + self.inflation)[:, None]
-            low = np.minimum(self._human_start, self._human_end) - grow
-            high = np.maximum(self._human_start, self._human_end) + grow
-            self._human_box = (*low.min(axis=0), *high.max(axis=0))
+            grow = (radius + self.inflation)[:, None]
+            low = np.minimum(start, end) - grow
+            high = np.maximum(start, end) + grow
+            box = (*low.min(axis=0), *high.max(axis=0))
         else:
-            self._human_box = (np.inf, np.inf, np.inf, -np.inf, -np.inf, -np.inf)
-        self._human_centre = 0.5 * (self._human_start + self._human_end)
-        self._human_reach = (
-            0.5 * np.linalg.norm(self._human_end - self._human_start, axis=-1) + self._human_radius
-        )
+            box = (np.inf, np.inf, np.inf, -np.inf, -np.inf, -np.inf)
+        centre = 0.5 * (start + end)
+        reach = 0.5 * np.linalg.norm(end - start, axis=-1) + radius
+        return capsules, start, end, radius, scalar, box, centre, reach
+
+    def _restore_human(self, fields: tuple) -> None:
+        (self.human_capsules, self._human_start, self._human_end, self._human_radius,
+         self._human_scalar, self._human_box, self._human_centre, self._human_reach) = fields
         # The FCL scene is rebuilt only when the exact checker is next asked (building its
         # objects costs ~1 ms, and the executor replaces the arms every control tick).
         self._exact_stale = True

@@ -33,8 +33,10 @@ time, through a `RobotInterface` (in-process World or ROS: identical logic). Eac
    (and, if it is occupied, replan around) the way back like any other waypoint; when only
    the way back is blocked and the plan's own next m waypoints are free, re-RRT* stands (hold
    or retreat) up to ``rejoin_patience`` ticks for it to clear before it replans; and while
-   the way back's next step would bring the robot closer to the swept arms and within the
-   margin, it stands up to ``rejoin_stand_limit`` ticks (after a retreat). Stale data
+   the next step (of the way back or of the plan) would bring the robot closer to the swept
+   arms and within the margin, it stands (hold, or retreat) up to ``approach_stand_limit``
+   ticks per move and again after each retreat (speed and separation: an arm coming on
+   stops the robot's approach before it is close, not when its goal is taken). Stale data
    never moves the robot: no retreat then. ``MoveResult.retreat_ticks`` counts them.
    The robot also stands this way outside moves: `Executor.stand_by` (the task planner's
    wait after an occupied goal).
@@ -207,7 +209,7 @@ class Executor:
                 self.robot.send(q_goal)
                 self._tick(state)
                 continue
-            if self._stands_before_rejoining(state):
+            if self._stands_before_approaching(state):
                 self._hold_tick(state, fresh=True)
                 continue
             if cfg.strategy == "re-rrt":
@@ -278,20 +280,22 @@ class Executor:
         state.rejoin_wait += 1
         return True
 
-    def _stands_before_rejoining(self, state: MoveState) -> bool:
-        """Off the plan after a retreat, the next step of the way back would bring the robot
-        closer to the arms swept ``retreat_horizon`` ahead, and within ``retreat_margin`` of
-        them: stand (hold, or retreat) instead, up to ``rejoin_stand_limit`` ticks per
-        retreat. Stepping straight back towards the arm it just evaded at following speed
-        left the robot no time to stop when the arm came on (bench/safety_study.py)."""
-        if (state.connector == 0 or not self._checks_own_path() or self.clearance is None
-                or state.rejoin_stand >= self.config.rejoin_stand_limit):
+    def _stands_before_approaching(self, state: MoveState) -> bool:
+        """The next step (of the plan, or of the way back after a retreat) would bring the
+        robot closer to the arms swept ``retreat_horizon`` ahead, and within
+        ``retreat_margin`` of them: stand (hold, or retreat) instead, up to
+        ``approach_stand_limit`` ticks per move and again after each retreat. Stepping
+        towards an arm that comes on left the robot too little room to get away once its goal
+        was taken (bench/safety_study.py: logical/gaussian/40015 on the way back after a
+        retreat, logical/uniform/70070 on the plan)."""
+        if (not self._checks_own_path() or self.clearance is None
+                or state.approach_stand >= self.config.approach_stand_limit):
             return False
         now, step = self._evasion_clearance(
             np.vstack([self.robot.joint_positions(), state.path[0]]))
         if step >= self.config.retreat_margin or step >= now:
             return False
-        state.rejoin_stand += 1
+        state.approach_stand += 1
         return True
 
     def _follow_tick(self, state: MoveState) -> None:
@@ -430,7 +434,8 @@ class Executor:
         # robot k ticks on against the arms k ticks on); the one-tick motion against the
         # arms the checker holds.
         lead = dict(drift=drift, extend_ticks=self._horizon_ticks(),
-                    extend_valid=self._static_valid, timed_clearance=self._timed_clearance)
+                    extend_valid=self._static_valid, timed_clearance=self._timed_clearance,
+                    accel=self.retreat_step)
         target, _ = choose_retreat(q_now, steps, self.checker.configs_valid,
                                    self.clearance, cfg.check_resolution,
                                    way_valid=self._static_valid if escape else None, **lead)
@@ -453,7 +458,7 @@ class Executor:
             connector = per_tick_waypoints(np.vstack([target, resume[0]]), self.max_step)[:-1]
             state.path = np.vstack([connector, resume])
             state.connector = len(connector)
-            state.rejoin_stand = 0
+            state.approach_stand = 0
         self._tick(state)
         return True
 

@@ -47,8 +47,9 @@ class ExecutorConfig:
         retreat_seed: seed of those directions (re-seeded at every move: reproducible).
         rejoin_patience: ticks a re-RRT* robot that retreated off its plan stands (hold or
             retreat) while only the way back is blocked, before it replans (0: at once).
-        rejoin_stand_limit: ticks a robot that retreated stands, per retreat, rather than step
-            back towards the arms' sweep (executor.py, step 4); then it follows again.
+        approach_stand_limit: ticks a following robot stands, per move and again after each
+            retreat, rather than step towards the arms' sweep within ``retreat_margin``
+            (executor.py, step 4); then it follows again.
         slow_distance: metres; a waypoint closer than this to the arms swept
             ``retreat_horizon`` ahead is approached at ``slow_fraction`` of the speed.
         slow_fraction: fraction (0, 1] of the way to such a waypoint covered per tick
@@ -82,7 +83,7 @@ class ExecutorConfig:
     retreat_random_candidates: int = 16
     retreat_seed: int = 0
     rejoin_patience: int = 0
-    rejoin_stand_limit: int = 30
+    approach_stand_limit: int = 30
     slow_distance: float = 0.10
     slow_fraction: float = 0.5
     predict_arms: bool = True
@@ -99,10 +100,10 @@ class ExecutorConfig:
         if int(self.rejoin_patience) != self.rejoin_patience or self.rejoin_patience < 0:
             raise ValueError(f"rejoin_patience must be an integer >= 0, got "
                              f"{self.rejoin_patience}")
-        if int(self.rejoin_stand_limit) != self.rejoin_stand_limit or (
-                self.rejoin_stand_limit < 0):
-            raise ValueError(f"rejoin_stand_limit must be an integer >= 0, got "
-                             f"{self.rejoin_stand_limit}")
+        if int(self.approach_stand_limit) != self.approach_stand_limit or (
+                self.approach_stand_limit < 0):
+            raise ValueError(f"approach_stand_limit must be an integer >= 0, got "
+                             f"{self.approach_stand_limit}")
         for name in ("lookahead", "replan_period", "settle_ticks"):
             if int(getattr(self, name)) != getattr(self, name) or getattr(self, name) < 1:
                 raise ValueError(f"{name} must be an integer >= 1, got {getattr(self, name)}")

@@ -27,7 +27,8 @@ class MoveState:
         # Waypoints at the head of `path` that lead back to it after a retreat.
         self.connector = 0
         self.rejoin_wait = 0  # ticks stood waiting for the way back to the plan
-        self.rejoin_stand = 0  # ticks stood since the last retreat: way back toward an arm
+        self.approach_stand = 0  # ticks stood (this move / since the last retreat) not to
+        # step towards the swept arms
         self.trail: list[np.ndarray] = []  # recent measured configurations, oldest first
         self.replans = self.plan_requests = self.planning_failures = 0
         self.ticks = self.hold_ticks = self.stale_ticks = self.contacts = 0

@@ -112,6 +112,7 @@ def choose_retreat(
     extend_ticks: int = 0,
     extend_valid: ValidityFunction | None = None,
     timed_clearance: TimedClearanceFunction | None = None,
+    accel: np.ndarray | None = None,
 ) -> tuple[np.ndarray | None, float]:
     """The best retreat target from ``q_now`` among ``q_now + steps``, or None.
 
@@ -140,6 +141,11 @@ def choose_retreat(
     one tick. Against a moving arm the swept region holds the whole horizon at once, so a
     robot inside it sees every direction as bad; in time, retreating ahead of the arm faster
     than it comes is a gain (``clearance`` then judges the one-tick motion only).
+    ``accel``: (7,) radians per tick the robot's per-tick step can change by (with
+    ``timed_clearance``): the way there is then rolled out from the ``drift`` as the robot
+    follows it — a reversal stalls before it gets going — instead of at full step from the
+    first tick, so a direction the robot is already moving in wins over a marginally better
+    one it cannot start in time (choosing those every tick left it stalled in place).
 
     Returns:
         ((7,) target or None, the winner's clearance in metres or -inf).
@@ -177,7 +183,7 @@ def choose_retreat(
     valid = valid.all(axis=1)
     if timed_clearance is not None and extend_ticks > 0:
         return _choose_in_time(q_now, targets, moves, flat, valid, drift, drifting, clearance,
-                               extend_ticks, extend_valid, timed_clearance)
+                               extend_ticks, extend_valid, timed_clearance, accel)
     ahead = np.zeros((0, 7))
     if extend_ticks > 0:
         ahead = np.clip(q_now + extend_ticks * moves, Q_MIN, Q_MAX)
@@ -202,12 +208,31 @@ def choose_retreat(
     return targets[best], float(score[best])
 
 
+def _rollout(q_now: np.ndarray, moves: np.ndarray, drift: np.ndarray | None, ticks: int,
+             accel: np.ndarray | None) -> np.ndarray:
+    """(K, C, 7) configurations k = 1 .. K ticks on while stepping by the (C, 7) ``moves``:
+    at full step from the first tick without ``accel``; else from the (7,) ``drift`` as the
+    initial step, changing by at most ``accel`` per tick (joint-clipped)."""
+    if accel is None:
+        ks = np.arange(1, ticks + 1)
+        return np.clip(q_now + ks[:, None, None] * moves[None], Q_MIN, Q_MAX)
+    step = np.zeros_like(moves) + (0.0 if drift is None else np.asarray(drift, dtype=float))
+    q = np.broadcast_to(q_now, moves.shape)
+    ahead = []
+    for _ in range(ticks):
+        step = step + np.clip(moves - step, -accel, accel)
+        q = np.clip(q + step, Q_MIN, Q_MAX)
+        ahead.append(q)
+    return np.stack(ahead)
+
+
 def _choose_in_time(q_now, targets, moves, flat, valid, drift, drifting, clearance,
-                    ticks, extend_valid, timed_clearance) -> tuple[np.ndarray | None, float]:
+                    ticks, extend_valid, timed_clearance,
+                    accel) -> tuple[np.ndarray | None, float]:
     """`choose_retreat`'s scoring with ``timed_clearance`` (see there)."""
     count = len(targets)
     ks = np.arange(1, ticks + 1)
-    ahead = np.clip(q_now + ks[:, None, None] * moves[None], Q_MIN, Q_MAX)  # (K, C, 7)
+    ahead = _rollout(q_now, moves, drift, ticks, accel)  # (K, C, 7)
     if extend_valid is not None:
         reachable = np.asarray(extend_valid(ahead.reshape(-1, 7)), dtype=bool).reshape(ticks,
                                                                                       count)

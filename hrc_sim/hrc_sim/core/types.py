@@ -72,6 +72,22 @@ class Capsule:
         if not np.isfinite(self.radius) or self.radius <= 0.0:
             raise ValueError(f"Capsule radius must be finite and > 0, got {self.radius}")
 
+    def moved(self, start_shift: np.ndarray, end_shift: np.ndarray) -> Capsule:
+        """This primitive with its start and end shifted by the (3,) displacements (metres).
+
+        Side, kind and radius are this one's, already validated, so only the new end points
+        are checked (the arm prediction builds dozens of these every control tick)."""
+        start, end = self.start + start_shift, self.end + end_shift
+        if not (np.all(np.isfinite(start)) and np.all(np.isfinite(end))):
+            raise ValueError("Capsule end points must be finite")
+        start.setflags(write=False)
+        end.setflags(write=False)
+        moved = object.__new__(Capsule)
+        for name, value in (("side", self.side), ("kind", self.kind), ("start", start),
+                            ("end", end), ("radius", self.radius)):
+            object.__setattr__(moved, name, value)
+        return moved
+
 
 @dataclass(frozen=True)
 class HumanArmsState:
