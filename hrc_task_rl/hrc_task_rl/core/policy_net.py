@@ -51,11 +51,13 @@ class SoftArgmaxExtractor(BaseFeaturesExtractor):
         observation_space: Box of shape (3, rows, cols).
         channels: hidden conv channels.
         block_bias: initial weight of the block layer added to the scores (a prior that the
-            policy should point at a cell with a block; learnable).
+            policy should point at a cell with a block; learnable). 5 rather than 2: fewer
+            failures early in training on the surrogate (bench/ppo_surrogate.py, 60 episodes,
+            log_std_init -1: 4.92 vs 5.35 after 4 000 steps).
     """
 
     def __init__(self, observation_space: gym.spaces.Box, channels: int = 16,
-                 block_bias: float = 2.0) -> None:
+                 block_bias: float = 5.0) -> None:
         shape = observation_space.shape
         if shape is None or len(shape) != 3 or shape[0] != 3:
             raise ValueError(f"expected a (3, rows, cols) observation space, got {shape}")
