@@ -99,6 +99,9 @@ logger = logging.getLogger(__name__)
 _TRAIL_LENGTH = 8  # measured configurations kept for retreating along the travelled path
 _PARTIAL_STEPS = (0.5, 0.25)  # shorter copies of every retreat candidate (retreat.py)
 _TRAIL_GAP = 0.2  # rad; a kept trail farther than this from the robot is another episode's
+# Calls of at most this many configurations share a per-observation memo of the swept
+# clearance (the approach, slow-down and retreat checks of one tick ask for the same ones).
+_EVASION_MEMO_ROWS = 2
 
 
 class Executor:
@@ -149,6 +152,7 @@ class Executor:
         self._observed: tuple[HumanArmsState | None, HumanArmsState | None] = (None, None)
         self._trail: list[np.ndarray] = []  # the last move's travelled trail, oldest first
         self._arms_ahead = self._arms  # the arms swept over the retreat horizon
+        self._evasion_memo: dict[bytes, float] = {}  # configuration -> swept clearance
 
     # ------------------------------------------------------------------ one move
     def move_to(self, q_goal: np.ndarray) -> MoveResult:
@@ -359,6 +363,7 @@ class Executor:
         # What evasion looks at: the arms swept over `retreat_horizon` (ticks ahead, copies
         # about every tick); planning and checking see one tick ahead only.
         horizon_ticks = self._horizon_ticks()
+        self._evasion_memo = {}
         self._arms_ahead = swept_arms(older, arms, horizon_ticks * self.robot.control_period,
                                       cfg.max_human_speed, copies=horizon_ticks)
         if cfg.predict_arms:
@@ -371,7 +376,22 @@ class Executor:
 
     def _evasion_clearance(self, qs: np.ndarray) -> np.ndarray:
         """(N,) clearance of (N, 7) configurations to the arms swept ``retreat_horizon``
-        ahead (what the retreat triggers on and maximises)."""
+        ahead (what the retreat triggers on and maximises). Small calls go through a memo
+        that each new observation clears (the checker's state, held block included, does
+        not change between observations within a tick)."""
+        qs = np.asarray(qs, dtype=float).reshape(-1, 7)
+        if len(qs) > _EVASION_MEMO_ROWS:
+            return self._swept_clearance(qs)
+        memo = self._evasion_memo
+        keys = [row.tobytes() for row in qs]
+        missing = [i for i, key in enumerate(keys) if key not in memo]
+        if missing:
+            for i, value in zip(missing, self._swept_clearance(qs[missing]), strict=True):
+                memo[keys[i]] = float(value)
+        return np.array([memo[key] for key in keys])
+
+    def _swept_clearance(self, qs: np.ndarray) -> np.ndarray:
+        """`_evasion_clearance` computed (no memo)."""
         arms = self._arms
         self.checker.set_obstacles(self._arms_ahead)
         try:
