@@ -63,7 +63,9 @@ from hrc_motion.core.kinematics import (
     forward_kinematics_batch,
 )
 
-_HUMAN_CACHE_SIZE = 4  # HumanArmsStates whose derived arrays set_human_arms keeps
+# HumanArmsStates whose derived arrays set_human_arms keeps: a retreat tick swaps between the
+# arms now, swept ahead and 9 timed predictions (executor.py).
+_HUMAN_CACHE_SIZE = 12
 _FRAMES = np.array([c.frame for c in PANDA_CAPSULES])
 _LOCAL = np.stack(
     [np.array([c.start, c.end], dtype=np.float64) for c in PANDA_CAPSULES]

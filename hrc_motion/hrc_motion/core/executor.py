@@ -153,6 +153,7 @@ class Executor:
         self._trail: list[np.ndarray] = []  # the last move's travelled trail, oldest first
         self._arms_ahead = self._arms  # the arms swept over the retreat horizon
         self._evasion_memo: dict[bytes, float] = {}  # configuration -> swept clearance
+        self._arms_in_time: list[HumanArmsState] = []  # the arms 1, 2, ... ticks on
 
     # ------------------------------------------------------------------ one move
     def move_to(self, q_goal: np.ndarray) -> MoveResult:
@@ -364,6 +365,7 @@ class Executor:
         # about every tick); planning and checking see one tick ahead only.
         horizon_ticks = self._horizon_ticks()
         self._evasion_memo = {}
+        self._arms_in_time = []
         self._arms_ahead = swept_arms(older, arms, horizon_ticks * self.robot.control_period,
                                       cfg.max_human_speed, copies=horizon_ticks)
         if cfg.predict_arms:
@@ -405,11 +407,14 @@ class Executor:
         older, newer = self._observed
         arms = self._arms
         period = self.robot.control_period
+        timed = self._arms_in_time  # per observation: both retreat calls of a tick share it
+        while len(timed) < len(qs):
+            timed.append(arms_after(older, newer, (len(timed) + 1) * period,
+                                    self.config.max_human_speed))
         result = np.empty(qs.shape[:2])
         try:
             for k, row in enumerate(qs):
-                self.checker.set_obstacles(arms_after(older, newer, (k + 1) * period,
-                                                      self.config.max_human_speed))
+                self.checker.set_obstacles(timed[k])
                 result[k] = self.clearance(row)
         finally:
             self.checker.set_obstacles(arms)
