@@ -58,6 +58,7 @@ executor does not depend on a particular kinematics, collision or planner implem
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 import time
@@ -394,31 +395,32 @@ class Executor:
 
     def _swept_clearance(self, qs: np.ndarray) -> np.ndarray:
         """`_evasion_clearance` computed (no memo)."""
-        arms = self._arms
-        self.checker.set_obstacles(self._arms_ahead)
-        try:
+        with self._obstacles_swapped(self._arms_ahead):
             return self.clearance(qs)
-        finally:
-            self.checker.set_obstacles(arms)
 
     def _timed_clearance(self, qs: np.ndarray) -> np.ndarray:
         """(K, N) clearance of (K, N, 7) configurations, row k against the arms predicted
         k + 1 control ticks ahead (`arms_after`; the observed arms without a velocity)."""
         older, newer = self._observed
-        arms = self._arms
         period = self.robot.control_period
         timed = self._arms_in_time  # per observation: both retreat calls of a tick share it
         while len(timed) < len(qs):
             timed.append(arms_after(older, newer, (len(timed) + 1) * period,
                                     self.config.max_human_speed))
         result = np.empty(qs.shape[:2])
-        try:
-            for k, row in enumerate(qs):
-                self.checker.set_obstacles(timed[k])
+        for k, row in enumerate(qs):
+            with self._obstacles_swapped(timed[k]):
                 result[k] = self.clearance(row)
-        finally:
-            self.checker.set_obstacles(arms)
         return result
+
+    @contextlib.contextmanager
+    def _obstacles_swapped(self, obstacles: HumanArmsState):
+        """The checker holds ``obstacles`` inside the block, this tick's arms again after."""
+        self.checker.set_obstacles(obstacles)
+        try:
+            yield
+        finally:
+            self.checker.set_obstacles(self._arms)
 
     def _set_arms(self, arms: HumanArmsState) -> None:
         self._arms = arms
@@ -426,12 +428,8 @@ class Executor:
 
     def _static_valid(self, qs: np.ndarray) -> np.ndarray:
         """(N,) validity of (N, 7) configurations against the table and the bin only."""
-        arms = self._arms
-        self.checker.set_obstacles(HumanArmsState(arms.stamp, ()))
-        try:
+        with self._obstacles_swapped(HumanArmsState(self._arms.stamp, ())):
             return np.asarray(self.checker.configs_valid(qs), dtype=bool)
-        finally:
-            self.checker.set_obstacles(arms)
 
     def _touch_free(self, qs: np.ndarray) -> np.ndarray:
         """(N,) configurations free of the table and the bin and not touching the arms the
