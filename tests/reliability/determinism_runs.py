@@ -25,8 +25,8 @@ GROUND_TRUTH = {"/perception/human_arms": "/sim/human_arms", "/perception/tasks"
 
 @dataclass(frozen=True)
 class Step:
-    """One env step as the evaluation sees it (StepRecord's fields); compared with ``==``, so
-    floats must be bit-equal."""
+    """One env step as the evaluation sees it (StepRecord's fields); runs are compared through
+    ``outcomes``."""
 
     step: int
     action: tuple[float, float]
@@ -50,6 +50,17 @@ def recorded_episode(env, strategy, seed: int) -> tuple[EpisodeSummary, list[Ste
                           int(info["contacts"]), float(reward)))
 
     return run_episode(env, strategy, seed, on_step=on_step), steps
+
+
+def outcomes(steps) -> list[tuple]:
+    """The per-step outcomes compared between runs (Steps or StepRecords): task, achieved,
+    occupied goal, replans, contacts and the reward to 1e-6. Separations are left out and the
+    reward rounded because where the robot passes and a pushed block comes to rest is not
+    bit-repeatable through ROS (CI once saw a block 6e-8 m apart between two runs: logical's
+    action, which aims at it, and the reward's distance term 1e-9 apart; a reward term is
+    >= 0.01)."""
+    return [(s.step, s.task_id, s.achieved, s.goal_collision, s.replans, s.contacts,
+             round(s.reward, 6)) for s in steps]
 
 
 def make_named_strategy(name: str, env, seed: int):

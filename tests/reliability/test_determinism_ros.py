@@ -13,7 +13,8 @@ run seen agrees in every
 outcome (task, achieved, occupied goal, replans, contacts, reward), but the minimum separation
 is still not bit-repeatable: mostly equal, sometimes off by 1e-13 m, and once a last-bit
 difference grew through a replan to 0.025 vs 0.035 m (not root-caused). So distances are
-reported, not asserted. The in-process occupied-goal wait retreats (the executor's stand-by),
+reported, not asserted, and rewards compared to 1e-6 (``determinism_runs.outcomes``).
+The in-process occupied-goal wait retreats (the executor's stand-by),
 HrcRosEnv's only acknowledges ticks, so separations differ from in-process too (0.0351 vs
 0.0321 m); outcomes do not.
 """
@@ -28,6 +29,7 @@ from determinism_runs import (
     SIM_PARAMS,
     inprocess_episodes,
     make_named_strategy,
+    outcomes,
     recorded_episode,
 )
 from hrc_task_rl.ros.ros_env import HrcRosEnv
@@ -42,12 +44,6 @@ SEED = 11
 STRATEGY = "logical"
 # A loaded machine must not make the motion server go on with the previous tick's arms.
 ARMS_WAIT = 5.0
-
-
-def outcomes(steps) -> list[tuple]:
-    """The discrete per-step record: task, achieved, occupied goal, replans, contacts, reward."""
-    return [(s.step, s.task_id, s.achieved, s.goal_collision, s.replans, s.contacts, s.reward)
-            for s in steps]
 
 
 def distances(steps) -> list[float]:
@@ -74,8 +70,7 @@ def test_same_seed_same_episode_through_ros(ros_graph, ros_peer):
     assert planner.poll() == 0, planner.log_text()[-3000:]
     ros_peer.wait_for(lambda: len(records) >= len(steps), 10.0, "the planner's step records")
     assert all(r.seed == SEED and r.strategy == STRATEGY for r in records)
-    assert [(r.step, r.task_id, r.achieved, r.goal_collision, r.replans, r.contacts, r.reward)
-            for r in records] == outcomes(steps)
+    assert outcomes(records) == outcomes(steps)
 
     # The in-process twin: same decisions and outcomes.
     ((expected, expected_steps),) = inprocess_episodes(STRATEGY, [SEED])

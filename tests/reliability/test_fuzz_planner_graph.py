@@ -10,7 +10,14 @@ from __future__ import annotations
 import itertools
 
 import pytest
-from determinism_runs import EPISODE, GROUND_TRUTH, MOTION, SIM_PARAMS, inprocess_episodes
+from determinism_runs import (
+    EPISODE,
+    GROUND_TRUTH,
+    MOTION,
+    SIM_PARAMS,
+    inprocess_episodes,
+    outcomes,
+)
 from fuzz_inputs import Tally, bad_human_arms, bad_joint_state, bad_task_list
 from hypothesis import HealthCheck, given, settings
 from sensor_msgs.msg import JointState
@@ -71,10 +78,7 @@ def test_task_planner_ignores_bad_input_during_an_episode(ros_graph, ros_peer):
         ros_peer.node.destroy_timer(timer)
     assert planner.poll() == 0, planner.log_text()[-3000:]
     ros_peer.wait_for(lambda: len(records) >= len(expected), 10.0, "the planner's records")
-    got = [(r.step, r.task_id, r.achieved, r.goal_collision, r.replans, r.contacts, r.reward)
-           for r in records]
-    assert got == [(s.step, s.task_id, s.achieved, s.goal_collision, s.replans, s.contacts,
-                    s.reward) for s in expected]
+    assert outcomes(records) == outcomes(expected)
     log = planner.log_text()
     for warning in ("dropping task list", "dropping human arms", "dropping /joint_states"):
         assert warning in log, warning
