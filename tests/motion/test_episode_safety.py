@@ -1,6 +1,6 @@
 """A whole in-process episode that had a robot-arm contact (PyBullet truth), and has none now.
 
-Seed 1015, uniform arms, the logical baseline, deterministic motion: the task planner's wait
+Seed 1019, uniform arms, the logical baseline, deterministic motion: the task planner's wait
 after an occupied goal used to hold the robot in place (robot.hold + tick) while a simulated
 hand, which ignores the robot, walked into it. That wait now goes through the executor's
 stand-by, which retreats on fresh data (tests/motion/test_stand_by.py has the scripted scene).
@@ -15,7 +15,7 @@ from hrc_task_rl.core.inproc import PickAndDropTaskExecutor, make_inproc_env
 from hrc_task_rl.core.rollout import run_episode
 from hrc_task_rl.core.strategies import make_strategy
 
-SEED = 1015  # was 1000, 1006, 1011: the retreat and speed changes since move the robot elsewhere
+SEED = 1019  # was 1000, 1006, 1011, 1015: later motion changes move the robot elsewhere
 MOTION = {"planning_iterations": 3000, "latency_charge": "fixed"}
 ENV = {"human_model": "uniform", "num_to_pick": 3, "max_steps": 6, "motion": MOTION}
 

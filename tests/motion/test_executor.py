@@ -366,3 +366,42 @@ def test_hold_clips_a_measured_configuration_just_past_a_limit():
     assert within_limits(held)
     assert held[6] == Q_MIN[6]
     np.testing.assert_array_equal(held[:6], measured[:6])
+
+
+def test_a_reached_goal_is_reached_at_rest(world):
+    result, _ = run_move(world, script((0.0, CLEAR)))
+    assert result.success, result.message
+    assert np.max(np.abs(world.joint_velocities())) < 0.1  # rad/s (settle_speed 0.05)
+
+
+def test_come_to_rest_stops_a_moving_robot(world):
+    world.reset(0, num_blocks=0, human_motion=script((0.0, CLEAR)))
+    world.set_joint_positions(Q_START)
+    robot = RecordingRobot(world)
+    executor = build_executor(robot, STACK)
+    path = per_tick_waypoints(np.vstack([Q_START, Q_GOAL]), executor.max_step)
+    for q in path[:10]:  # ten ticks of full speed towards the goal
+        robot.send(q)
+        robot.tick()
+    assert np.max(np.abs(world.joint_velocities())) > 0.5
+    result = executor.come_to_rest()
+    assert result.success and result.message == "at rest" and 0 < result.ticks <= 30
+    assert np.max(np.abs(world.joint_velocities())) < 0.1
+
+
+@pytest.mark.parametrize("height, sweeps", [(0.05, False), (0.30, True)])
+def test_near_the_table_a_retreat_step_only_rises(world, height, sweeps):
+    # The checker does not model the blocks on the table: below sweep_height a retreat step
+    # sideways would push them off it.
+    world.reset(0, num_blocks=0, human_motion=script((0.0, CLEAR)))
+    executor = build_executor(RecordingRobot(world), STACK)
+    q_now = q_at((0.5, 0.0, height))
+    rng = np.random.default_rng(0)
+    steps = rng.normal(size=(200, 7)) * 0.03
+    kept = executor._clear_of_table_blocks(q_now, steps)
+    assert 0 < len(kept) < len(steps) if not sweeps else len(kept) == len(steps)
+    if not sweeps:
+        grasp = grasp_pose(q_now)[:3, 3]
+        moved = np.array([grasp_pose(q_now + step)[:3, 3] - grasp for step in kept])
+        assert np.all(moved[:, 2] > 0.0)
+        assert np.all(np.hypot(moved[:, 0], moved[:, 1]) <= moved[:, 2] * 1.1 + 1e-4)

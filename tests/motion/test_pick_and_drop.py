@@ -61,6 +61,31 @@ def test_block_ends_in_the_bin(world):
     assert math.isfinite(result.min_distance) and result.min_distance > 0.0
 
 
+def test_the_robot_is_at_rest_when_it_grasps_and_releases_so_the_block_lands_in_the_bin(world):
+    # A move used to end as the arm passed through its goal (up to 1.3 rad/s): the block was
+    # let go at ~1 m/s and flew out of the bin (it still counted as dropped).
+    stack, blocks = stack_for(world)
+    block = clear_blocks(blocks)[0]
+    robot = stack.executor.robot
+    speeds = []
+    command = robot.gripper
+
+    def gripper(close, width=0.0):
+        speeds.append(float(np.max(np.abs(world.joint_velocities()))))
+        return command(close, width)
+
+    robot.gripper = gripper
+    assert stack.pick_and_drop.run(block.id, top_of(block), yaw=block.yaw).success
+    assert len(speeds) == 2 and max(speeds) < 0.1  # grasp, release (rad/s)
+    for _ in range(30):  # a second for the block to fall and settle
+        robot.hold()
+        robot.tick()
+    final = next(b for b in world.all_blocks() if b.id == block.id)
+    offset = np.abs(final.position[:2] - np.asarray(SCENE.bin_center))
+    assert np.all(offset <= np.asarray(SCENE.bin_size[:2]) / 2), final.position
+    assert 0.0 < final.position[2] < SCENE.bin_size[2]
+
+
 def test_two_tasks_in_a_row(world):
     stack, blocks = stack_for(world, seed=2)
     chosen = clear_blocks(blocks)[:2]

@@ -114,3 +114,19 @@ def test_executor_fault_truncates_the_episode():
     assert info["executor_faults"] == 1 and info["failures"] == 1 and not info["achieved"]
     _, info = env.reset(seed=2)
     assert info["executor_faults"] == 0
+
+
+def test_a_block_pushed_out_of_the_workspace_is_no_longer_a_task():
+    env, world, executor = make_env()
+    env.reset(seed=1)
+    pushed = world.blocks[0]
+    world.blocks[0] = Block(0, (pushed.position[0], -0.42, 0.025), pushed.yaw, pushed.state)
+    assert not env.scene.in_workspace(world.blocks[0].position[:2])
+    obs, _, _, _, info = env.step(aim(pushed))  # aims where it was: the nearest task now
+    assert info["task_id"] != 0 and executor.executed == [info["task_id"]]
+    assert obs[0].sum() == 10  # the pushed block is not drawn (nor the one just picked)
+    assert 0 not in [b.id for b in env.planner_view().blocks]
+    for block_id in [i for i in world.blocks if i != 0]:
+        world.blocks.pop(block_id)
+    _, _, terminated, _, _ = env.step(np.zeros(2, dtype=np.float32))
+    assert terminated  # only an unreachable block is left

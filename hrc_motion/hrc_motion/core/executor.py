@@ -41,7 +41,8 @@ time, through a `RobotInterface` (in-process World or ROS: identical logic). Eac
    The robot also stands this way outside moves: `Executor.stand_by` (the task planner's
    wait after an occupied goal).
 5. The move succeeds when the path is used up and the robot is within ``goal_tolerance`` of the
-   goal; it fails on timeout (``max_duration`` seconds of robot time).
+   goal and at rest (``settle_speed``); it fails on timeout (``max_duration`` seconds of robot
+   time).
 
 Planning latency is charged in robot time: while planning the robot holds, and after a
 planning request it keeps holding (ticking the robot, so the humans keep moving), at least one
@@ -121,6 +122,8 @@ class Executor:
             retreat.py); without it no retreat happens.
         lift: (7,) configuration -> (L, 7) joint directions raising the hand, extra retreat
             candidates (retreat.py); None: none.
+        grasp_jacobian: (7,) configuration -> (grasp point (3,), its (3, 7) position
+            Jacobian), for the retreat's ``sweep_height`` rule; None: no such rule.
     """
 
     def __init__(
@@ -134,6 +137,7 @@ class Executor:
         should_stop: Callable[[], bool] | None = None,
         clearance: ClearanceFunction | None = None,
         lift: Callable[[np.ndarray], np.ndarray] | None = None,
+        grasp_jacobian: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]] | None = None,
     ) -> None:
         self.robot = robot
         self.checker = checker
@@ -144,6 +148,7 @@ class Executor:
         self.should_stop = should_stop or (lambda: False)
         self.clearance = clearance
         self.lift = lift
+        self.grasp_jacobian = grasp_jacobian
         self.max_step = QD_MAX * self.config.speed_scale * robot.control_period
         self.retreat_step = QD_MAX * self.config.retreat_speed_scale * robot.control_period
         # Called after every tick with the current (K, 7) remaining path (for visualisation).
@@ -194,7 +199,7 @@ class Executor:
                 self._request_plan(state, q_goal, counts_as_replan=False)
                 continue
             if len(state.path) == 0:
-                if self._converged(q_goal):
+                if self._converged(q_goal, state):
                     return self._finish(state, True, False, "reached")
                 if state.settle_ticks >= cfg.settle_ticks:
                     return self._finish(
@@ -275,6 +280,21 @@ class Executor:
                 return self._finish(state, False, False, "cancelled")
             self._stand_tick(state)
         return self._finish(state, True, False, "stood by")
+
+    def come_to_rest(self) -> MoveResult:
+        """Stand (hold, or retreat as in `stand_by`) until the robot is at rest
+        (``settle_speed``), at most ``settle_ticks`` ticks: what comes before letting go of a
+        block after a failed move, which can end with the robot at speed. The MoveResult's
+        success says whether it came to rest."""
+        state = self._new_state(self.robot.joint_positions())
+        for _ in range(self.config.settle_ticks):
+            if len(state.trail) >= 2 and self._at_rest(state):  # a measured rest
+                return self._finish(state, True, False, "at rest")
+            if self.should_stop():
+                return self._finish(state, False, False, "cancelled")
+            self._stand_tick(state)
+        at_rest = self._at_rest(state)
+        return self._finish(state, at_rest, False, "at rest" if at_rest else "still moving")
 
     # ------------------------------------------------------------------ tick kinds
     def _waiting_to_rejoin(self, state: MoveState) -> bool:
@@ -436,6 +456,19 @@ class Executor:
         checker holds (clearance > 0 without the inflation)."""
         return self._static_valid(qs) & (np.asarray(self.clearance(qs), dtype=float) > 0.0)
 
+    def _clear_of_table_blocks(self, q_now: np.ndarray, steps: np.ndarray) -> np.ndarray:
+        """The (C, 7) retreat steps that do not sweep along the table: with the grasp point
+        below ``sweep_height``, only those raising it (to first order) at least as much as
+        they move it sideways (config doc)."""
+        if self.grasp_jacobian is None:
+            return steps
+        point, linear = self.grasp_jacobian(q_now)
+        if point[2] >= self.config.sweep_height:
+            return steps
+        motion = steps @ linear.T  # (C, 3) grasp-point displacement, metres
+        rise = motion[:, 2]
+        return steps[(rise > 0.0) & (np.hypot(motion[:, 0], motion[:, 1]) <= rise)]
+
     def _retreat_tick(self, state: MoveState) -> bool:
         """One retreat step (module doc, step 4) if needed and possible; False: hold."""
         cfg = self.config
@@ -449,6 +482,7 @@ class Executor:
                                    ascent=clearance_ascent(q_now, self._evasion_clearance),
                                    partial_steps=_PARTIAL_STEPS,
                                    lift=None if self.lift is None else self.lift(q_now))
+        steps = self._clear_of_table_blocks(q_now, steps)
         # From a rejected start (an arm inside the inflated robot) only the target must be
         # accepted; the way there only has to avoid the table and the bin (retreat.py).
         escape = not self.checker.config_valid(q_now)
@@ -505,9 +539,17 @@ class Executor:
         if self.on_path is not None and state.path is not None:
             self.on_path(state.path)
 
-    def _converged(self, q_goal: np.ndarray) -> bool:
+    def _converged(self, q_goal: np.ndarray, state: MoveState) -> bool:
         error = np.max(np.abs(self.robot.joint_positions() - q_goal))
-        return bool(error <= self.config.goal_tolerance)
+        return bool(error <= self.config.goal_tolerance) and self._at_rest(state)
+
+    def _at_rest(self, state: MoveState) -> bool:
+        """No joint moved faster than ``settle_speed`` over the last tick (the trail's last
+        two configurations; a robot with no trail has not moved under this executor)."""
+        if len(state.trail) < 2:
+            return True
+        step = np.max(np.abs(state.trail[-1] - state.trail[-2]))
+        return bool(step <= self.config.settle_speed * self.robot.control_period)
 
     # ------------------------------------------------------------------ planning
     def _request_plan(self, state: MoveState, q_goal: np.ndarray, counts_as_replan: bool) -> None:

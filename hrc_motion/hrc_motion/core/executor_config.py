@@ -29,6 +29,10 @@ class ExecutorConfig:
         max_obstacle_age: human-arm data older than this (s) means hold.
         max_duration: a move that has not reached its goal after this long fails (s).
         goal_tolerance: max |joint error| (rad) at which the goal counts as reached.
+        settle_speed: max joint speed (rad/s, over the last tick) at which the robot counts
+            as at rest: a goal is reached only at rest, and `Executor.come_to_rest` waits for
+            it. A move used to end as the arm passed through its goal at up to 1.3 rad/s,
+            so a block was let go at ~1 m/s, thrown out of the bin or off the table.
         settle_ticks: ticks the robot may take to converge once the path is used up.
         speed_scale: fraction of the Panda's joint velocity limits used between waypoints.
         latency_charge: "measured" (planner wall time) or "fixed" (`fixed_latency`).
@@ -45,6 +49,11 @@ class ExecutorConfig:
         retreat_speed_scale: fraction of the joint velocity limits one retreat step uses.
         retreat_random_candidates: random step directions tried besides the fixed ones.
         retreat_seed: seed of those directions (re-seeded at every move: reproducible).
+        sweep_height: grasp-point height (m above the table) below which a retreat step must
+            raise the grasp point at least as much as it moves it sideways. The checker does
+            not model the blocks on the table, and retreats sideways at grasp height swept
+            them across it (logical seed 1000: four blocks pushed at up to 2 m/s, two out of
+            the workspace); above it the fingers and a held block clear them.
         rejoin_patience: ticks a re-RRT* robot that retreated off its plan stands (hold or
             retreat) while only the way back is blocked, before it replans (0: at once).
         approach_stand_limit: ticks a following robot stands, per move and again after each
@@ -72,6 +81,7 @@ class ExecutorConfig:
     max_duration: float = 20.0
     goal_tolerance: float = 0.01
     settle_ticks: int = 30
+    settle_speed: float = 0.05
     speed_scale: float = 0.5
     latency_charge: str = "measured"
     fixed_latency: float = 0.1
@@ -82,6 +92,7 @@ class ExecutorConfig:
     retreat_speed_scale: float = 1.0
     retreat_random_candidates: int = 16
     retreat_seed: int = 0
+    sweep_height: float = 0.10
     rejoin_patience: int = 0
     approach_stand_limit: int = 30
     slow_distance: float = 0.10
@@ -108,7 +119,7 @@ class ExecutorConfig:
             if int(getattr(self, name)) != getattr(self, name) or getattr(self, name) < 1:
                 raise ValueError(f"{name} must be an integer >= 1, got {getattr(self, name)}")
         for name in ("max_obstacle_age", "max_duration", "goal_tolerance", "fixed_latency",
-                     "retreat_horizon", "slow_distance"):
+                     "retreat_horizon", "slow_distance", "settle_speed", "sweep_height"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"{name} must be finite and >= 0, got {value}")

@@ -160,6 +160,14 @@ def _jacobian(frames: np.ndarray, point: np.ndarray) -> np.ndarray:
     return jac
 
 
+def grasp_jacobian(q) -> tuple[np.ndarray, np.ndarray]:
+    """The grasp point (3,) of the (7,) ``q`` (metres, base frame) and its (3, 7) position
+    Jacobian (metres per radian)."""
+    frames = forward_kinematics(q)
+    point = frames[GRASP_FRAME, :3, 3]
+    return point.copy(), _jacobian(frames, point)[:3]
+
+
 def cartesian_directions(q, directions, damping: float = 0.05) -> np.ndarray:
     """(D, 7) joint-space directions moving the grasp point of the (7,) ``q`` along each of
     the (D, 3) Cartesian ``directions`` (damped least squares on the position Jacobian; the

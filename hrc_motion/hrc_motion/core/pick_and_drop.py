@@ -7,8 +7,9 @@ The joint goals come from `solve_grasp_ik` (gripper pointing down) and are all s
 the robot moves, so an unreachable target fails before anything happens. Replans, planning
 failures, path length, contacts and duration are summed over the moves.
 
-On a failed move after the grasp the gripper is opened where the robot stands, so the next
-task never starts with a block stuck in the hand.
+On a failed move after the grasp the robot comes to rest (`Executor.come_to_rest`, which
+still retreats from an arm) and then opens the gripper where it stands, so the next task never
+starts with a block stuck in the hand and the block is put down, not thrown.
 """
 
 from __future__ import annotations
@@ -219,6 +220,7 @@ class PickAndDrop:
                 if not outcome.success or (phase == "grasp" and not outcome.holding):
                     return self._abort(
                         finish,
+                        moves,
                         phase,
                         holding,
                         f"{phase} failed: {outcome.message or 'no block held'}",
@@ -228,7 +230,8 @@ class PickAndDrop:
             moves.append(move)
             if not move.success:
                 return self._abort(
-                    finish, phase, holding, f"{phase}: {move.message}", move.goal_collision
+                    finish, moves, phase, holding, f"{phase}: {move.message}",
+                    move.goal_collision
                 )
         return finish(True, "done", f"block {task_id} dropped in the bin")
 
@@ -238,8 +241,10 @@ class PickAndDrop:
         if set_held_block is not None:
             set_held_block(self.scene.block_size if holding else None)
 
-    def _abort(self, finish, phase, holding, message, goal_collision=False) -> TaskResult:
+    def _abort(self, finish, moves, phase, holding, message, goal_collision=False
+               ) -> TaskResult:
         if holding:
+            moves.append(self.executor.come_to_rest())  # its ticks count for safety
             self.executor.robot.gripper(close=False)
         self._carry(False)
         return finish(False, phase, message, goal_collision)

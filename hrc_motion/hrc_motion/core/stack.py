@@ -22,7 +22,12 @@ from hrc_sim.core.types import HumanArmsState
 
 from .collision import CollisionModel, held_block_radius
 from .executor import Executor, ExecutorConfig, PlanOutcome
-from .kinematics import GRASP_FRAME, cartesian_directions, forward_kinematics_batch
+from .kinematics import (
+    GRASP_FRAME,
+    cartesian_directions,
+    forward_kinematics_batch,
+    grasp_jacobian,
+)
 from .pick_and_drop import PickAndDrop, PickAndDropConfig
 from .planner import Planner, PlannerConfig
 from .robot_interface import InProcessRobot, RobotInterface
@@ -205,6 +210,7 @@ def build_stack(
         should_stop=should_stop,
         clearance=checker.clearances,
         lift=lambda q: cartesian_directions(q, LIFT_DIRECTIONS),
+        grasp_jacobian=grasp_jacobian,
     )
     pick = PickAndDrop(executor, scene, config.pick_and_drop)
     return MotionStack(robot, checker, planner, executor, pick, config)

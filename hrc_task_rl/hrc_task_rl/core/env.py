@@ -6,6 +6,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 from hrc_sim.core.scene import SceneConfig
+from hrc_sim.core.types import Block
 
 from .goal_check import GripperColumnCheck
 from .grid import ActionMap, WorkspaceGrid
@@ -118,7 +119,7 @@ class HrcEnv(gym.Env):
     def step(self, action):
         if self.episode_seed is None:
             raise RuntimeError("call reset() before step()")
-        decision = self.task.decide(action, self.world.remaining_blocks())
+        decision = self.task.decide(action, self._tasks())
         occupied = (decision.nearest is not None
                     and bool(self.goal_check(decision.nearest, self.world.human_arms())))
         fault = False
@@ -135,7 +136,7 @@ class HrcEnv(gym.Env):
         result = self.task.score(decision, occupied, outcome)
         self.last_result = result
         self.faults += int(fault)
-        terminated = self.task.terminated(len(self.world.remaining_blocks()))
+        terminated = self.task.terminated(len(self._tasks()))
         # A faulted executor cannot be trusted until the next reset: end the episode here.
         truncated = not terminated and (self.task.truncated() or fault)
         info = self._info(result)
@@ -151,11 +152,20 @@ class HrcEnv(gym.Env):
 
     def planner_view(self) -> PlannerView:
         """What a strategy needs for the next decision (observation, blocks, arms)."""
-        return PlannerView(self._observe(), tuple(self.world.remaining_blocks()),
+        return PlannerView(self._observe(), self._tasks(),
                            self.world.human_arms())
 
+    def _tasks(self) -> tuple[Block, ...]:
+        """The remaining blocks the robot may be sent to: those whose centre lies in the
+        table workspace (where the action points and the grid looks). A block pushed out of
+        it (the robot knocks one now and then) is lost to the episode like one in the bin:
+        the pick-and-drop rejects it, and a strategy aiming at it failed every step after
+        (logical, seed 1000: 16 failures of 20 steps)."""
+        return tuple(b for b in self.world.remaining_blocks()
+                     if self.scene.in_workspace(b.position[:2]))
+
     def _observe(self) -> np.ndarray:
-        return self.grid.encode(self.world.remaining_blocks(), self.world.human_arms())
+        return self.grid.encode(self._tasks(), self.world.human_arms())
 
     def _info(self, result: StepResult | None) -> dict:
         info = self.task.info(result)
