@@ -389,19 +389,21 @@ def test_come_to_rest_stops_a_moving_robot(world):
     assert np.max(np.abs(world.joint_velocities())) < 0.1
 
 
-@pytest.mark.parametrize("height, sweeps", [(0.05, False), (0.30, True)])
-def test_near_the_table_a_retreat_step_only_rises(world, height, sweeps):
+@pytest.mark.parametrize("height, prefers", [(0.05, True), (0.30, False)])
+def test_near_the_table_a_retreat_prefers_rising_steps(world, height, prefers):
     # The checker does not model the blocks on the table: below sweep_height a retreat step
-    # sideways would push them off it.
+    # sideways would push them off it, so rising steps are preferred (retreat.choose_retreat).
     world.reset(0, num_blocks=0, human_motion=script((0.0, CLEAR)))
     executor = build_executor(RecordingRobot(world), STACK)
     q_now = q_at((0.5, 0.0, height))
-    rng = np.random.default_rng(0)
-    steps = rng.normal(size=(200, 7)) * 0.03
-    kept = executor._clear_of_table_blocks(q_now, steps)
-    assert 0 < len(kept) < len(steps) if not sweeps else len(kept) == len(steps)
-    if not sweeps:
-        grasp = grasp_pose(q_now)[:3, 3]
-        moved = np.array([grasp_pose(q_now + step)[:3, 3] - grasp for step in kept])
-        assert np.all(moved[:, 2] > 0.0)
-        assert np.all(np.hypot(moved[:, 0], moved[:, 1]) <= moved[:, 2] * 1.1 + 1e-4)
+    steps = np.random.default_rng(0).normal(size=(200, 7)) * 0.03
+    rising = executor._rising_steps(q_now, steps)
+    if not prefers:
+        assert rising is None
+        return
+    assert 0 < rising.sum() < len(steps)
+    grasp = grasp_pose(q_now)[:3, 3]
+    moved = np.array([grasp_pose(q_now + step)[:3, 3] - grasp for step in steps])
+    assert np.all(moved[rising, 2] > 0.0)
+    assert np.all(np.hypot(moved[rising, 0], moved[rising, 1]) <= moved[rising, 2] * 1.1 + 1e-4)
+    assert not np.any(rising & (moved[:, 2] < -1e-4))

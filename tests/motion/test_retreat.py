@@ -111,3 +111,25 @@ def test_lift_directions_become_candidates_within_one_tick():
     up = steps[-1]
     assert np.all(np.abs(up) <= STEP + 1e-12) and np.isclose(np.max(np.abs(up) / STEP), 1.0)
     assert grasp_pose(Q_GRASP + up)[2, 3] > grasp_pose(Q_GRASP)[2, 3] + 0.005
+
+
+def test_a_preferred_step_wins_only_when_it_is_good_enough():
+    model = model_with_hand_at([0.54, -0.28])
+    steps = retreat_candidates(Q_GRASP, STEP, np.random.default_rng(0), 16)
+    valid = lambda qs: ~model.path_in_collision(qs)  # noqa: E731
+    best, best_score = choose_retreat(Q_GRASP, steps, valid, model.min_distances, 0.02)
+    alone = np.array([choose_retreat(Q_GRASP, step[None], valid, model.min_distances,
+                                     0.02)[1] for step in steps])
+    runner_up = int(np.argsort(alone)[-2])  # a step that gains on holding, not the best
+    assert np.isfinite(alone[runner_up])
+    assert not np.allclose(Q_GRASP + steps[runner_up], best)
+    preferred = np.zeros(len(steps), dtype=bool)
+    preferred[runner_up] = True
+    target, score = choose_retreat(Q_GRASP, steps, valid, model.min_distances, 0.02,
+                                   preferred=preferred, good_enough=0.0)
+    np.testing.assert_allclose(target, Q_GRASP + steps[runner_up])
+    assert 0.0 <= score <= best_score
+    target, score = choose_retreat(Q_GRASP, steps, valid, model.min_distances, 0.02,
+                                   preferred=preferred, good_enough=best_score + 1e-3)
+    np.testing.assert_allclose(target, best)  # not good enough: the best of all
+    assert score == best_score

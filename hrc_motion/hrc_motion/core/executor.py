@@ -456,18 +456,18 @@ class Executor:
         checker holds (clearance > 0 without the inflation)."""
         return self._static_valid(qs) & (np.asarray(self.clearance(qs), dtype=float) > 0.0)
 
-    def _clear_of_table_blocks(self, q_now: np.ndarray, steps: np.ndarray) -> np.ndarray:
-        """The (C, 7) retreat steps that do not sweep along the table: with the grasp point
-        below ``sweep_height``, only those raising it (to first order) at least as much as
-        they move it sideways (config doc)."""
+    def _rising_steps(self, q_now: np.ndarray, steps: np.ndarray) -> np.ndarray | None:
+        """(C,) bool: the retreat steps that do not sweep along the table, or None where
+        any step does (grasp point at or above ``sweep_height``): those raising the grasp
+        point (to first order) at least as much as they move it sideways (config doc)."""
         if self.grasp_jacobian is None:
-            return steps
+            return None
         point, linear = self.grasp_jacobian(q_now)
         if point[2] >= self.config.sweep_height:
-            return steps
+            return None
         motion = steps @ linear.T  # (C, 3) grasp-point displacement, metres
         rise = motion[:, 2]
-        return steps[(rise > 0.0) & (np.hypot(motion[:, 0], motion[:, 1]) <= rise)]
+        return (rise > 0.0) & (np.hypot(motion[:, 0], motion[:, 1]) <= rise)
 
     def _retreat_tick(self, state: MoveState) -> bool:
         """One retreat step (module doc, step 4) if needed and possible; False: hold."""
@@ -482,7 +482,6 @@ class Executor:
                                    ascent=clearance_ascent(q_now, self._evasion_clearance),
                                    partial_steps=_PARTIAL_STEPS,
                                    lift=None if self.lift is None else self.lift(q_now))
-        steps = self._clear_of_table_blocks(q_now, steps)
         # From a rejected start (an arm inside the inflated robot) only the target must be
         # accepted; the way there only has to avoid the table and the bin (retreat.py).
         escape = not self.checker.config_valid(q_now)
@@ -493,9 +492,13 @@ class Executor:
         lead = dict(drift=drift, extend_ticks=self._horizon_ticks(),
                     extend_valid=self._static_valid, timed_clearance=self._timed_clearance,
                     accel=self.retreat_step)
+        # Near the table a rising step is preferred when it keeps ``sweep_clearance`` over
+        # the horizon (it spares the blocks there); otherwise the best step of all.
         target, _ = choose_retreat(q_now, steps, self.checker.configs_valid,
                                    self.clearance, cfg.check_resolution,
-                                   way_valid=self._static_valid if escape else None, **lead)
+                                   way_valid=self._static_valid if escape else None,
+                                   preferred=self._rising_steps(q_now, steps),
+                                   good_enough=cfg.sweep_clearance, **lead)
         if target is None and escape:
             # No step leaves the inflated band within a tick. Every option, holding included,
             # then commands a configuration the inflated checker rejects; take the one that

@@ -49,11 +49,15 @@ class ExecutorConfig:
         retreat_speed_scale: fraction of the joint velocity limits one retreat step uses.
         retreat_random_candidates: random step directions tried besides the fixed ones.
         retreat_seed: seed of those directions (re-seeded at every move: reproducible).
-        sweep_height: grasp-point height (m above the table) below which a retreat step must
-            raise the grasp point at least as much as it moves it sideways. The checker does
+        sweep_height: grasp-point height (m above the table) below which a retreat prefers
+            steps raising the grasp point at least as much as they move it sideways, when
+            the best of them keeps ``sweep_clearance`` over the horizon. The checker does
             not model the blocks on the table, and retreats sideways at grasp height swept
-            them across it (logical seed 1000: four blocks pushed at up to 2 m/s, two out of
-            the workspace); above it the fingers and a held block clear them.
+            them across it (logical seed 1000: four blocks pushed at up to 2 m/s, two out
+            of the workspace); a hard rule instead cornered the robot under a descending
+            arm (bench/safety_study.py random/gaussian/90016, -4.4 cm).
+        sweep_clearance: metres of timed clearance (retreat.choose_retreat's score) a rising
+            step needs to be preferred; below it the best step of all is taken.
         rejoin_patience: ticks a re-RRT* robot that retreated off its plan stands (hold or
             retreat) while only the way back is blocked, before it replans (0: at once).
         approach_stand_limit: ticks a following robot stands, per move and again after each
@@ -93,6 +97,7 @@ class ExecutorConfig:
     retreat_random_candidates: int = 16
     retreat_seed: int = 0
     sweep_height: float = 0.10
+    sweep_clearance: float = 0.04
     rejoin_patience: int = 0
     approach_stand_limit: int = 30
     slow_distance: float = 0.10
@@ -119,7 +124,8 @@ class ExecutorConfig:
             if int(getattr(self, name)) != getattr(self, name) or getattr(self, name) < 1:
                 raise ValueError(f"{name} must be an integer >= 1, got {getattr(self, name)}")
         for name in ("max_obstacle_age", "max_duration", "goal_tolerance", "fixed_latency",
-                     "retreat_horizon", "slow_distance", "settle_speed", "sweep_height"):
+                     "retreat_horizon", "slow_distance", "settle_speed", "sweep_height",
+                     "sweep_clearance"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"{name} must be finite and >= 0, got {value}")

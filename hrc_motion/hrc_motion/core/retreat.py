@@ -113,6 +113,8 @@ def choose_retreat(
     extend_valid: ValidityFunction | None = None,
     timed_clearance: TimedClearanceFunction | None = None,
     accel: np.ndarray | None = None,
+    preferred: np.ndarray | None = None,
+    good_enough: float = np.inf,
 ) -> tuple[np.ndarray | None, float]:
     """The best retreat target from ``q_now`` among ``q_now + steps``, or None.
 
@@ -146,6 +148,9 @@ def choose_retreat(
     follows it — a reversal stalls before it gets going — instead of at full step from the
     first tick, so a direction the robot is already moving in wins over a marginally better
     one it cannot start in time (choosing those every tick left it stalled in place).
+    ``preferred``: (C,) bool over ``steps``; the best preferred candidate wins instead of the
+    best overall when its score is at least ``good_enough`` metres (and it beats holding):
+    a preference that never costs clearance below that bar.
 
     Returns:
         ((7,) target or None, the winner's clearance in metres or -inf).
@@ -155,6 +160,8 @@ def choose_retreat(
     moves = targets - q_now
     moving = np.max(np.abs(moves), axis=1) > 1e-9
     targets, moves = targets[moving], moves[moving]
+    if preferred is not None:
+        preferred = np.asarray(preferred, dtype=bool)[moving]
     if len(targets) == 0:
         return None, -np.inf
     samples_per_move = max(1, int(np.ceil(np.max(np.abs(moves)) / resolution)))
@@ -183,7 +190,8 @@ def choose_retreat(
     valid = valid.all(axis=1)
     if timed_clearance is not None and extend_ticks > 0:
         return _choose_in_time(q_now, targets, moves, flat, valid, drift, drifting, clearance,
-                               extend_ticks, extend_valid, timed_clearance, accel)
+                               extend_ticks, extend_valid, timed_clearance, accel, preferred,
+                               good_enough)
     ahead = np.zeros((0, 7))
     if extend_ticks > 0:
         ahead = np.clip(q_now + extend_ticks * moves, Q_MIN, Q_MAX)
@@ -202,10 +210,20 @@ def choose_retreat(
         leads = np.where(reachable, both[1:1 + len(ahead)], -np.inf)
         if np.any(np.isfinite(np.minimum(score, leads))):
             score = np.minimum(score, leads)
-    best = int(np.argmax(score))
+    best = _best(score, preferred, good_enough)
     if not np.isfinite(score[best]) or along[best] <= current:
         return None, -np.inf
     return targets[best], float(score[best])
+
+
+def _best(score: np.ndarray, preferred: np.ndarray | None, good_enough: float) -> int:
+    """Index of the winning score: the best preferred one if it reaches ``good_enough``,
+    else the best of all."""
+    if preferred is not None and np.any(preferred):
+        candidate = int(np.flatnonzero(preferred)[np.argmax(score[preferred])])
+        if score[candidate] >= good_enough:
+            return candidate
+    return int(np.argmax(score))
 
 
 def _rollout(q_now: np.ndarray, moves: np.ndarray, drift: np.ndarray | None, ticks: int,
@@ -227,8 +245,8 @@ def _rollout(q_now: np.ndarray, moves: np.ndarray, drift: np.ndarray | None, tic
 
 
 def _choose_in_time(q_now, targets, moves, flat, valid, drift, drifting, clearance,
-                    ticks, extend_valid, timed_clearance,
-                    accel) -> tuple[np.ndarray | None, float]:
+                    ticks, extend_valid, timed_clearance, accel, preferred=None,
+                    good_enough=np.inf) -> tuple[np.ndarray | None, float]:
     """`choose_retreat`'s scoring with ``timed_clearance`` (see there)."""
     count = len(targets)
     ks = np.arange(1, ticks + 1)
@@ -247,7 +265,7 @@ def _choose_in_time(q_now, targets, moves, flat, valid, drift, drifting, clearan
     along = now[1 + len(drifting):].reshape(count, -1).min(axis=1)
     holding = min(float(now[: 1 + len(drifting)].min()), float(timed[:, 0].min()))
     score = np.where(valid, np.minimum(along, timed[:, 1:].min(axis=0)), -np.inf)
-    best = int(np.argmax(score))
+    best = _best(score, preferred, good_enough)
     if not np.isfinite(score[best]) or score[best] <= holding:
         return None, -np.inf
     return targets[best], float(score[best])
