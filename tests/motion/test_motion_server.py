@@ -203,8 +203,10 @@ def test_sync_result_reports_the_sim_safety_truth(ros_graph, ros_peer, client):
 
     from hrc_interfaces.msg import SimSafety
 
-    safety = ros_peer.collect(SimSafety, "/sim/safety")
-    joints = ros_peer.collect(JointState, "/joint_states")
+    # Deep queues: a loaded test process taking messages late must not lose ticks (depth 10
+    # lost three /sim/safety messages once, under load 4-6).
+    safety = ros_peer.collect(SimSafety, "/sim/safety", qos=1000)
+    joints = ros_peer.collect(JointState, "/joint_states", qos=1000)
     start_graph(ros_graph, "sync")
     client.wait_ready()
     block = client.clear_block()
