@@ -100,12 +100,15 @@ def test_every_message_type_service_and_action_cross_process(shm_guard, ros_grap
     ros_peer.wait_for(send_future.done, 15, "goal acceptance")
     goal_handle = send_future.result()
     assert goal_handle.accepted
+    # Feedback first: rclpy's client drops the goal's feedback callback when the result
+    # response is processed, so feedback taken after it (a loaded peer takes them together)
+    # is lost. The server keeps the result until it is asked for.
+    ros_peer.wait_for(lambda: len(feedback) == 3, 15, "all feedback")
     result_future = goal_handle.get_result_async()
     ros_peer.wait_for(result_future.done, 15, "action result")
     result = result_future.result().result
     assert result.success and result.replans == 3 and result.message == "task 5 done"
     assert result.ee_path_length == pytest.approx(0.775)
-    ros_peer.wait_for(lambda: len(feedback) == 3, 5, "all feedback")
     assert [(f.phase, f.replans) for f in feedback] == [("phase0", 0), ("phase1", 1),
                                                          ("phase2", 2)]
     client.destroy()
