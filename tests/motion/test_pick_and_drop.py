@@ -155,3 +155,18 @@ def test_carried_block_is_part_of_the_collision_check():
     assert checker.distance(q) < free_distance
     checker.set_held_block(None)
     assert checker.config_valid(q)
+
+
+def test_a_failed_grasp_leaves_the_gripper_open(world):
+    # Closed on nothing, the fingers stayed closed, and the next task's descent pushed its
+    # block away with them (logical seed 1000, deterministic motion: 14 grasps in a row failed).
+    stack, blocks = stack_for(world)
+    free = np.array([0.62, 0.0, SCENE.block_size])  # a table point no block is near
+    assert min(np.linalg.norm(b.position[:2] - free[:2]) for b in blocks) > 0.08
+    result = stack.pick_and_drop.run(99, free, yaw=0.0)
+    assert not result.success and result.failed_phase == "grasp", result.message
+    robot = stack.executor.robot
+    for _ in range(15):
+        robot.hold()
+        robot.tick()
+    assert world.finger_width() > 0.075 and world.held_block() is None

@@ -9,7 +9,8 @@ failures, path length, contacts and duration are summed over the moves.
 
 On a failed move after the grasp the robot comes to rest (`Executor.come_to_rest`, which
 still retreats from an arm) and then opens the gripper where it stands, so the next task never
-starts with a block stuck in the hand and the block is put down, not thrown.
+starts with a block stuck in the hand and the block is put down, not thrown; a failed grasp
+opens the gripper again as well.
 """
 
 from __future__ import annotations
@@ -245,6 +246,9 @@ class PickAndDrop:
                ) -> TaskResult:
         if holding:
             moves.append(self.executor.come_to_rest())  # its ticks count for safety
+        if holding or phase == "grasp":
+            # Open after a failed grasp too: the fingers closed on nothing, and the next
+            # task's descent with closed fingers pushed its block away.
             self.executor.robot.gripper(close=False)
         self._carry(False)
         return finish(False, phase, message, goal_collision)
