@@ -222,7 +222,10 @@ def test_sync_result_reports_the_sim_safety_truth(ros_graph, ros_peer, client):
     t_start = stamp(joints[-1])
     status, result = client.run(block.id, top(block))
     assert status == GoalStatus.STATUS_SUCCEEDED, result.message
-    ros_peer.wait_for(safety_up_to_latest_state, 30, "safety truth of the final state")
+    # The result can arrive before the final state does: wait for the sim to re-publish the
+    # state it waits at (every sync.republish_period), then take that one.
+    ros_peer.wait_for(lambda: len(joints) >= 2 and stamp(joints[-1]) == stamp(joints[-2])
+                      and safety_up_to_latest_state(), 30, "the sim waiting at its final state")
     t_end = stamp(joints[-1])
     task = {stamp(m): m for m in list(safety) if t_start < stamp(m) <= t_end}
     period_ns = round(1e9 / PARAMETERS["control_rate"])
