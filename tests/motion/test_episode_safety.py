@@ -87,6 +87,27 @@ def test_study_episodes_where_the_robot_was_cornered_have_no_contact(strategy, h
     assert truth.contact_events == 0 and truth.min_distance > 0.0
 
 
+@pytest.mark.parametrize("strategy, human_model, first, seed",
+                         [("random", "gaussian", 90015, 90016),
+                          ("random", "uniform", 90000, 90002)])
+def test_study_chunks_where_a_rising_only_retreat_was_cornered_have_no_contact(
+        strategy, human_model, first, seed):
+    # bench/safety_study.py on 5c9d130, replayed as the study runs a chunk (one env, the
+    # strategy seeded with the chunk's first seed): below sweep_height only retreat steps
+    # raising the grasp point were allowed, and an arm coming down on the robot at grasp
+    # height met it rising (90016: 54 ticks, -4.4 cm; 90002: 15 ticks, -1.1 cm). Rising steps
+    # are now only preferred when they keep sweep_clearance over the horizon.
+    env = make_inproc_env(human_model=human_model, motion=MOTION)
+    try:
+        chosen = make_strategy(strategy, env.task.actions, env.goal_check, seed=first)
+        for episode_seed in range(first, seed + 1):
+            run_episode(env, chosen, episode_seed)
+        truth = env.world.world.safety  # the last episode's
+    finally:
+        env.close()
+    assert truth.contact_events == 0 and truth.min_distance > 0.0
+
+
 def test_with_the_stand_by_the_same_seed_has_no_contact():
     truth, summary = episode_truth(hold_in_place=False)
     assert truth.contact_events == 0 and truth.contact_ticks == 0
