@@ -34,8 +34,8 @@ def ros_env(env_kwargs: dict, process_cpu: dict | None = None):
     from pathlib import Path
 
     import rclpy
+    from hrc_motion.ros.executors import MultiThreadedExecutor
     from hrc_task_rl.ros.ros_env import HrcRosEnv
-    from rclpy.executors import MultiThreadedExecutor
 
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "launch_scripts"))
     from hrc_graph import Graph

@@ -40,7 +40,7 @@ import rclpy
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from visualization_msgs.msg import MarkerArray
 
@@ -50,6 +50,7 @@ from hrc_interfaces.msg import TaskObjectArray
 from ..core.kinematics import GRASP_FRAME, forward_kinematics_batch
 from ..core.stack import build_stack
 from . import conversions
+from .executors import MultiThreadedExecutor
 from .ros_robot import RobotTimeout, RosRobot
 
 # Parameter name -> default (mirrored in config/motion.yaml).

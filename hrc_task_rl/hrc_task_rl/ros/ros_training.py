@@ -12,7 +12,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import rclpy
-from rclpy.executors import MultiThreadedExecutor
+from hrc_motion.ros.executors import MultiThreadedExecutor
 
 from ..core.training import TrainConfig, train
 from .ros_env import HrcRosEnv

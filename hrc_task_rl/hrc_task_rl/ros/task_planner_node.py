@@ -15,8 +15,9 @@ import sys
 import threading
 
 import rclpy
+from hrc_motion.ros.executors import MultiThreadedExecutor
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.task import Future
 
