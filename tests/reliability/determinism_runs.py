@@ -57,8 +57,8 @@ def outcomes(steps) -> list[tuple]:
     occupied goal, replans, contacts and the reward to 1e-6. Separations are left out and the
     reward rounded because where the robot passes and a pushed block comes to rest is not
     bit-repeatable through ROS (CI once saw a block 6e-8 m apart between two runs: logical's
-    action, which aims at it, and the reward's distance term 1e-9 apart; a reward term is
-    >= 0.01)."""
+    action, which aims at it, and the reward's distance term 1e-9 apart; the discrete terms
+    are >= 0.1, and 1e-6 of the distance term is a micrometre)."""
     return [(s.step, s.task_id, s.achieved, s.goal_collision, s.replans, s.contacts,
              round(s.reward, 6)) for s in steps]
 
