@@ -73,11 +73,13 @@ def test_task_planner_completes_an_episode_with_the_sim_swapped_for_a_driver(
                   planner_remaps=planner, topics=topics) as run:
         node = run._listener.node
 
-        def look(record):  # while the graph is up: who publishes what
-            if not seen:
-                seen["nodes"] = node.get_node_names_and_namespaces()
-                seen["standard"] = node.count_publishers("/joint_states")
-                seen["driver"] = node.count_publishers("/franka/joint_states")
+        def look(record):  # while the graph is up: who publishes what (the graph view
+            # fills in over the first records, so the union of what each record saw)
+            seen.setdefault("nodes", set()).update(node.get_node_names_and_namespaces())
+            seen["standard"] = max(seen.get("standard", 0),
+                                   node.count_publishers("/joint_states"))
+            seen["driver"] = max(seen.get("driver", 0),
+                                 node.count_publishers("/franka/joint_states"))
 
         code = run.run_planner("sequential", "static", episodes=1, seed=3, params=SHORT,
                                timeout=300.0, on_record=look)

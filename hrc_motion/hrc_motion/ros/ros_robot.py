@@ -228,7 +228,7 @@ class RosRobot:
 
     def tick(self) -> None:
         with self._condition:
-            start, start_msg = self._stamp, self._stamp_msg
+            start, start_msg, count = self._stamp, self._stamp_msg, self._states_received
         if self._pending is not None:
             self._last_command, self._pending = self._pending, None
             self._trajectory_pub.publish(
@@ -237,8 +237,13 @@ class RosRobot:
             self._ack_pub.publish(Header(stamp=start_msg))
         with self._condition:
             # Half a period of slack: stamps are rounded to the sim's physics step.
+            # A state from a clock that went back (the sim reset or restarted while this tick
+            # began) is the next state too: waiting for one newer than ``start`` would wait for
+            # ever (seen: the first task after a reset on a restarted sim timed out).
             newer = self._condition.wait_for(
-                lambda: self._stamp >= start + 0.5 * self._period, self._state_timeout)
+                lambda: self._stamp >= start + 0.5 * self._period or (
+                    self._states_received > count and self._stamp < start - 0.5 * self._period),
+                self._state_timeout)
             if not newer:
                 raise RobotTimeout(f"no new /joint_states for {self._state_timeout:.1f} s")
             target = self._stamp - 0.5 * self._period
