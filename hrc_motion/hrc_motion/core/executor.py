@@ -287,14 +287,15 @@ class Executor:
         block after a failed move, which can end with the robot at speed. The MoveResult's
         success says whether it came to rest."""
         state = self._new_state(self.robot.joint_positions())
-        for _ in range(self.config.settle_ticks):
+        for tick in range(self.config.settle_ticks + 1):
             if len(state.trail) >= 2 and self._at_rest(state):  # a measured rest
                 return self._finish(state, True, False, "at rest")
+            if tick == self.config.settle_ticks:
+                break
             if self.should_stop():
                 return self._finish(state, False, False, "cancelled")
             self._stand_tick(state)
-        at_rest = self._at_rest(state)
-        return self._finish(state, at_rest, False, "at rest" if at_rest else "still moving")
+        return self._finish(state, False, False, "still moving")
 
     # ------------------------------------------------------------------ tick kinds
     def _waiting_to_rejoin(self, state: MoveState) -> bool:

@@ -172,8 +172,7 @@ def cartesian_directions(q, directions, damping: float = 0.05) -> np.ndarray:
     """(D, 7) joint-space directions moving the grasp point of the (7,) ``q`` along each of
     the (D, 3) Cartesian ``directions`` (damped least squares on the position Jacobian; the
     orientation is left free). Used by the retreat to lift the hand off the table."""
-    frames = forward_kinematics(q)
-    linear = _jacobian(frames, frames[GRASP_FRAME, :3, 3])[:3]  # (3, 7)
+    _, linear = grasp_jacobian(q)  # (3, 7)
     solve = linear.T @ np.linalg.inv(linear @ linear.T + damping**2 * np.eye(3))  # (7, 3)
     return (solve @ np.asarray(directions, dtype=float).reshape(-1, 3).T).T
 
