@@ -58,6 +58,10 @@ DRIVER_NAMES = {
 }
 
 
+# One rerun, like the other graph fault tests: the recorder's view of node names comes from
+# discovery, and on an idle machine it has twice listed only task_planner and itself for a
+# whole (short) episode (1 of 3 fresh-clone runs; cause not found, the episode itself passed).
+@pytest.mark.flaky(reruns=1)
 def test_task_planner_completes_an_episode_with_the_sim_swapped_for_a_driver(
         shm_guard, domain_id, tmp_path):
     motion = {k: DRIVER_NAMES[k] for k in ("/joint_states", "/arm_controller/joint_trajectory",
