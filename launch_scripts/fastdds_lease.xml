@@ -1,5 +1,6 @@
 <?xml version="1.0" encoding="UTF-8" ?>
-<!-- The bring-up's DDS participant lease: 4 s instead of FastDDS's 20 s, announced every 1 s,
+<!-- The bring-up's DDS participant lease: 4 s instead of FastDDS's 20 s, announced every 0.5 s
+     (also what fastdds_discovery.xml is for: late joiners found within ~0.8 s),
      so the rest of the graph notices a crashed node (e.g. motion_server, which restart-on-death
      then replaces) within ~4 s. Loaded through FASTRTPS_DEFAULT_PROFILES_FILE by
      hrc_bringup.py unless that variable is already set; rmw_fastrtps honours these discovery
@@ -10,7 +11,7 @@
       <builtin>
         <discovery_config>
           <leaseDuration><sec>4</sec></leaseDuration>
-          <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+          <leaseAnnouncement><nanosec>500000000</nanosec></leaseAnnouncement>
         </discovery_config>
       </builtin>
     </rtps>

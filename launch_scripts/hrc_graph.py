@@ -22,6 +22,19 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 SHM_DIR = Path("/dev/shm")
+PROFILES_VARIABLE = "FASTRTPS_DEFAULT_PROFILES_FILE"
+# Announce participants every 0.5 s (see the file for why): the default FastDDS profile of every
+# graph process and of every process hosting a SpinningNode, unless one is set already.
+DISCOVERY_PROFILE = Path(__file__).resolve().parent / "fastdds_discovery.xml"
+
+
+def use_discovery_profile(env) -> None:
+    """Make DISCOVERY_PROFILE the FastDDS profile of `env` (a mapping) unless one is set.
+
+    FastDDS reads its profiles once per process, at the first participant: for os.environ
+    this only takes effect before the process's first rclpy context.
+    """
+    env.setdefault(PROFILES_VARIABLE, str(DISCOVERY_PROFILE))
 _PR_SET_PDEATHSIG = 1
 # Resolved before any fork: the child only calls it (no imports or allocation after fork).
 _prctl = ctypes.CDLL(None, use_errno=True).prctl
@@ -216,6 +229,7 @@ class Graph:
         if domain_id is not None:
             self.env["ROS_DOMAIN_ID"] = str(domain_id)
         self.env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        use_discovery_profile(self.env)
         self.env["PYTHONUNBUFFERED"] = "1"
         self.env.update(extra_env or {})
         self.processes: list[NodeProcess] = []
@@ -278,6 +292,7 @@ class SpinningNode:
         from rclpy.executors import SingleThreadedExecutor
 
         self.domain_id = domain_id
+        use_discovery_profile(os.environ)  # a test process, the evaluation recorder
         self.context = rclpy.Context()
         kwargs = {} if domain_id is None else {"domain_id": int(domain_id)}
         rclpy.init(context=self.context, **kwargs)

@@ -58,6 +58,7 @@ class Bringup:
 
     def __init__(self, args: list[str], domain_id: int) -> None:
         env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id))
+        env.pop("FASTRTPS_DEFAULT_PROFILES_FILE")  # conftest's; bring-up as a user starts it
         self.popen = subprocess.Popen([sys.executable, str(BRINGUP), *args], env=env,
                                       stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                       text=True, start_new_session=True)

@@ -58,10 +58,6 @@ DRIVER_NAMES = {
 }
 
 
-# One rerun, like the other graph fault tests: the recorder's view of node names comes from
-# discovery, and on an idle machine it has twice listed only task_planner and itself for a
-# whole (short) episode (1 of 3 fresh-clone runs; cause not found, the episode itself passed).
-@pytest.mark.flaky(reruns=1)
 def test_task_planner_completes_an_episode_with_the_sim_swapped_for_a_driver(
         shm_guard, domain_id, tmp_path):
     motion = {k: DRIVER_NAMES[k] for k in ("/joint_states", "/arm_controller/joint_trajectory",
@@ -77,8 +73,8 @@ def test_task_planner_completes_an_episode_with_the_sim_swapped_for_a_driver(
                   planner_remaps=planner, topics=topics) as run:
         node = run._listener.node
 
-        def look(record):  # while the graph is up: who publishes what (the graph view
-            # fills in over the first records, so the union of what each record saw)
+        def look(record):  # while the graph is up: who publishes what (the union of what
+            # each record saw: the view fills in over the first records)
             seen.setdefault("nodes", set()).update(node.get_node_names_and_namespaces())
             seen["standard"] = max(seen.get("standard", 0),
                                    node.count_publishers("/joint_states"))

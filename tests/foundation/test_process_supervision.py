@@ -9,11 +9,20 @@ import time
 from pathlib import Path
 
 import pytest
-from hrc_graph import Graph, clean_dead_fastdds_segments, dead_fastdds_segments, fastdds_segments
+from hrc_graph import (
+    DISCOVERY_PROFILE,
+    PROFILES_VARIABLE,
+    Graph,
+    clean_dead_fastdds_segments,
+    dead_fastdds_segments,
+    fastdds_segments,
+    use_discovery_profile,
+)
 
 pytestmark = pytest.mark.graph
 
 PEER = Path(__file__).with_name("interface_peer.py")
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def wait_for_log(proc, text, timeout=60.0):
@@ -90,3 +99,30 @@ def test_nodes_end_with_a_sigkilled_supervisor(tmp_path):
         time.sleep(0.05)
     os.kill(node_pid, 9)
     pytest.fail("the node outlived its SIGKILLed supervisor")
+
+
+@pytest.mark.parametrize("profile", [DISCOVERY_PROFILE,
+                                     ROOT / "launch_scripts" / "fastdds_lease.xml"])
+def test_shipped_fastdds_profiles_load_without_parse_errors(tmp_path, profile):
+    """FastDDS only logs a bad profile (and goes on with its defaults), so check its log."""
+    broken = tmp_path / "broken.xml"
+    broken.write_text(profile.read_text().replace("nanosec>", "nanosecs>").replace(
+        "sec>", "secs>"))
+    create = "import rclpy; rclpy.init(); rclpy.create_node('profile_check'); print('created')"
+    for path, parse_errors in ((profile, False), (broken, True)):
+        env = {**os.environ, PROFILES_VARIABLE: str(path)}
+        run = subprocess.run([sys.executable, "-c", create], env=env, capture_output=True,
+                             text=True, timeout=60)
+        assert run.returncode == 0 and "created" in run.stdout, run.stderr
+        assert ("XMLPARSER" in run.stdout + run.stderr) is parse_errors, (path, run.stderr)
+
+
+def test_graph_processes_get_the_discovery_profile_unless_one_is_set(tmp_path):
+    env: dict[str, str] = {}
+    use_discovery_profile(env)
+    assert env == {PROFILES_VARIABLE: str(DISCOVERY_PROFILE)}
+    mine = {PROFILES_VARIABLE: "/my/profile.xml"}
+    use_discovery_profile(mine)
+    assert mine == {PROFILES_VARIABLE: "/my/profile.xml"}
+    assert Graph(tmp_path, extra_env={}).env[PROFILES_VARIABLE] == os.environ.get(
+        PROFILES_VARIABLE, str(DISCOVERY_PROFILE))
