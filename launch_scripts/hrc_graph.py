@@ -22,6 +22,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 SHM_DIR = Path("/dev/shm")
+_PR_SET_PDEATHSIG = 1
+# Resolved before any fork: the child only calls it (no imports or allocation after fork).
+_prctl = ctypes.CDLL(None, use_errno=True).prctl
 PROFILES_VARIABLE = "FASTRTPS_DEFAULT_PROFILES_FILE"
 # Announce participants every 0.5 s (see the file for why): the default FastDDS profile of every
 # graph process and of every process hosting a SpinningNode, unless one is set already.
@@ -35,9 +38,6 @@ def use_discovery_profile(env) -> None:
     this only takes effect before the process's first rclpy context.
     """
     env.setdefault(PROFILES_VARIABLE, str(DISCOVERY_PROFILE))
-_PR_SET_PDEATHSIG = 1
-# Resolved before any fork: the child only calls it (no imports or allocation after fork).
-_prctl = ctypes.CDLL(None, use_errno=True).prctl
 
 
 def _end_with_parent(parent_pid: int):
