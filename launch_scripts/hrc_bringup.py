@@ -24,7 +24,6 @@ the skeleton source must provide). --demo is the `make run` job (launch_scripts/
 from __future__ import annotations
 
 import argparse
-import os
 import signal
 import sys
 import tempfile
@@ -33,7 +32,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import yaml
-from hrc_graph import PROFILES_VARIABLE, Graph, NodeProcess, find_executable
+from hrc_graph import Graph, NodeProcess, find_executable
 
 HERE = Path(__file__).resolve().parent
 LEASE_PROFILE = HERE / "fastdds_lease.xml"
@@ -192,9 +191,7 @@ def main(argv: list[str] | None = None) -> int:
 
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
-    graph = Graph(log_dir, domain_id=options.domain)
-    if PROFILES_VARIABLE not in os.environ:  # else Graph kept the user's profile
-        graph.env[PROFILES_VARIABLE] = str(LEASE_PROFILE)
+    graph = Graph(log_dir, domain_id=options.domain, fastdds_profile=LEASE_PROFILE)
     exit_code = 0
     try:
         for node in nodes:

@@ -31,13 +31,13 @@ PROFILES_VARIABLE = "FASTRTPS_DEFAULT_PROFILES_FILE"
 DISCOVERY_PROFILE = Path(__file__).resolve().parent / "fastdds_discovery.xml"
 
 
-def use_discovery_profile(env) -> None:
-    """Make DISCOVERY_PROFILE the FastDDS profile of `env` (a mapping) unless one is set.
+def default_fastdds_profile(env, profile: Path = DISCOVERY_PROFILE) -> None:
+    """Make ``profile`` the FastDDS profile of ``env`` (a mapping) unless one is set.
 
     FastDDS reads its profiles once per process, at the first participant: for os.environ
     this only takes effect before the process's first rclpy context.
     """
-    env.setdefault(PROFILES_VARIABLE, str(DISCOVERY_PROFILE))
+    env.setdefault(PROFILES_VARIABLE, str(profile))
 
 
 def _end_with_parent(parent_pid: int):
@@ -220,16 +220,19 @@ class Graph:
         log_dir: where each node's stdout/stderr goes (``<label>.log``).
         domain_id: ROS_DOMAIN_ID for every process of this graph (None keeps the environment's).
         extra_env: further environment variables for the processes.
+        fastdds_profile: the processes' FastDDS XML profile unless the environment names one
+            (default DISCOVERY_PROFILE; the bring-up passes its lease profile).
     """
 
     def __init__(self, log_dir: str | Path, domain_id: int | None = None,
-                 extra_env: dict[str, str] | None = None) -> None:
+                 extra_env: dict[str, str] | None = None,
+                 fastdds_profile: Path = DISCOVERY_PROFILE) -> None:
         self.log_dir = Path(log_dir)
         self.env = dict(os.environ)
         if domain_id is not None:
             self.env["ROS_DOMAIN_ID"] = str(domain_id)
         self.env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        use_discovery_profile(self.env)
+        default_fastdds_profile(self.env, fastdds_profile)
         self.env["PYTHONUNBUFFERED"] = "1"
         self.env.update(extra_env or {})
         self.processes: list[NodeProcess] = []
@@ -292,7 +295,7 @@ class SpinningNode:
         from rclpy.executors import SingleThreadedExecutor
 
         self.domain_id = domain_id
-        use_discovery_profile(os.environ)  # a test process, the evaluation recorder
+        default_fastdds_profile(os.environ)  # a test process, the evaluation recorder
         self.context = rclpy.Context()
         kwargs = {} if domain_id is None else {"domain_id": int(domain_id)}
         rclpy.init(context=self.context, **kwargs)

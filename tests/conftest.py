@@ -21,13 +21,13 @@ from hrc_graph import (
     Graph,
     SpinningNode,
     dead_fastdds_segments,
+    default_fastdds_profile,
     fastdds_segments,
-    use_discovery_profile,
 )
 
 # Before this process's first participant (any test's rclpy context): late-joining node
 # processes are then discovered within ~0.8 s, not up to 3 s (fastdds_discovery.xml).
-use_discovery_profile(os.environ)
+default_fastdds_profile(os.environ)
 
 # Each test graph gets a ROS_DOMAIN_ID of its own, claimed with an exclusive lock file so that
 # concurrently running pytest sessions never share one (two graphs on one domain exchange

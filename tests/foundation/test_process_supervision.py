@@ -15,14 +15,15 @@ from hrc_graph import (
     Graph,
     clean_dead_fastdds_segments,
     dead_fastdds_segments,
+    default_fastdds_profile,
     fastdds_segments,
-    use_discovery_profile,
 )
 
 pytestmark = pytest.mark.graph
 
 PEER = Path(__file__).with_name("interface_peer.py")
 ROOT = Path(__file__).resolve().parents[2]
+LEASE_PROFILE = ROOT / "launch_scripts" / "fastdds_lease.xml"
 
 
 def wait_for_log(proc, text, timeout=60.0):
@@ -101,8 +102,7 @@ def test_nodes_end_with_a_sigkilled_supervisor(tmp_path):
     pytest.fail("the node outlived its SIGKILLed supervisor")
 
 
-@pytest.mark.parametrize("profile", [DISCOVERY_PROFILE,
-                                     ROOT / "launch_scripts" / "fastdds_lease.xml"])
+@pytest.mark.parametrize("profile", [DISCOVERY_PROFILE, LEASE_PROFILE])
 def test_shipped_fastdds_profiles_load_without_parse_errors(tmp_path, profile):
     """FastDDS only logs a bad profile (and goes on with its defaults), so check its log."""
     broken = tmp_path / "broken.xml"
@@ -117,12 +117,17 @@ def test_shipped_fastdds_profiles_load_without_parse_errors(tmp_path, profile):
         assert ("XMLPARSER" in run.stdout + run.stderr) is parse_errors, (path, run.stderr)
 
 
-def test_graph_processes_get_the_discovery_profile_unless_one_is_set(tmp_path):
+def test_graph_processes_get_a_fastdds_profile_unless_one_is_set(tmp_path, monkeypatch):
     env: dict[str, str] = {}
-    use_discovery_profile(env)
+    default_fastdds_profile(env)
     assert env == {PROFILES_VARIABLE: str(DISCOVERY_PROFILE)}
     mine = {PROFILES_VARIABLE: "/my/profile.xml"}
-    use_discovery_profile(mine)
+    default_fastdds_profile(mine, LEASE_PROFILE)
     assert mine == {PROFILES_VARIABLE: "/my/profile.xml"}
-    assert Graph(tmp_path, extra_env={}).env[PROFILES_VARIABLE] == os.environ.get(
-        PROFILES_VARIABLE, str(DISCOVERY_PROFILE))
+    monkeypatch.delenv(PROFILES_VARIABLE, raising=False)  # conftest set it for this process
+    assert Graph(tmp_path).env[PROFILES_VARIABLE] == str(DISCOVERY_PROFILE)
+    assert Graph(tmp_path, fastdds_profile=LEASE_PROFILE).env[PROFILES_VARIABLE] == str(
+        LEASE_PROFILE)
+    monkeypatch.setenv(PROFILES_VARIABLE, "/my/profile.xml")
+    assert Graph(tmp_path, fastdds_profile=LEASE_PROFILE).env[PROFILES_VARIABLE] == (
+        "/my/profile.xml")
