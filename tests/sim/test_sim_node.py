@@ -363,9 +363,16 @@ def test_sim_safety_every_tick_in_realtime_mode(start_sim):
     ros_peer = start_sim({"real_time_factor": 2.0, "camera_rate": 0.0})
     joints = ros_peer.collect(JointState, "/joint_states")
     safety = ros_peer.collect(SimSafety, "/sim/safety")
-    ros_peer.wait_for(lambda: len(joints) >= 30 and len(safety) >= 30, 30, "30 ticks")
-    joint_stamps = [stamp(m) for m in list(joints)[:-5]]
+    ros_peer.wait_for(lambda: len(safety) >= 30
+                      and sum(stamp(m) >= stamp(safety[0]) for m in list(joints)) >= 30,
+                      30, "30 ticks on both topics")
     safety_stamps = {stamp(m) for m in list(safety)}
+    # Each subscription matches the sim's publisher on its own discovery schedule, so the first
+    # ticks may reach only one of them; compare from the first tick both could have received
+    # (the newest 5 joint states may still have their safety message in flight).
+    first_shared = min(safety_stamps)
+    joint_stamps = [stamp(m) for m in list(joints)[:-5] if stamp(m) >= first_shared]
+    assert len(joint_stamps) >= 20, joint_stamps
     assert set(joint_stamps) <= safety_stamps
     assert all(math.isinf(m.episode_min_distance) or m.episode_min_distance <= m.tick_min_distance
                for m in list(safety))
