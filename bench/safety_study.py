@@ -26,7 +26,7 @@ import csv
 import math
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
@@ -223,7 +223,9 @@ def main(argv=None) -> int:
 
     try:
         if args.jobs > 1:
-            with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+            from hrc_task_rl.compare import worker_pool
+
+            with worker_pool(args.jobs) as pool:
                 futures = [pool.submit(run_cell, s, h, todo, env_kwargs,
                                        model if s == "ppo" else None) for s, h, todo in jobs]
                 for future in as_completed(futures):

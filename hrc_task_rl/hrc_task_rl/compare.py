@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import multiprocessing
 import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -33,6 +34,17 @@ def evaluate_strategy(name: str, seeds: list[int], env_kwargs: dict,
         return [run_episode(env, strategy, seed) for seed in seeds]
     finally:
         env.close()
+
+
+def worker_pool(workers: int) -> ProcessPoolExecutor:
+    """A process pool whose workers are spawned, not forked.
+
+    A worker forked from a process that already ran torch (or rclpy) inherits thread state
+    without its threads: seen here, a forked evaluation worker spun forever in MKL's OpenMP
+    thread team inside torch's QR (building a policy) after the parent had built one. Spawned
+    workers start clean (each imports the modules again, a few seconds)."""
+    return ProcessPoolExecutor(max_workers=workers,
+                               mp_context=multiprocessing.get_context("spawn"))
 
 
 def format_table(rows: list[dict]) -> str:
@@ -68,7 +80,7 @@ def main(argv: list[str] | None = None) -> int:
     jobs = [(name, seeds, args.env_kwargs, args.model if name == "ppo" else None)
             for name in args.strategies]
     if args.jobs > 1:
-        with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+        with worker_pool(args.jobs) as pool:
             results = list(pool.map(evaluate_strategy, *zip(*jobs)))
     else:
         results = [evaluate_strategy(*job) for job in jobs]
