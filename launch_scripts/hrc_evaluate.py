@@ -7,7 +7,8 @@ graph (default): one fresh ROS graph per (strategy, human model) — sim_node in
   motion_server, a task_planner with ``episodes:=N`` — every run recorded into one MCAP bag
   (`OUT/bag`, hrc_bag.DEFAULT_TOPICS); the metrics are recomputed from that bag alone.
 inprocess: the same episodes on the in-process twin through hrc_task_rl.compare's
-  `evaluate_strategy` (no DDS; much faster; ``--jobs`` runs in parallel).
+  `evaluate_strategy` (no DDS; much faster; ``--jobs`` runs in parallel), with the graph
+  mode's deterministic motion settings (hrc_graph_run.DETERMINISTIC_MOTION): bit-repeatable.
 
 Episode k of every (strategy, human model) uses seed ``--seed + k``. Outputs in OUT:
 episodes.csv, report.md (mean ± std, 95 % CI, Mann-Whitney U of ppo vs each baseline),
@@ -23,7 +24,7 @@ import math
 import shutil
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from pathlib import Path
 
 from hrc_metrics import EpisodeMetrics, summarize
@@ -60,7 +61,9 @@ def run_inprocess(jobs: list[tuple[str, str, int]], seed0: int, env_kwargs: dict
     """Run (strategy, human_model, seed) jobs in-process; episodes numbered seed - seed0."""
     results = []
     if workers > 1:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
+        from hrc_task_rl.compare import worker_pool
+
+        with worker_pool(workers) as pool:
             futures = [pool.submit(_inprocess_job, s, h, seed, env_kwargs,
                                    model if s == "ppo" else None) for s, h, seed in jobs]
             for future in as_completed(futures):
@@ -206,8 +209,15 @@ def evaluate(options: argparse.Namespace) -> int:
     bag = None
     try:
         if options.mode == "inprocess":
-            env_kwargs = {k: params[k] for k in ("num_blocks", "num_to_pick", "max_steps",
-                                                 "goal_check", "occupied_hold") if k in params}
+            from hrc_graph_run import DETERMINISTIC_MOTION
+
+            # The graph mode's motion settings: both modes plan alike, and a seed gives the
+            # same episode on every run (a time-budgeted planner and a measured latency
+            # charge made two in-process runs of the same seeds differ).
+            env_kwargs = {"motion": dict(DETERMINISTIC_MOTION)}
+            env_kwargs.update({k: params[k] for k in ("num_blocks", "num_to_pick", "max_steps",
+                                                      "goal_check", "occupied_hold")
+                               if k in params})
             jobs = [(s, h, options.seed + k) for h in options.human_models for s in strategies
                     for k in range(options.runs)]
             episodes = run_inprocess(jobs, options.seed, env_kwargs, model, options.jobs,
@@ -221,7 +231,8 @@ def evaluate(options: argparse.Namespace) -> int:
     elapsed = time.monotonic() - started
     summary = (f"{options.runs} runs (seeds {options.seed}..{options.seed + options.runs - 1}) "
                f"x {len(strategies)} strategies x {len(options.human_models)} human models, "
-               f"mode {options.mode}, planner parameters {params or 'defaults'}; "
+               f"mode {options.mode}, planner parameters {params or 'defaults'}, "
+               "deterministic motion (3000 RRT* iterations, fixed latency charge); "
                f"{elapsed:.0f} s wall." + (f" Metrics recomputed from the bag {bag}." if bag
                                             else ""))
     write_outputs(options, out_dir, episodes, summary, notes)

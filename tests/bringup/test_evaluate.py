@@ -53,6 +53,21 @@ def test_inprocess_evaluation_writes_csv_report_and_figures(tmp_path, untrained_
         assert (out / name).stat().st_size > 1000
 
 
+@pytest.mark.slow
+def test_inprocess_evaluation_repeats_bit_for_bit(tmp_path, untrained_policy):
+    """Same seeds, same episodes: serially and on two worker processes, every metric equal
+    (min separation to the last bit), as the graph evaluation's motion settings promise."""
+    runs = []
+    for jobs in ("1", "2"):
+        out = tmp_path / f"jobs{jobs}"
+        assert evaluate(["--mode", "inprocess", "--runs", "2", "--strategies", "ppo", "logical",
+                         "--human-models", "gaussian", "--seed", "12", "--jobs", jobs,
+                         "--out", str(out), "--model", str(untrained_policy), "--no-progress",
+                         *SHORT]) == 0
+        runs.append(sorted(read_csv(out / "episodes.csv"), key=lambda e: (e.strategy, e.seed)))
+    assert len(runs[0]) == 4 and runs[0] == runs[1]
+
+
 def test_missing_policy_is_said_not_faked(tmp_path, capsys):
     out = tmp_path / "eval"
     assert evaluate(["--mode", "inprocess", "--runs", "1", "--strategies", "ppo",
