@@ -35,6 +35,13 @@ STRATEGIES = ("ppo", "random", "logical", "sequential")
 HUMAN_MODELS = ("gaussian", "uniform")
 
 
+def deterministic_motion() -> dict:
+    """The motion settings of both modes (hrc_graph_run.DETERMINISTIC_MOTION), a copy."""
+    from hrc_graph_run import DETERMINISTIC_MOTION
+
+    return dict(DETERMINISTIC_MOTION)
+
+
 def default_policy() -> Path:
     from hrc_task_rl.policies import default_policy_path
 
@@ -209,12 +216,10 @@ def evaluate(options: argparse.Namespace) -> int:
     bag = None
     try:
         if options.mode == "inprocess":
-            from hrc_graph_run import DETERMINISTIC_MOTION
-
             # The graph mode's motion settings: both modes plan alike, and a seed gives the
             # same episode on every run (a time-budgeted planner and a measured latency
             # charge made two in-process runs of the same seeds differ).
-            env_kwargs = {"motion": dict(DETERMINISTIC_MOTION)}
+            env_kwargs = {"motion": deterministic_motion()}
             env_kwargs.update({k: params[k] for k in ("num_blocks", "num_to_pick", "max_steps",
                                                       "goal_check", "occupied_hold")
                                if k in params})
@@ -232,7 +237,7 @@ def evaluate(options: argparse.Namespace) -> int:
     summary = (f"{options.runs} runs (seeds {options.seed}..{options.seed + options.runs - 1}) "
                f"x {len(strategies)} strategies x {len(options.human_models)} human models, "
                f"mode {options.mode}, planner parameters {params or 'defaults'}, "
-               "deterministic motion (3000 RRT* iterations, fixed latency charge); "
+               f"motion {deterministic_motion()}; "
                f"{elapsed:.0f} s wall." + (f" Metrics recomputed from the bag {bag}." if bag
                                             else ""))
     write_outputs(options, out_dir, episodes, summary, notes)
