@@ -39,11 +39,12 @@ class FarthestFromArms:
         pass
 
     def act(self, view):
-        blocks = view.blocks
-        if not blocks:
+        from hrc_task_rl.core.strategies import accessible_blocks
+
+        if not view.blocks:
             return np.zeros(2, dtype=np.float32)
-        if self.goal_check is not None:
-            blocks = tuple(b for b in blocks if not self.goal_check(b, view.arms)) or blocks
+        blocks = (view.blocks if self.goal_check is None
+                  else accessible_blocks(view, self.goal_check))
         return self.actions.to_action(max(blocks, key=lambda b: (
             arm_cell_distance(self.grid, view.observation, b), -b.id)).position[:2])
 

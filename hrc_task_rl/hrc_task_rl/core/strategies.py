@@ -86,9 +86,15 @@ class LogicalStrategy(RandomStrategy):
         self.goal_check = goal_check
 
     def act(self, view: PlannerView) -> np.ndarray:
-        accessible = tuple(block for block in view.blocks
-                           if not self.goal_check(block, view.arms))
-        return super().act(PlannerView(view.observation, accessible or view.blocks, view.arms))
+        return super().act(PlannerView(view.observation, accessible_blocks(view, self.goal_check),
+                                       view.arms))
+
+
+def accessible_blocks(view: PlannerView, goal_check: GoalCheck) -> tuple[Block, ...]:
+    """The view's blocks whose grasp goal ``goal_check`` finds free now; all of them when none
+    is (logical's choice set)."""
+    accessible = tuple(block for block in view.blocks if not goal_check(block, view.arms))
+    return accessible or view.blocks
 
 
 class SequentialStrategy:
