@@ -17,10 +17,10 @@ import argparse
 import time
 
 import numpy as np
+from hrc_domain.panda import Q_HOME, Q_MAX, Q_MIN
+from hrc_domain.scene import SceneConfig, default_cell
 from hrc_motion.core.collision import CollisionModel, robot_segments
 from hrc_sim.core.arms import arms_state
-from hrc_sim.core.panda import Q_HOME, Q_MAX, Q_MIN
-from hrc_sim.core.scene import SceneConfig
 
 PAPER_US = 25.0
 
@@ -54,7 +54,7 @@ def near_contact_checks(count: int, seed: int, scene: SceneConfig) -> dict[str, 
     """
     import pybullet
     import pybullet_data
-    from hrc_sim.core.types import Capsule, CapsuleKind, Side
+    from hrc_domain.types import Capsule, CapsuleKind, Side
 
     client = pybullet.connect(pybullet.DIRECT)
     robot = pybullet.loadURDF(
@@ -153,7 +153,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3, help="timing passes (best is kept)")
     parser.add_argument("--no-mesh", action="store_true", help="skip the pybullet mesh check")
     args = parser.parse_args()
-    scene = SceneConfig()
+    scene = default_cell()
     model = CollisionModel(scene)
     qs, arms = scenes(args.count, args.seed, scene)
     blocks = [(arms[b], qs[b : b + 10], b) for b in range(0, args.count, 10)]

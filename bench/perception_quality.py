@@ -32,12 +32,12 @@ import time
 from pathlib import Path
 
 import numpy as np
+from hrc_domain.skeleton import LAYOUT_BODY_18
+from hrc_domain.types import BlockState, Side
 from hrc_perception.core.arms import ArmModelConfig, SkeletonObservation, skeleton_to_arms
 from hrc_perception.core.camera import CameraModel
 from hrc_perception.core.markers import BlockLocator, MarkerConfig
 from hrc_sim.core.arms import body18_keypoints
-from hrc_sim.core.skeleton import LAYOUT_BODY_18
-from hrc_sim.core.types import BlockState, Side
 from hrc_sim.core.world import World
 
 BLOCK = 0.05

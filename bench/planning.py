@@ -16,11 +16,11 @@ import argparse
 import time
 
 import numpy as np
+from hrc_domain.scene import SceneConfig, default_cell
 from hrc_motion.core.collision import CollisionModel
 from hrc_motion.core.kinematics import solve_grasp_ik
 from hrc_motion.core.planner import PLANNERS, Planner, PlannerConfig
 from hrc_sim.core.arms import arms_state
-from hrc_sim.core.scene import SceneConfig
 
 
 def sample_pose(rng: np.random.Generator, scene: SceneConfig, over_bin: bool) -> np.ndarray:
@@ -68,7 +68,7 @@ def main() -> None:
     parser.add_argument("--goal-bias", type=float, default=None)
     args = parser.parse_args()
 
-    scene = SceneConfig()
+    scene = default_cell()
     model = CollisionModel(scene)
     scenes = [sample_scene(args.seed + i, model, scene) for i in range(args.scenes)]
     print(f"{args.scenes} scenes, budget {args.budget} s, inflation {model.inflation} m\n")

@@ -29,11 +29,11 @@ import sys
 import time
 
 import numpy as np
+from hrc_domain.scene import SceneConfig, default_cell
+from hrc_domain.types import Block, BlockState, HumanArmsState
 from hrc_sim.core.arms import arms_state
 from hrc_sim.core.human_motion import make_human_model
 from hrc_sim.core.layout import scatter_blocks
-from hrc_sim.core.scene import SceneConfig
-from hrc_sim.core.types import Block, BlockState, HumanArmsState
 from hrc_task_rl.core.env import HrcEnv
 from hrc_task_rl.core.goal_check import MotionGoalCheck
 from hrc_task_rl.core.rollout import run_episode, summarise
@@ -129,7 +129,7 @@ class SurrogateExecutor:
 
 def make_surrogate_env(human_model: str = "gaussian", **env_kwargs) -> HrcEnv:
     """HrcEnv over the surrogate world and executor, with the real env's MotionGoalCheck."""
-    scene = SceneConfig()
+    scene = default_cell()
     world = SurrogateWorld(scene, human_model=human_model)
     goal_check = MotionGoalCheck(scene)
     return HrcEnv(world=world, executor=SurrogateExecutor(world, goal_check),

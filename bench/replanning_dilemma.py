@@ -36,11 +36,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from hrc_domain.scene import SceneConfig, default_cell
 from hrc_motion.core.kinematics import solve_grasp_ik
 from hrc_motion.core.robot_interface import InProcessRobot
 from hrc_motion.core.stack import build_stack, make_checker, stack_config
 from hrc_sim.core.human_motion import GaussianModel
-from hrc_sim.core.scene import SceneConfig
 from hrc_sim.core.world import World
 
 # (executor strategy, k); "blind-k" is fixed-k as the paper's Fig. 3 runs it: its path is not
@@ -278,7 +278,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
 
     count = args.seeds or (30 if args.full else 8)
-    scene = SceneConfig()
+    scene = default_cell()
     reaches = make_reaches(range(count), scene, args)
     print(f"{len(reaches)} reaches, planner {args.planner}, "
           + ("hold only (no retreat), " if args.no_retreat else "retreat on, ")

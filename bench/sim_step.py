@@ -28,8 +28,8 @@ sys.path.insert(0, str(ROOT / "launch_scripts"))
 
 import numpy as np  # noqa: E402
 import rclpy  # noqa: E402
+from hrc_domain.panda import ARM_JOINT_NAMES, Q_HOME  # noqa: E402
 from hrc_graph import Graph  # noqa: E402
-from hrc_sim.core.panda import ARM_JOINT_NAMES, Q_HOME  # noqa: E402
 from hrc_sim.core.world import World  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402

@@ -2,6 +2,7 @@ cmake_minimum_required(VERSION 3.19)
 project(hrc_interfaces)
 
 find_package(ament_cmake REQUIRED)
+find_package(ament_cmake_python REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
 find_package(std_msgs REQUIRED)
 find_package(geometry_msgs REQUIRED)
@@ -21,6 +22,12 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "action/StandBy.action"
   DEPENDENCIES std_msgs geometry_msgs action_msgs
 )
+
+# hrc_domain: the pure-Python domain contract (robot model, value types, the cell) that every
+# package shares. It lives here because every package already depends on hrc_interfaces, and a
+# robot-side install must not pull in the simulator.
+ament_python_install_package(hrc_domain)
+install(DIRECTORY hrc_domain/cells DESTINATION share/${PROJECT_NAME})
 
 ament_export_dependencies(rosidl_default_runtime)
 ament_package()

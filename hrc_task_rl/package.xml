@@ -9,6 +9,7 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>hrc_interfaces</exec_depend>
+  <!-- the in-process twin (core/inproc.py, train) runs the simulator; the graph nodes do not -->
   <exec_depend>hrc_sim</exec_depend>
   <exec_depend>hrc_motion</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>

@@ -44,8 +44,8 @@ def draw_strip(bag: str | Path, out: str | Path, panels: int = 6, episode: int =
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from hrc_domain.scene import default_cell
     from hrc_motion.core.kinematics import GRASP_FRAME, forward_kinematics
-    from hrc_sim.core.scene import SceneConfig
 
     series: dict[str, list] = {t: [] for t in TOPICS}
     for topic, stamp, message in read_messages(bag, TOPICS):
@@ -56,7 +56,7 @@ def draw_strip(bag: str | Path, out: str | Path, panels: int = 6, episode: int =
     first = (steps[0][1].strategy, steps[0][1].human_model) if steps else None
     steps = [(t, r) for t, r in steps if (r.strategy, r.human_model) == first]
     begin, end = _episode_window(steps, episode, series["/joint_states"][0][0])
-    scene = SceneConfig()
+    scene = default_cell()
     figure, axes = plt.subplots(1, panels, figsize=(2.6 * panels, 3.0), squeeze=False)
     stamps = [begin + (end - begin) * k // max(panels - 1, 1) for k in range(panels)]
     for axis, stamp in zip(axes[0], stamps):

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
-from hrc_sim.core.panda import Q_HOME, Q_MAX, Q_MIN, within_limits
-from hrc_sim.core.scene import SceneConfig
-from hrc_sim.core.types import BlockState, Capsule, CapsuleKind, HumanArmsState, Side
+from hrc_domain.panda import Q_HOME, Q_MAX, Q_MIN, within_limits
+from hrc_domain.scene import default_cell
+from hrc_domain.types import BlockState, Capsule, CapsuleKind, HumanArmsState, Side
 
 
 def test_enums_equal_message_constants():
@@ -42,9 +44,9 @@ def test_home_pose_inside_official_limits():
 
 
 def test_scene_workspace():
-    scene = SceneConfig()
+    scene = default_cell()
     assert scene.in_workspace((0.5, 0.0))
     assert not scene.in_workspace((0.1, 0.0))
     assert not scene.in_workspace((np.nan, 0.0))
     with pytest.raises(ValueError):
-        SceneConfig(workspace_low=(0.7, 0.0), workspace_high=(0.3, 0.1))
+        dataclasses.replace(default_cell(), workspace_low=(0.7, 0.0), workspace_high=(0.3, 0.1))

@@ -5,12 +5,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hrc_domain.scene import default_cell
+from hrc_domain.types import HumanArmsState
 from hrc_motion.core.arm_prediction import arms_after, swept_arms
 from hrc_sim.core.arms import arms_state
-from hrc_sim.core.scene import SceneConfig
-from hrc_sim.core.types import HumanArmsState
 
-SCENE = SceneConfig()
+SCENE = default_cell()
 PERIOD = 1.0 / 30.0
 
 

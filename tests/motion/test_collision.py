@@ -7,6 +7,9 @@ import numpy as np
 import pybullet
 import pybullet_data
 import pytest
+from hrc_domain.panda import Q_HOME, Q_MAX, Q_MIN
+from hrc_domain.scene import default_cell
+from hrc_domain.types import Capsule, CapsuleKind, HumanArmsState, Side
 from hrc_motion.core import capsules, kinematics, scalar
 from hrc_motion.core.collision import (
     ROBOT_RADII,
@@ -15,11 +18,8 @@ from hrc_motion.core.collision import (
     held_block_radius,
     robot_segments,
 )
-from hrc_sim.core.panda import Q_HOME, Q_MAX, Q_MIN
-from hrc_sim.core.scene import SceneConfig
-from hrc_sim.core.types import Capsule, CapsuleKind, HumanArmsState, Side
 
-SCENE = SceneConfig()
+SCENE = default_cell()
 
 
 def human_arm_near_robot(q, rng, gap_low=-0.02, gap_high=0.06) -> tuple[Capsule, Capsule]:

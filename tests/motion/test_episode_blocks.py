@@ -14,8 +14,8 @@ after a failed grasp too, and the episode picks its 6 blocks.
 
 from __future__ import annotations
 
+from hrc_domain.types import BlockState
 from hrc_graph_run import DETERMINISTIC_MOTION
-from hrc_sim.core.types import BlockState
 from hrc_task_rl.core.inproc import make_inproc_env
 from hrc_task_rl.core.rollout import run_episode
 from hrc_task_rl.core.strategies import make_strategy

@@ -14,18 +14,18 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hrc_domain.panda import QD_MAX
+from hrc_domain.scene import default_cell
+from hrc_domain.types import HumanArmsState
 from hrc_motion.core.executor import ExecutorConfig, MoveResult, per_tick_waypoints
 from hrc_motion.core.kinematics import grasp_pose, solve_grasp_ik
 from hrc_motion.core.robot_interface import InProcessRobot
 from hrc_motion.core.stack import MotionStackConfig, build_executor, make_checker
 from hrc_sim.core.arms import arms_state
 from hrc_sim.core.human_motion import ReplayModel
-from hrc_sim.core.panda import QD_MAX
-from hrc_sim.core.scene import SceneConfig
-from hrc_sim.core.types import HumanArmsState
 from hrc_sim.core.world import World
 
-SCENE = SceneConfig()
+SCENE = default_cell()
 START_EE = (0.45, -0.25, 0.15)
 GOAL_EE = (0.45, 0.25, 0.15)
 CLEAR = [[0.68, -0.33], [0.70, 0.34]]  # (left, right) hands, away from the robot's path
@@ -357,8 +357,8 @@ def test_waiting_to_rejoin_after_a_retreat_replaces_replans_not_safety(world):
 
 def test_hold_clips_a_measured_configuration_just_past_a_limit():
     """A joint measured 0.4 mrad past its limit is held at the limit, not commanded past it."""
+    from hrc_domain.panda import Q_HOME, Q_MIN, within_limits
     from hrc_motion.core.robot_interface import hold_configuration
-    from hrc_sim.core.panda import Q_HOME, Q_MIN, within_limits
 
     measured = np.array(Q_HOME)
     measured[6] = Q_MIN[6] - 4e-4

@@ -6,8 +6,8 @@ import numpy as np
 import pybullet
 import pybullet_data
 import pytest
+from hrc_domain.panda import Q_HOME, Q_MAX, Q_MIN, within_limits
 from hrc_motion.core import kinematics
-from hrc_sim.core.panda import Q_HOME, Q_MAX, Q_MIN, within_limits
 
 # pybullet link index -> our frame index (link 11 is the grasp target).
 PYBULLET_TO_FRAME = {

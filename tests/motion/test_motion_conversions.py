@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 from geometry_msgs.msg import Point
+from hrc_domain.panda import ARM_JOINT_NAMES, FINGER_JOINT_NAMES
+from hrc_domain.types import CapsuleKind, Side
 from hrc_motion.core.pick_and_drop import TaskResult
 from hrc_motion.ros import conversions
-from hrc_sim.core.panda import ARM_JOINT_NAMES, FINGER_JOINT_NAMES
-from hrc_sim.core.types import CapsuleKind, Side
 from sensor_msgs.msg import JointState
 from visualization_msgs.msg import Marker
 

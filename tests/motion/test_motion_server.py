@@ -274,7 +274,7 @@ class _SimReplyingToAcks:
         return msg
 
     def joint_state(self, ns: int):
-        from hrc_sim.core.panda import ARM_JOINT_NAMES, Q_HOME
+        from hrc_domain.panda import ARM_JOINT_NAMES, Q_HOME
         from sensor_msgs.msg import JointState
 
         msg = JointState(name=list(ARM_JOINT_NAMES), position=[float(v) for v in Q_HOME])

@@ -7,14 +7,14 @@ import math
 
 import numpy as np
 import pytest
+from hrc_domain.scene import default_cell
+from hrc_domain.types import BlockState
 from hrc_motion.core.kinematics import IKResult
 from hrc_motion.core.pick_and_drop import PHASES, PickAndDrop
 from hrc_motion.core.stack import build_inprocess_stack
-from hrc_sim.core.scene import SceneConfig
-from hrc_sim.core.types import BlockState
 from hrc_sim.core.world import World
 
-SCENE = SceneConfig()
+SCENE = default_cell()
 FAR_HANDS = [0.70, -0.34, 0.70, 0.34]  # both hands at the table's far corners
 
 

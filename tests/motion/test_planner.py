@@ -5,14 +5,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hrc_domain.panda import Q_HOME, Q_MAX, Q_MIN, QD_MAX, within_limits
+from hrc_domain.scene import default_cell
 from hrc_motion.core.collision import CollisionModel
 from hrc_motion.core.kinematics import solve_grasp_ik
 from hrc_motion.core.planner import PLANNERS, Plan, Planner, PlannerConfig, time_parametrize
 from hrc_sim.core.arms import arms_state
-from hrc_sim.core.panda import Q_HOME, Q_MAX, Q_MIN, QD_MAX, within_limits
-from hrc_sim.core.scene import SceneConfig
 
-SCENE = SceneConfig()
+SCENE = default_cell()
 
 
 def grasp_q(position, yaw=0.0) -> np.ndarray:

@@ -3,14 +3,14 @@
 from __future__ import annotations
 
 import numpy as np
+from hrc_domain.panda import Q_MAX, Q_MIN, QD_MAX
+from hrc_domain.scene import default_cell
 from hrc_motion.core.collision import CollisionModel
 from hrc_motion.core.kinematics import solve_grasp_ik
 from hrc_motion.core.retreat import choose_retreat, retreat_candidates
 from hrc_sim.core.arms import arms_state
-from hrc_sim.core.panda import Q_MAX, Q_MIN, QD_MAX
-from hrc_sim.core.scene import SceneConfig
 
-SCENE = SceneConfig()
+SCENE = default_cell()
 STEP = QD_MAX / 30.0
 Q_GRASP = solve_grasp_ik((0.45, -0.25, 0.15), yaw=0.0).q
 

@@ -11,16 +11,16 @@ import math
 
 import numpy as np
 import pytest
+from hrc_domain.scene import default_cell
+from hrc_domain.types import HumanArmsState
 from hrc_motion.core.executor import ExecutorConfig
 from hrc_motion.core.kinematics import solve_grasp_ik
 from hrc_motion.core.robot_interface import InProcessRobot
 from hrc_motion.core.stack import MotionStackConfig, build_executor, make_checker
 from hrc_sim.core.human_motion import ReplayModel
-from hrc_sim.core.scene import SceneConfig
-from hrc_sim.core.types import HumanArmsState
 from hrc_sim.core.world import World
 
-SCENE = SceneConfig()
+SCENE = default_cell()
 CLEAR = [[0.68, -0.33], [0.70, 0.34]]  # (left, right) hands, far from the robot
 ONTO_GRIPPER = [[0.45, -0.25], [0.70, 0.34]]  # the left hand right under the gripper
 STACK = MotionStackConfig(planning_iterations=3000, seed=3,

@@ -14,13 +14,13 @@ import pytest
 import yaml
 from action_client import ActionTestClient
 from action_msgs.msg import GoalStatus
+from hrc_domain.panda import Q_HOME
+from hrc_domain.types import Capsule, CapsuleKind, HumanArmsState, Side
 from hrc_motion.core.kinematics import GRASP_FRAME, forward_kinematics_batch
 from hrc_motion.core.robot_interface import InProcessRobot
 from hrc_motion.core.stack import build_executor
 from hrc_motion.ros.conversions import stack_config_from_parameters
 from hrc_motion.ros.motion_server import PARAMETERS
-from hrc_sim.core.panda import Q_HOME
-from hrc_sim.core.types import Capsule, CapsuleKind, HumanArmsState, Side
 from hrc_sim.core.world import World
 from hrc_sim.ros.conversions import human_arms_msg
 from sensor_msgs.msg import JointState

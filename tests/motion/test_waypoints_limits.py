@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
+from hrc_domain.panda import Q_HOME, Q_MAX, Q_MIN, QD_MAX
 from hrc_motion.core.waypoints import per_tick_waypoints
-from hrc_sim.core.panda import Q_HOME, Q_MAX, Q_MIN, QD_MAX
 
 
 def test_waypoints_from_a_clipped_start_stay_within_the_limits():

@@ -2,6 +2,8 @@
 
 import numpy as np
 import pytest
+from hrc_domain.skeleton import ARM_KEYPOINTS, BODY_18_NAMES, LAYOUT_BODY_18
+from hrc_domain.types import CapsuleKind, Side
 from hrc_perception.core.arms import (
     ArmModelConfig,
     ArmTracker,
@@ -10,8 +12,6 @@ from hrc_perception.core.arms import (
     skeleton_to_arms,
 )
 from hrc_perception.core.frames import parse_transform
-from hrc_sim.core.skeleton import ARM_KEYPOINTS, BODY_18_NAMES, LAYOUT_BODY_18
-from hrc_sim.core.types import CapsuleKind, Side
 
 N = len(BODY_18_NAMES)
 

@@ -8,10 +8,10 @@ import pytest
 import yaml
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point
+from hrc_domain.types import Capsule, CapsuleKind, HumanArmsState, Side
 from hrc_perception.core.tasks import TrackedBlock, TrackStatus
 from hrc_perception.ros import conversions
 from hrc_perception.ros.perception_node import PARAMETERS
-from hrc_sim.core.types import Capsule, CapsuleKind, HumanArmsState, Side
 from sensor_msgs.msg import CameraInfo, Image
 
 from hrc_interfaces.msg import HumanArms, Skeleton

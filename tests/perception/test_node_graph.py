@@ -8,9 +8,9 @@ import cv2
 import numpy as np
 import pytest
 from geometry_msgs.msg import Point
+from hrc_domain.skeleton import ARM_KEYPOINTS, BODY_18_NAMES, LAYOUT_BODY_18
+from hrc_domain.types import Side
 from hrc_perception.core.camera import CameraModel
-from hrc_sim.core.skeleton import ARM_KEYPOINTS, BODY_18_NAMES, LAYOUT_BODY_18
-from hrc_sim.core.types import Side
 from perception_synthetic import render
 from sensor_msgs.msg import CameraInfo, Image
 from std_srvs.srv import Trigger

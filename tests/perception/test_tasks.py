@@ -2,10 +2,10 @@
 
 import numpy as np
 import pytest
+from hrc_domain.types import Capsule, CapsuleKind, Side
 from hrc_perception.core.markers import BlockLocator, BlockObservation, MarkerConfig
 from hrc_perception.core.tasks import TaskList, TaskListConfig, TrackStatus
 from hrc_perception.core.visibility import miss_explainer, segment_distance
-from hrc_sim.core.types import Capsule, CapsuleKind, Side
 from perception_synthetic import default_camera, render
 
 CONFIG = MarkerConfig(marker_length=0.0375)

@@ -17,8 +17,8 @@ from collections import defaultdict
 
 from builtin_interfaces.msg import Duration, Time
 from geometry_msgs.msg import Point, Pose, Quaternion
-from hrc_sim.core.panda import ARM_JOINT_NAMES, FINGER_JOINT_NAMES, Q_HOME
-from hrc_sim.core.skeleton import BODY_18_NAMES, LAYOUT_BODY_18
+from hrc_domain.panda import ARM_JOINT_NAMES, FINGER_JOINT_NAMES, Q_HOME
+from hrc_domain.skeleton import BODY_18_NAMES, LAYOUT_BODY_18
 from hypothesis import strategies as st
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Header

@@ -40,8 +40,8 @@ from fuzz_inputs import (
     trajectory,
 )
 from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion
-from hrc_sim.core.panda import ARM_JOINT_NAMES, Q_HOME
-from hrc_sim.core.skeleton import BODY_18_NAMES
+from hrc_domain.panda import ARM_JOINT_NAMES, Q_HOME
+from hrc_domain.skeleton import BODY_18_NAMES
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from rclpy.parameter import Parameter

@@ -26,7 +26,7 @@ from fuzz_inputs import (
     skeleton,
 )
 from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion
-from hrc_sim.core.skeleton import BODY_18_NAMES
+from hrc_domain.skeleton import BODY_18_NAMES
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from rclpy.qos import DurabilityPolicy, QoSProfile

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from fuzz_inputs import Tally, any_stamp, bad_gripper, bad_reset, bad_trajectory, trajectory
-from hrc_sim.core.panda import ARM_JOINT_NAMES
+from hrc_domain.panda import ARM_JOINT_NAMES
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from sensor_msgs.msg import JointState

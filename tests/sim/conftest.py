@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hrc_sim.core.panda import Q_HOME, Q_MAX, Q_MIN
+from hrc_domain.panda import Q_HOME, Q_MAX, Q_MIN
 from hrc_sim.core.world import GRASP_TARGET_LINK, World
 
 

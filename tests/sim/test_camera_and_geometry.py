@@ -8,10 +8,10 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
+from hrc_domain.scene import default_cell
+from hrc_domain.skeleton import ARM_KEYPOINTS, DEFAULT_HAND_OFFSET, hand_centre
 from hrc_sim.core.arms import SIDES, arm_poses, body18_keypoints
 from hrc_sim.core.markers import marker_side, marker_texture
-from hrc_sim.core.scene import SceneConfig
-from hrc_sim.core.skeleton import ARM_KEYPOINTS, DEFAULT_HAND_OFFSET, hand_centre
 from hrc_sim.core.trajectory import TrajectoryFollower
 
 CORE_DIR = Path(__file__).resolve().parents[2] / "hrc_sim" / "hrc_sim" / "core"
@@ -56,7 +56,7 @@ def test_marker_texture_decodes_to_its_id():
 
 
 def test_skeleton_keypoints_invert_to_the_hand_sphere():
-    scene = SceneConfig()
+    scene = default_cell()
     hands = np.array([[0.45, -0.2], [0.6, 0.25]])
     poses = arm_poses(hands, scene)
     keypoints, confidences = body18_keypoints(poses)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hrc_domain.scene import default_cell
 from hrc_sim.core.human_motion import (
     GaussianModel,
     ReplayModel,
@@ -11,9 +12,8 @@ from hrc_sim.core.human_motion import (
     UniformModel,
     make_human_model,
 )
-from hrc_sim.core.scene import SceneConfig
 
-SCENE = SceneConfig()
+SCENE = default_cell()
 LOW, HIGH = np.array(SCENE.workspace_low), np.array(SCENE.workspace_high)
 
 

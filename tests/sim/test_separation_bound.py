@@ -12,8 +12,8 @@ from __future__ import annotations
 import numpy as np
 import pybullet as p
 import pytest
+from hrc_domain.panda import FINGER_MAX, Q_HOME, Q_MAX, Q_MIN
 from hrc_sim.core.arms import arm_poses
-from hrc_sim.core.panda import FINGER_MAX, Q_HOME, Q_MAX, Q_MIN
 from hrc_sim.core.safety import ReachBound, arm_shift, rigid_displacement
 from hrc_sim.core.world import ARM_JOINTS, FINGER_JOINTS, World
 

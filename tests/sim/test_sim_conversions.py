@@ -7,11 +7,11 @@ import math
 import numpy as np
 import pytest
 from builtin_interfaces.msg import Duration, Time
+from hrc_domain.panda import ARM_JOINT_NAMES, Q_HOME
+from hrc_domain.scene import default_cell
+from hrc_domain.types import Block, BlockState
 from hrc_sim.core.arms import arms_state
 from hrc_sim.core.camera import CameraConfig
-from hrc_sim.core.panda import ARM_JOINT_NAMES, Q_HOME
-from hrc_sim.core.scene import SceneConfig
-from hrc_sim.core.types import Block, BlockState
 from hrc_sim.ros import conversions as cv
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from visualization_msgs.msg import Marker
@@ -86,7 +86,7 @@ def test_non_increasing_times_raise():
 
 
 def test_human_arms_round_trip():
-    state = arms_state(np.array([[0.4, -0.1], [0.6, 0.2]]), SceneConfig(), stamp=2.5)
+    state = arms_state(np.array([[0.4, -0.1], [0.6, 0.2]]), default_cell(), stamp=2.5)
     msg = cv.human_arms_msg(state, 2_500_000_000, "world")
     assert msg.header.frame_id == "world" and msg.source == msg.SOURCE_GROUND_TRUTH
     back = cv.human_arms_from_msg(msg)
@@ -104,7 +104,7 @@ def test_tasks_and_markers():
     assert msg.objects[1].state == msg.objects[1].STATE_IN_BIN
     q = msg.objects[0].pose.orientation
     assert 2 * math.atan2(q.z, q.w) == pytest.approx(0.3)
-    scene = SceneConfig()
+    scene = default_cell()
     arms = arms_state(np.array([[0.4, -0.1], [0.6, 0.2]]), scene, 0.0)
     markers = cv.scene_markers(scene, blocks, arms, 10, "world", clear_first=True).markers
     assert markers[0].action == Marker.DELETEALL

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import yaml
 from builtin_interfaces.msg import Duration
-from hrc_sim.core.panda import ARM_JOINT_NAMES, Q_HOME
+from hrc_domain.panda import ARM_JOINT_NAMES, Q_HOME
 from hrc_sim.core.world import World
 from hrc_sim.ros import conversions as cv
 from hrc_sim.ros.sim_node import PARAMETERS

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from conftest import run_until_idle
+from hrc_domain.panda import Q_HOME, Q_MAX
+from hrc_domain.scene import SceneConfig
+from hrc_domain.types import BlockState, CapsuleKind
 from hrc_sim.core.arms import SIDES
-from hrc_sim.core.panda import Q_HOME, Q_MAX
-from hrc_sim.core.scene import SceneConfig
-from hrc_sim.core.types import BlockState, CapsuleKind
 from hrc_sim.core.world import World
 
 

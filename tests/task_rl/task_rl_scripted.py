@@ -7,7 +7,7 @@ executor are tested separately (test_env_ids.py).
 from __future__ import annotations
 
 import numpy as np
-from hrc_sim.core.types import Block, Capsule, CapsuleKind, HumanArmsState, Side
+from hrc_domain.types import Block, Capsule, CapsuleKind, HumanArmsState, Side
 from hrc_task_rl.core.env import HrcEnv
 from hrc_task_rl.core.types import TaskOutcome
 

@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hrc_sim.core.scene import SceneConfig
-from hrc_sim.core.types import Block, Capsule, CapsuleKind, HumanArmsState, Side
+from hrc_domain.scene import default_cell
+from hrc_domain.types import Block, Capsule, CapsuleKind, HumanArmsState, Side
 from hrc_task_rl.core.goal_check import GripperColumnCheck, segment_segment_distance
 from hrc_task_rl.core.grid import ActionMap, WorkspaceGrid, segment_to_boxes_distance
 from hrc_task_rl.core.task import PickTask, RewardWeights, nearest_block
 from hrc_task_rl.core.types import TaskOutcome
 
-SCENE = SceneConfig()  # workspace x 0.30..0.70, y -0.35..0.35: cells 0.04 × 0.07 m
+SCENE = default_cell()  # workspace x 0.30..0.70, y -0.35..0.35: cells 0.04 × 0.07 m
 
 
 def hand(side: Side, x: float, y: float, radius: float = 0.01) -> Capsule:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
-from hrc_sim.core.types import Block, BlockState
+from hrc_domain.types import Block, BlockState
 from hrc_task_rl.core.env import HrcEnv
 from hrc_task_rl.core.grid import ActionMap
 from task_rl_scripted import ScriptedExecutor, StaticWorld

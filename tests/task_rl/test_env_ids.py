@@ -9,7 +9,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
-from hrc_sim.core.types import BlockState
+from hrc_domain.types import BlockState
 from hrc_task_rl.core.inproc import make_inproc_env
 from hrc_task_rl.core.strategies import SequentialStrategy
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-from hrc_sim.core.types import Block, Capsule, CapsuleKind, HumanArmsState, Side
+from hrc_domain.types import Block, Capsule, CapsuleKind, HumanArmsState, Side
 from hrc_task_rl.core.goal_check import MotionGoalCheck
 
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, Pose
-from hrc_sim.core.types import Block
+from hrc_domain.types import Block
 from hrc_task_rl.core.types import StepResult
 from hrc_task_rl.ros import conversions
 

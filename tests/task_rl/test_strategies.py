@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hrc_sim.core.scene import SceneConfig
-from hrc_sim.core.types import Block, Capsule, CapsuleKind, HumanArmsState, Side
+from hrc_domain.scene import default_cell
+from hrc_domain.types import Block, Capsule, CapsuleKind, HumanArmsState, Side
 from hrc_task_rl.core.goal_check import GripperColumnCheck
 from hrc_task_rl.core.grid import ActionMap, WorkspaceGrid
 from hrc_task_rl.core.strategies import (
@@ -19,7 +19,7 @@ from hrc_task_rl.core.strategies import (
 )
 from hrc_task_rl.core.task import nearest_block
 
-SCENE = SceneConfig()
+SCENE = default_cell()
 ACTIONS = ActionMap(SCENE)
 BLOCKS = (Block(1, (0.35, -0.30, 0.025)), Block(4, (0.50, 0.00, 0.025)),
           Block(6, (0.65, 0.30, 0.025)), Block(9, (0.40, 0.25, 0.025)))

@@ -13,7 +13,7 @@ nothing (no duplicate primitive), so static scenes are checked exactly as before
 from __future__ import annotations
 
 import numpy as np
-from hrc_sim.core.types import HumanArmsState
+from hrc_domain.types import HumanArmsState
 
 _STILL = 1e-6  # metres; a primitive that moves less than this per horizon is not duplicated
 

@@ -3,7 +3,7 @@
 Geometry (robot base frame = world, metres):
 - robot: the conservative link capsules of ``capsules.PANDA_CAPSULES`` (they enclose the URDF
   collision meshes; verified to never miss a pybullet mesh contact);
-- human arms: ``hrc_sim.core.types.Capsule`` primitives (forearm capsule, hand sphere), their
+- human arms: ``hrc_domain.types.Capsule`` primitives (forearm capsule, hand sphere), their
   radius grown by ``inflation`` (the safety margin);
 - table: everything below z = ``static_margin`` (the base link is exempt, it stands on it);
 - bin: a solid box over ``scene.bin_center`` of ``scene.bin_size`` (floor to wall top) grown
@@ -20,7 +20,7 @@ Two checkers answer the same question on the same geometry:
 
 API
 ---
-``model = CollisionModel(scene=SceneConfig(), inflation=0.02, static_margin=0.0,
+``model = CollisionModel(scene=default_cell(), inflation=0.02, static_margin=0.0,
 finger_opening=FINGER_MAX)``; ``model.set_human_arms(capsules_or_HumanArmsState)`` (an empty
 sequence means no human); ``model.set_finger_opening(metres)`` follows the gripper;
 ``model.set_held_object(held_block_radius(scene.block_size))``
@@ -44,9 +44,9 @@ from __future__ import annotations
 from collections.abc import Iterable
 
 import numpy as np
-from hrc_sim.core.panda import FINGER_MAX
-from hrc_sim.core.scene import SceneConfig
-from hrc_sim.core.types import Capsule, HumanArmsState
+from hrc_domain.panda import FINGER_MAX
+from hrc_domain.scene import SceneConfig, default_cell
+from hrc_domain.types import Capsule, HumanArmsState
 
 from hrc_motion.core import scalar
 from hrc_motion.core.capsules import (
@@ -145,7 +145,7 @@ class CollisionModel:
         static_margin: float = 0.0,
         finger_opening: float = FINGER_MAX,
     ) -> None:
-        self.scene = SceneConfig() if scene is None else scene
+        self.scene = default_cell() if scene is None else scene
         for name, value in (("inflation", inflation), ("static_margin", static_margin)):
             if not np.isfinite(value) or value < 0:
                 raise ValueError(f"{name} must be a finite distance >= 0 m, got {value}")

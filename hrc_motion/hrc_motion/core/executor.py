@@ -66,8 +66,8 @@ import time
 from collections.abc import Callable
 
 import numpy as np
-from hrc_sim.core.panda import Q_MAX, Q_MIN, QD_MAX
-from hrc_sim.core.types import HumanArmsState
+from hrc_domain.panda import Q_MAX, Q_MIN, QD_MAX
+from hrc_domain.types import HumanArmsState
 
 from .arm_prediction import arms_after, swept_arms
 from .executor_config import (

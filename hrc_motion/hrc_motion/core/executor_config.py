@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
-from hrc_sim.core.types import HumanArmsState
+from hrc_domain.types import HumanArmsState
 
 STRATEGIES = ("re-rrt", "fixed-k")
 LATENCY_CHARGES = ("measured", "fixed")

@@ -30,7 +30,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from hrc_sim.core.panda import FINGER_MAX, Q_HOME, Q_MAX, Q_MIN
+from hrc_domain.panda import FINGER_MAX, Q_HOME, Q_MAX, Q_MIN
 
 FRAME_NAMES: tuple[str, ...] = (
     "panda_link0",

@@ -20,7 +20,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-from hrc_sim.core.scene import SceneConfig
+from hrc_domain.scene import SceneConfig, default_cell
 
 from .executor import Executor, MoveResult
 from .kinematics import grasp_pose, solve_grasp_ik
@@ -103,7 +103,7 @@ class PickAndDrop:
         ik: Callable = solve_grasp_ik,
     ) -> None:
         self.executor = executor
-        self.scene = scene or SceneConfig()
+        self.scene = scene or default_cell()
         self.config = config or PickAndDropConfig()
         self.ik = ik
 

@@ -37,7 +37,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from hrc_sim.core.panda import Q_MAX, Q_MIN, QD_MAX
+from hrc_domain.panda import Q_MAX, Q_MIN, QD_MAX
 from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou

@@ -30,7 +30,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
-from hrc_sim.core.panda import Q_HOME, Q_MAX, Q_MIN
+from hrc_domain.panda import Q_HOME, Q_MAX, Q_MIN
 
 # (N, 7) configurations -> (N,) metres to the nearest human primitive (inflation not
 # subtracted; <= 0: contact; -inf or less than now: a configuration not worth taking).

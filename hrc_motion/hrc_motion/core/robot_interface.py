@@ -18,8 +18,8 @@ from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
 import numpy as np
-from hrc_sim.core.panda import Q_MAX, Q_MIN
-from hrc_sim.core.types import HumanArmsState
+from hrc_domain.panda import Q_MAX, Q_MIN
+from hrc_domain.types import HumanArmsState
 
 
 def hold_configuration(measured: np.ndarray) -> np.ndarray:

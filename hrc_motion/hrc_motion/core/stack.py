@@ -16,9 +16,9 @@ from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
-from hrc_sim.core.panda import FINGER_MAX
-from hrc_sim.core.scene import SceneConfig
-from hrc_sim.core.types import HumanArmsState
+from hrc_domain.panda import FINGER_MAX
+from hrc_domain.scene import SceneConfig, default_cell
+from hrc_domain.types import HumanArmsState
 
 from .collision import CollisionModel, held_block_radius
 from .executor import Executor, ExecutorConfig, PlanOutcome
@@ -136,7 +136,7 @@ def make_checker(
 ) -> CheckerAdapter:
     """A fresh collision checker with the stack's inflation."""
     config = config or MotionStackConfig()
-    return CheckerAdapter(CollisionModel(scene or SceneConfig(), inflation=config.inflation))
+    return CheckerAdapter(CollisionModel(scene or default_cell(), inflation=config.inflation))
 
 
 def plan_function(planner: Planner):
@@ -189,7 +189,7 @@ def build_stack(
 ) -> MotionStack:
     """Collision model, planner, executor and pick-and-drop on ``robot``."""
     config = config or MotionStackConfig()
-    scene = scene or SceneConfig()
+    scene = scene or default_cell()
     checker = make_checker(config, scene)
     planner = Planner(
         checker.model,

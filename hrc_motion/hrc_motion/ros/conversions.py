@@ -11,8 +11,8 @@ import math
 import numpy as np
 from builtin_interfaces.msg import Duration
 from geometry_msgs.msg import Point
-from hrc_sim.core.panda import ARM_JOINT_NAMES
-from hrc_sim.core.types import Block, BlockState, Capsule, HumanArmsState
+from hrc_domain.panda import ARM_JOINT_NAMES
+from hrc_domain.types import Block, BlockState, Capsule, HumanArmsState
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from visualization_msgs.msg import Marker, MarkerArray

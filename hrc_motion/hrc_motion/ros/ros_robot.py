@@ -39,7 +39,7 @@ import math
 import threading
 
 import numpy as np
-from hrc_sim.core.types import HumanArmsState
+from hrc_domain.types import HumanArmsState
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory

@@ -1,9 +1,9 @@
 """Human-arm obstacles from body-tracking keypoints (paper section IV-B, ZED 2 skeleton).
 
-Input: one body's keypoints in the ZED BODY_18 layout (``hrc_sim.core.skeleton``), metres, in the
+Input: one body's keypoints in the ZED BODY_18 layout (``hrc_domain.skeleton``), metres, in the
 skeleton's frame, with per-keypoint confidences in [0, 1]. Output, per arm: a forearm cylinder
 elbow→wrist and a hand sphere centred ``hand_offset`` beyond the wrist along the forearm (the
-shared convention of ``hrc_sim.core.skeleton.hand_centre``), in the robot base frame.
+shared convention of ``hrc_domain.skeleton.hand_centre``), in the robot base frame.
 
 Mapping a ZED 2 body-tracking output onto this (ZED SDK 3.x/4.x, ``BODY_FORMAT.BODY_18``):
 
@@ -33,19 +33,19 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from hrc_sim.core.scene import SceneConfig
-from hrc_sim.core.skeleton import (
+from hrc_domain.scene import default_cell
+from hrc_domain.skeleton import (
     ARM_KEYPOINTS,
     BODY_18_NAMES,
     DEFAULT_HAND_OFFSET,
     LAYOUT_BODY_18,
     hand_centre,
 )
-from hrc_sim.core.types import Capsule, CapsuleKind, HumanArmsState, Side
+from hrc_domain.types import Capsule, CapsuleKind, HumanArmsState, Side
 
 from .frames import transform_points
 
-_SCENE = SceneConfig()
+_SCENE = default_cell()
 SUPPORTED_LAYOUTS: dict[str, int] = {LAYOUT_BODY_18: len(BODY_18_NAMES)}
 
 

@@ -9,7 +9,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from hrc_sim.core.types import Capsule
+from hrc_domain.types import Capsule
 
 from .camera import CameraModel
 from .markers import BlockLocator, FrameResult, MarkerConfig

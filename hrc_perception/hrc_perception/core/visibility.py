@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-from hrc_sim.core.types import Capsule
+from hrc_domain.types import Capsule
 
 from .camera import CameraModel
 from .tasks import MissExplainer, TrackedBlock

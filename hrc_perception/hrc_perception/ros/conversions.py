@@ -11,7 +11,7 @@ from collections.abc import Iterable
 import numpy as np
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, Pose, Quaternion
-from hrc_sim.core.types import BlockState, HumanArmsState
+from hrc_domain.types import BlockState, HumanArmsState
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 

@@ -1,1 +1,1 @@
-"""Plain-Python core of hrc_sim (no rclpy): scene description, robot model, data types."""
+"""Plain-Python core of hrc_sim (no rclpy): the PyBullet World, human motion, rendering."""

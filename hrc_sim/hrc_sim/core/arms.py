@@ -12,10 +12,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-
-from .scene import SceneConfig
-from .skeleton import ARM_KEYPOINTS, BODY_18_INDEX, BODY_18_NAMES, DEFAULT_HAND_OFFSET
-from .types import Capsule, CapsuleKind, HumanArmsState, Side
+from hrc_domain.scene import SceneConfig
+from hrc_domain.skeleton import ARM_KEYPOINTS, BODY_18_INDEX, BODY_18_NAMES, DEFAULT_HAND_OFFSET
+from hrc_domain.types import Capsule, CapsuleKind, HumanArmsState, Side
 
 SIDES: tuple[Side, Side] = (Side.LEFT, Side.RIGHT)  # row order of (2, 2) hand arrays
 

@@ -8,8 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 import pybullet as p
-
-from .scene import SceneConfig
+from hrc_domain.scene import SceneConfig
 
 TABLE_RGBA = (0.80, 0.72, 0.60, 1.0)
 BIN_RGBA = (0.55, 0.35, 0.18, 1.0)

@@ -18,8 +18,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 
 import numpy as np
-
-from .scene import SceneConfig
+from hrc_domain.scene import SceneConfig
 
 HUMAN_MODELS: tuple[str, ...] = ("gaussian", "uniform", "static", "replay")
 

@@ -3,8 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-
-from .scene import SceneConfig
+from hrc_domain.scene import SceneConfig
 
 MAX_YAW = np.pi / 4  # radians; a cube is symmetric beyond +-45 degrees
 

@@ -5,7 +5,7 @@ Frames and units: world = robot base frame (Panda base at the origin on the tabl
 
 Public API (stable; hrc_motion, hrc_task_rl and the sim node code against it):
 
-    world = World(scene=SceneConfig(), control_period=1/30, gui=False, ...)
+    world = World(scene=default_cell(), control_period=1/30, gui=False, ...)
     blocks = world.reset(seed, num_blocks=12, human_model="gaussian", sigma=..., ...)
     world.time                     # float, sim seconds since reset
     world.joint_positions()        # (7,) rad; joint_velocities() (7,) rad/s
@@ -59,6 +59,10 @@ from pathlib import Path
 import numpy as np
 import pybullet as p
 import pybullet_data
+from hrc_domain.panda import FINGER_MAX, Q_HOME, Q_MAX, Q_MIN, within_limits
+from hrc_domain.scene import SceneConfig, default_cell
+from hrc_domain.skeleton import DEFAULT_HAND_OFFSET
+from hrc_domain.types import Block, BlockState, HumanArmsState
 from pybullet_utils.bullet_client import BulletClient
 
 from . import bodies
@@ -74,7 +78,6 @@ from .human_motion import (
 )
 from .layout import scatter_blocks
 from .markers import aruco_dictionary, write_block_assets
-from .panda import FINGER_MAX, Q_HOME, Q_MAX, Q_MIN, within_limits
 from .render_worker import VisualState
 from .safety import (
     CONTACT_MARGIN,
@@ -85,10 +88,7 @@ from .safety import (
     arm_shift,
     rigid_displacement,
 )
-from .scene import SceneConfig
-from .skeleton import DEFAULT_HAND_OFFSET
 from .trajectory import TrajectoryFollower, validate_waypoints
-from .types import Block, BlockState, HumanArmsState
 
 log = logging.getLogger(__name__)
 
@@ -107,7 +107,7 @@ class World:
     """One simulated HRC cell in its own PyBullet client (see the module docstring).
 
     Args:
-        scene: geometry of table, bin, workspace, blocks and arms (default SceneConfig()).
+        scene: geometry of table, bin, workspace, blocks and arms (default default_cell()).
         control_period: seconds per ``step_control_period``; a multiple of 1/physics_hz.
         gui: open the PyBullet GUI instead of DIRECT.
         physics_hz: physics steps per second.
@@ -136,7 +136,7 @@ class World:
                 and abs(substeps - round(substeps)) < 1e-6):
             raise ValueError(f"control_period {control_period} s must be a positive multiple "
                              f"of the physics step 1/{physics_hz} s")
-        self.scene = scene or SceneConfig()
+        self.scene = scene or default_cell()
         self.camera = camera or CameraConfig()
         self.physics_dt = 1.0 / physics_hz
         self.substeps = int(round(substeps))

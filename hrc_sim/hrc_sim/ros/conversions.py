@@ -11,6 +11,10 @@ import math
 import numpy as np
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, Pose, PoseStamped
+from hrc_domain.panda import ARM_JOINT_NAMES, FINGER_JOINT_NAMES, Q_MAX, Q_MIN
+from hrc_domain.scene import SceneConfig
+from hrc_domain.skeleton import LAYOUT_BODY_18
+from hrc_domain.types import Block, BlockState, Capsule, CapsuleKind, HumanArmsState, Side
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import ColorRGBA, Header
@@ -28,12 +32,8 @@ from hrc_interfaces.msg import (
 
 from ..core.arms import segment_pose
 from ..core.bodies import BIN_WALL
-from ..core.panda import ARM_JOINT_NAMES, FINGER_JOINT_NAMES, Q_MAX, Q_MIN
 from ..core.safety import SafetyStats
-from ..core.scene import SceneConfig
-from ..core.skeleton import LAYOUT_BODY_18
 from ..core.trajectory import validate_waypoints
-from ..core.types import Block, BlockState, Capsule, CapsuleKind, HumanArmsState, Side
 
 NANO = 1_000_000_000
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
-from hrc_sim.core.scene import SceneConfig
-from hrc_sim.core.types import Block
+from hrc_domain.scene import SceneConfig, default_cell
+from hrc_domain.types import Block
 
 from .goal_check import GripperColumnCheck
 from .grid import ActionMap, WorkspaceGrid
@@ -71,7 +71,7 @@ class HrcEnv(gym.Env):
         goal_check: ``(block, arms) -> occupied``; default a
             :class:`~hrc_task_rl.core.goal_check.GripperColumnCheck` (the in-process and ROS
             factories pass hrc_motion's collision model, see ``goal_check.MotionGoalCheck``).
-        scene: workspace geometry (default ``SceneConfig()``).
+        scene: workspace geometry (default ``default_cell()``).
         num_to_pick: blocks to pick per episode.
         max_steps: step limit per episode.
         weights: eq. (1) weights.
@@ -90,7 +90,7 @@ class HrcEnv(gym.Env):
         super().__init__()
         if occupied_hold < 0 or not np.isfinite(occupied_hold):
             raise ValueError(f"occupied_hold must be finite and >= 0, got {occupied_hold}")
-        self.scene = scene or SceneConfig()
+        self.scene = scene or default_cell()
         self.world = world
         self.executor = executor
         self.goal_check = goal_check or GripperColumnCheck(self.scene)

@@ -15,8 +15,8 @@ The executor's check during execution remains the authority (``TaskOutcome.goal_
 from __future__ import annotations
 
 import numpy as np
-from hrc_sim.core.scene import SceneConfig
-from hrc_sim.core.types import Block, HumanArmsState
+from hrc_domain.scene import SceneConfig, default_cell
+from hrc_domain.types import Block, HumanArmsState
 
 
 class GripperColumnCheck:
@@ -34,7 +34,7 @@ class GripperColumnCheck:
                  column_height: float = 0.25, inflation: float = 0.02) -> None:
         if gripper_radius <= 0 or column_height <= 0 or inflation < 0:
             raise ValueError("gripper_radius and column_height must be > 0, inflation >= 0")
-        self.scene = scene or SceneConfig()
+        self.scene = scene or default_cell()
         self.gripper_radius = float(gripper_radius)
         self.column_height = float(column_height)
         self.inflation = float(inflation)
@@ -67,11 +67,11 @@ class MotionGoalCheck:
     def __init__(self, scene: SceneConfig | None = None, inflation: float = 0.02,
                  phases: tuple[str, ...] = ("approach", "descend"),
                  cache_size: int = 256) -> None:
+        from hrc_domain.panda import Q_HOME
         from hrc_motion.core.collision import CollisionModel
         from hrc_motion.core.pick_and_drop import PickAndDrop
-        from hrc_sim.core.panda import Q_HOME
 
-        self.scene = scene or SceneConfig()
+        self.scene = scene or default_cell()
         self.model = CollisionModel(self.scene, inflation=inflation)
         self._goals_of = PickAndDrop(executor=None, scene=self.scene).joint_goals
         self._seed = np.asarray(Q_HOME, dtype=float)

@@ -1,6 +1,6 @@
 """The paper's 3×10×10 feature grid over the table workspace, and the action ↔ table mapping.
 
-Grid convention: the workspace rectangle of :class:`~hrc_sim.core.scene.SceneConfig`
+Grid convention: the workspace rectangle of :class:`~hrc_domain.scene.SceneConfig`
 (``workspace_low`` .. ``workspace_high``) is cut into ``rows × cols`` equal cells; row ``i``
 counts along +x (away from the robot, towards the human), column ``j`` along +y. A point on a
 cell border belongs to the higher cell, except on the high edge of the workspace, which belongs
@@ -25,8 +25,8 @@ from __future__ import annotations
 from collections.abc import Iterable
 
 import numpy as np
-from hrc_sim.core.scene import SceneConfig
-from hrc_sim.core.types import Block, CapsuleKind, HumanArmsState, Side
+from hrc_domain.scene import SceneConfig, default_cell
+from hrc_domain.types import Block, CapsuleKind, HumanArmsState, Side
 
 ARM_MARKINGS = ("footprint", "hand")
 LAYER_BLOCKS, LAYER_LEFT_ARM, LAYER_RIGHT_ARM = 0, 1, 2
@@ -47,7 +47,7 @@ class WorkspaceGrid:
             raise ValueError(f"rows and cols must be >= 1, got {rows}×{cols}")
         if arm_marking not in ARM_MARKINGS:
             raise ValueError(f"arm_marking must be one of {ARM_MARKINGS}, got {arm_marking!r}")
-        self.scene = scene or SceneConfig()
+        self.scene = scene or default_cell()
         self.rows, self.cols = int(rows), int(cols)
         self.arm_marking = arm_marking
         self.low = np.asarray(self.scene.workspace_low, dtype=np.float64)
@@ -116,7 +116,7 @@ class ActionMap:
     """
 
     def __init__(self, scene: SceneConfig | None = None) -> None:
-        self.scene = scene or SceneConfig()
+        self.scene = scene or default_cell()
         self.low = np.asarray(self.scene.workspace_low, dtype=np.float64)
         self.high = np.asarray(self.scene.workspace_high, dtype=np.float64)
 

@@ -9,8 +9,8 @@ from __future__ import annotations
 import logging
 
 import numpy as np
-from hrc_sim.core.scene import SceneConfig
-from hrc_sim.core.types import Block, BlockState, HumanArmsState
+from hrc_domain.scene import SceneConfig, default_cell
+from hrc_domain.types import Block, BlockState, HumanArmsState
 
 from .env import HrcEnv
 from .goal_check import make_goal_check
@@ -122,12 +122,12 @@ def make_inproc_env(human_model: str = "gaussian", num_blocks: int = 12, num_to_
             parameters), passed to ``hrc_motion``'s in-process stack builder.
         goal_check: ``"motion"`` (hrc_motion's model on the pick-and-drop goals, with the
             stack's inflation) or ``"column"`` (see :mod:`hrc_task_rl.core.goal_check`).
-        scene: geometry (default ``SceneConfig()``).
+        scene: geometry (default ``default_cell()``).
     """
     from hrc_motion.core.stack import build_inprocess_stack
     from hrc_sim.core.world import World
 
-    scene = scene or SceneConfig()
+    scene = scene or default_cell()
     world = World(scene=scene)
     stack = build_inprocess_stack(world, scene=scene, **(motion or {}))
     return HrcEnv(

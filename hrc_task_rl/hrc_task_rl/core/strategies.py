@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Protocol
 
 import numpy as np
-from hrc_sim.core.types import Block, HumanArmsState
+from hrc_domain.types import Block, HumanArmsState
 
 from .grid import ActionMap
 from .types import GoalCheck

@@ -12,7 +12,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from hrc_sim.core.types import Block
+from hrc_domain.types import Block
 
 from .grid import ActionMap
 from .types import Decision, StepResult, TaskOutcome

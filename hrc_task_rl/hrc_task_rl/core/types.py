@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
 import numpy as np
-from hrc_sim.core.types import Block, HumanArmsState
+from hrc_domain.types import Block, HumanArmsState
 
 
 @dataclass(frozen=True)

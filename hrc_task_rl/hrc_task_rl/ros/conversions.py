@@ -10,13 +10,13 @@ import math
 
 import numpy as np
 from geometry_msgs.msg import Point
+from hrc_domain.types import Block, BlockState
 from hrc_motion.ros.conversions import (
     arm_positions_from_joint_state,
     blocks_from_msg,
     human_arms_from_msg,
     is_robot_fault,
 )
-from hrc_sim.core.types import Block, BlockState
 
 from hrc_interfaces.action import ExecuteTask
 from hrc_interfaces.msg import StepRecord, TaskObjectArray

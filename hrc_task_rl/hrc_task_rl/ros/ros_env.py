@@ -17,7 +17,7 @@ task/reward core is :class:`~hrc_task_rl.core.env.HrcEnv`'s; only the collaborat
 
 from __future__ import annotations
 
-from hrc_sim.core.scene import SceneConfig
+from hrc_domain.scene import SceneConfig, default_cell
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 
@@ -63,7 +63,7 @@ class HrcRosEnv(HrcEnv):
                  scene: SceneConfig | None = None) -> None:
         if source not in SOURCES:
             raise ValueError(f"source must be one of {sorted(SOURCES)}, got {source!r}")
-        scene = scene or SceneConfig()
+        scene = scene or default_cell()
         group = ReentrantCallbackGroup()
         default_tasks, default_arms = SOURCES[source]
         world = RosTaskWorld(node, tasks_topic or default_tasks, arms_topic or default_arms,

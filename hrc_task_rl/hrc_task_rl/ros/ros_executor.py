@@ -8,7 +8,7 @@ from __future__ import annotations
 import queue
 import threading
 
-from hrc_sim.core.types import Block
+from hrc_domain.types import Block
 from rclpy.action import ActionClient
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 
-from hrc_sim.core.types import Block, HumanArmsState
+from hrc_domain.types import Block, HumanArmsState
 from rclpy.node import Node
 from std_srvs.srv import Trigger
 

@@ -1,0 +1,7 @@
+"""The domain contract every hrc package shares, with neither rclpy nor pybullet.
+
+- :mod:`hrc_domain.panda`: the Franka Panda's joint names, official limits and home pose.
+- :mod:`hrc_domain.types`: value types passed between layers (Capsule, HumanArmsState, Block, ...).
+- :mod:`hrc_domain.scene`: the cell's geometry (SceneConfig), loaded from a YAML cell file.
+- :mod:`hrc_domain.skeleton`: the ZED BODY_18 keypoint layout and the hand convention.
+"""
