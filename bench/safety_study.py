@@ -13,9 +13,12 @@ row per episode (appended as episodes finish, so an interrupted run keeps its ro
 Motion is deterministic by default (an iteration budget and a fixed planning-latency charge,
 as the ROS sync evaluation uses), so a contact found here is reproduced by its seed;
 ``--measured-latency`` charges the planner's wall time instead (the evaluation's default).
+The (strategy, human model, seed chunk) jobs run as Ray tasks (hrc_task_rl.core.parallel):
+on this machine's CPUs by default, ``--workers 1`` serially in this process, ``--ray-address``
+on a cluster; rows are written in job order, so the CSV does not depend on the spread.
 
     python bench/safety_study.py                          # quick: 2 seeds x 4 x 2 = 16 episodes
-    python bench/safety_study.py --episodes 125 --jobs 1  # the full study: 1000 episodes
+    python bench/safety_study.py --episodes 125           # the full study: 1000 episodes
     python bench/safety_study.py --from-csv docs/results/safety_study.csv   # table only
 """
 
@@ -26,7 +29,6 @@ import csv
 import math
 import sys
 import time
-from concurrent.futures import as_completed
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
@@ -57,8 +59,9 @@ class EpisodeSafety:
 
 
 def run_cell(strategy: str, human_model: str, seeds: list[int], env_kwargs: dict,
-             model: str | None) -> list[EpisodeSafety]:
-    """Episodes of one (strategy, human model) on one fresh in-process env (a pool job)."""
+             model: str | None) -> list[dict]:
+    """Episodes of one (strategy, human model) on one fresh in-process env (a Ray task), as
+    :class:`EpisodeSafety` field dicts (plain data: the class lives in this script)."""
     from hrc_task_rl.core.inproc import make_inproc_env
     from hrc_task_rl.core.rollout import run_episode
     from hrc_task_rl.core.strategies import make_strategy
@@ -73,7 +76,7 @@ def run_cell(strategy: str, human_model: str, seeds: list[int], env_kwargs: dict
             started = time.perf_counter()
             summary = run_episode(env, strategy_obj, seed)
             truth = world.safety
-            rows.append(EpisodeSafety(
+            rows.append(dict(
                 strategy=strategy, human_model=human_model, seed=int(seed),
                 steps=summary.steps, picked=summary.picked,
                 contact_events=int(truth.contact_events), contact_ticks=int(truth.contact_ticks),
@@ -178,8 +181,10 @@ def main(argv=None) -> int:
     parser.add_argument("--strategies", nargs="+", choices=STRATEGIES, default=list(STRATEGIES))
     parser.add_argument("--human-models", nargs="+", choices=HUMAN_MODELS,
                         default=list(HUMAN_MODELS))
-    parser.add_argument("--jobs", type=int, default=1, help="worker processes")
-    parser.add_argument("--chunk", type=int, default=5, help="seeds per job (one env each)")
+    from hrc_task_rl.compare import add_parallel_arguments, check_parallel_arguments
+
+    add_parallel_arguments(parser)
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--model", default=None, help="PPO zip (default: the shipped policy)")
     parser.add_argument("--measured-latency", action="store_true",
                         help="charge the planner's wall time (not reproducible by seed)")
@@ -192,8 +197,9 @@ def main(argv=None) -> int:
     if args.from_csv:
         print(format_table(read_csv(args.from_csv)))
         return 0
-    if args.episodes < 1 or args.jobs < 1 or args.chunk < 1:
-        parser.error("--episodes, --jobs and --chunk must be >= 1")
+    if args.episodes < 1:
+        parser.error("--episodes must be >= 1")
+    check_parallel_arguments(parser, args)
     model = args.model
     if "ppo" in args.strategies and model is None:
         from hrc_task_rl.policies import default_policy_path
@@ -209,30 +215,29 @@ def main(argv=None) -> int:
     total = sum(len(j[2]) for j in jobs)
     print(f"{total} episodes to run ({len(previous)} kept), motion "
           + ("measured latency" if args.measured_latency else f"{DETERMINISTIC_MOTION}")
-          + f", {args.jobs} job(s); rows -> {args.csv}", file=sys.stderr)
+          + f", {len(jobs)} job(s); rows -> {args.csv}", file=sys.stderr)
     sink = CsvSink(args.csv)
     rows = list(previous)
     started = time.perf_counter()
 
-    def finished(batch: list[EpisodeSafety]) -> None:
+    def finished(_: int, batch: list[dict]) -> None:
+        batch = [EpisodeSafety(**row) for row in batch]
         sink.write(batch)
         rows.extend(batch)
         contacts = sum(r.contact_events for r in rows)
-        print(f"  {len(rows) - len(previous)}/{total} episodes, {contacts} contacts, "
-              f"{time.perf_counter() - started:.0f} s", file=sys.stderr, flush=True)
+        tqdm.write(f"  {len(rows) - len(previous)}/{total} episodes, {contacts} contacts, "
+                   f"{time.perf_counter() - started:.0f} s", file=sys.stderr)
+
+    from hrc_task_rl.core.parallel import map_chunks
+    from tqdm import tqdm
 
     try:
-        if args.jobs > 1:
-            from hrc_task_rl.compare import worker_pool
-
-            with worker_pool(args.jobs) as pool:
-                futures = [pool.submit(run_cell, s, h, todo, env_kwargs,
-                                       model if s == "ppo" else None) for s, h, todo in jobs]
-                for future in as_completed(futures):
-                    finished(future.result())
-        else:
-            for s, h, todo in jobs:
-                finished(run_cell(s, h, todo, env_kwargs, model if s == "ppo" else None))
+        map_chunks(run_cell, [(s, h, todo, env_kwargs, model if s == "ppo" else None)
+                              for s, h, todo in jobs],
+                   workers=args.workers, address=args.ray_address,
+                   progress=not args.no_progress,
+                   labels=[f"{s}/{h} seeds {todo[0]}..{todo[-1]}" for s, h, todo in jobs],
+                   on_result=finished)
     finally:
         sink.close()
     print(format_table(rows))

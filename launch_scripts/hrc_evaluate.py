@@ -7,7 +7,8 @@ graph (default): one fresh ROS graph per (strategy, human model) — sim_node in
   motion_server, a task_planner with ``episodes:=N`` — every run recorded into one MCAP bag
   (`OUT/bag`, hrc_bag.DEFAULT_TOPICS); the metrics are recomputed from that bag alone.
 inprocess: the same episodes on the in-process twin through hrc_task_rl.compare's
-  `evaluate_strategy` (no DDS; much faster; ``--jobs`` runs in parallel), with the graph
+  `evaluate_strategy` (no DDS; much faster), (strategy, human model, seed chunk) pieces as Ray
+  tasks (``--workers``, ``--ray-address``; hrc_task_rl.core.parallel), with the graph
   mode's deterministic motion settings (hrc_graph_run.DETERMINISTIC_MOTION): bit-repeatable.
 
 Episode k of every (strategy, human model) uses seed ``--seed + k``. Outputs in OUT:
@@ -24,7 +25,6 @@ import math
 import shutil
 import sys
 import time
-from concurrent.futures import as_completed
 from pathlib import Path
 
 from hrc_metrics import EpisodeMetrics, summarize
@@ -49,40 +49,27 @@ def default_policy() -> Path:
 
 
 # --------------------------------------------------------------------------- in-process
-def _inprocess_job(strategy: str, human_model: str, seed: int, env_kwargs: dict,
-                   model: str | None) -> EpisodeMetrics:
-    """One episode on a fresh in-process env (a process-pool job)."""
-    from hrc_task_rl.compare import evaluate_strategy
+def run_inprocess(strategies: list[str], human_models: list[str], seeds: list[int],
+                  env_kwargs: dict, model: str | None, options) -> list[EpisodeMetrics]:
+    """Every (strategy, human model) on the given seeds, in (human model, strategy, seed) order,
+    as Ray tasks of ``options.chunk`` seeds (hrc_task_rl.core.parallel); episodes numbered
+    from ``options.seed``."""
+    from hrc_task_rl.compare import evaluate_strategy, seed_chunks
+    from hrc_task_rl.core.parallel import map_chunks
 
-    (summary,) = evaluate_strategy(strategy, [seed], {**env_kwargs, "human_model": human_model},
-                                   model=model)
-    return EpisodeMetrics(
-        strategy=strategy, human_model=human_model, episode=-1, seed=summary.seed,
-        steps=summary.steps, achieved=summary.picked, failures=summary.failures,
-        replans=summary.replans, contacts=summary.contacts,
-        min_distance=float(summary.min_separation))
-
-
-def run_inprocess(jobs: list[tuple[str, str, int]], seed0: int, env_kwargs: dict,
-                  model: str | None, workers: int, progress) -> list[EpisodeMetrics]:
-    """Run (strategy, human_model, seed) jobs in-process; episodes numbered seed - seed0."""
-    results = []
-    if workers > 1:
-        from hrc_task_rl.compare import worker_pool
-
-        with worker_pool(workers) as pool:
-            futures = [pool.submit(_inprocess_job, s, h, seed, env_kwargs,
-                                   model if s == "ppo" else None) for s, h, seed in jobs]
-            for future in as_completed(futures):
-                results.append(future.result())
-                progress.update(1)
-    else:
-        for s, h, seed in jobs:
-            results.append(_inprocess_job(s, h, seed, env_kwargs, model if s == "ppo" else None))
-            progress.update(1)
-    results = [EpisodeMetrics(**{**r.as_row(), "episode": r.seed - seed0}) for r in results]
-    order = {(s, h, seed): k for k, (s, h, seed) in enumerate(jobs)}
-    return sorted(results, key=lambda r: order[(r.strategy, r.human_model, r.seed)])
+    chunks = [(s, part, {**env_kwargs, "human_model": h}, model if s == "ppo" else None)
+              for h in human_models for s in strategies
+              for part in seed_chunks(seeds, options.chunk)]
+    done = map_chunks(evaluate_strategy, chunks, workers=options.workers,
+                      address=options.ray_address, progress=not options.no_progress,
+                      labels=[f"{c[0]}/{c[2]['human_model']} seeds {c[1][0]}..{c[1][-1]}"
+                              for c in chunks])
+    return [EpisodeMetrics(
+        strategy=chunk[0], human_model=chunk[2]["human_model"],
+        episode=summary.seed - options.seed, seed=summary.seed, steps=summary.steps,
+        achieved=summary.picked, failures=summary.failures, replans=summary.replans,
+        contacts=summary.contacts, min_distance=float(summary.min_separation))
+        for chunk, summaries in zip(chunks, done) for summary in summaries]
 
 
 # --------------------------------------------------------------------------- graph
@@ -212,7 +199,8 @@ def evaluate(options: argparse.Namespace) -> int:
     params = parse_params(options.param)
     total = options.runs * len(strategies) * len(options.human_models)
     started = time.monotonic()
-    progress = make_progress(total, not options.no_progress)
+    # In-process, the tasks' own progress bar (hrc_task_rl.core.parallel.map_chunks) shows.
+    progress = make_progress(total, not options.no_progress and options.mode == "graph")
     bag = None
     try:
         if options.mode == "inprocess":
@@ -223,10 +211,9 @@ def evaluate(options: argparse.Namespace) -> int:
             env_kwargs.update({k: params[k] for k in ("num_blocks", "num_to_pick", "max_steps",
                                                       "goal_check", "occupied_hold")
                                if k in params})
-            jobs = [(s, h, options.seed + k) for h in options.human_models for s in strategies
-                    for k in range(options.runs)]
-            episodes = run_inprocess(jobs, options.seed, env_kwargs, model, options.jobs,
-                                     progress)
+            seeds = [options.seed + k for k in range(options.runs)]
+            episodes = run_inprocess(strategies, options.human_models, seeds, env_kwargs,
+                                     model, options)
         else:
             episodes, bag = run_graph(strategies, options.human_models, options.runs,
                                       options.seed, out_dir, params, model, options.domain,
@@ -321,7 +308,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
                         help="task_planner parameter (graph) / env keyword (inprocess), "
                              "e.g. --param num_to_pick=6 --param max_steps=20")
-    parser.add_argument("--jobs", type=int, default=1, help="in-process worker processes")
+    from hrc_task_rl.compare import add_parallel_arguments
+
+    add_parallel_arguments(parser)  # in-process mode
     parser.add_argument("--domain", type=int, default=None,
                         help="ROS_DOMAIN_ID of the graph (default: the environment's)")
     parser.add_argument("--perception", action="store_true",
@@ -344,6 +333,9 @@ def main(argv: list[str] | None = None) -> int:
     options.argv = argv
     if options.runs < 1:
         build_parser().error("--runs must be >= 1")
+    from hrc_task_rl.compare import check_parallel_arguments
+
+    check_parallel_arguments(build_parser(), options)
     return evaluate(options)
 
 

@@ -3,8 +3,11 @@
 Every strategy runs the same seeded episodes (episode k: seed + k) on the in-process twin and
 the paper's indicators are printed per strategy (mean ± std of task failures and replanning
 requests, plus picks, contacts, min separation); ``--csv`` writes one row per episode.
+The (strategy, seed chunk) pieces run as Ray tasks (:mod:`hrc_task_rl.core.parallel`):
+on this machine's CPUs by default, ``--workers 1`` serially in this process, ``--ray-address``
+on a cluster. The output does not depend on how the work was spread.
 
-    python -m hrc_task_rl.compare --episodes 20 --seed 1000 --jobs 2
+    python -m hrc_task_rl.compare --episodes 20 --seed 1000 --workers 2
 """
 
 from __future__ import annotations
@@ -12,11 +15,10 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import multiprocessing
 import sys
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+from .core.parallel import map_chunks
 from .core.rollout import EpisodeSummary, run_episode, summarise
 from .core.strategies import STRATEGY_NAMES, make_strategy
 from .policies import default_policy_path
@@ -36,15 +38,30 @@ def evaluate_strategy(name: str, seeds: list[int], env_kwargs: dict,
         env.close()
 
 
-def worker_pool(workers: int) -> ProcessPoolExecutor:
-    """A process pool whose workers are spawned, not forked.
+def seed_chunks(seeds: list[int], size: int) -> list[list[int]]:
+    """Consecutive runs of at most ``size`` seeds: the unit of parallel work (one env each)."""
+    if size < 1:
+        raise ValueError(f"chunk size must be >= 1, got {size}")
+    return [seeds[k:k + size] for k in range(0, len(seeds), size)]
 
-    A worker forked from a process that already ran torch (or rclpy) inherits thread state
-    without its threads: seen here, a forked evaluation worker spun forever in MKL's OpenMP
-    thread team inside torch's QR (building a policy) after the parent had built one. Spawned
-    workers start clean (each imports the modules again, a few seconds)."""
-    return ProcessPoolExecutor(max_workers=workers,
-                               mp_context=multiprocessing.get_context("spawn"))
+
+def add_parallel_arguments(parser: argparse.ArgumentParser, chunk: int = 5) -> None:
+    """``--workers``, ``--ray-address`` and ``--chunk``: the options of every parallel CLI."""
+    parser.add_argument("--workers", type=int, default=None,
+                        help="tasks at once (default: every CPU of this machine / the "
+                             "cluster); 1 without --ray-address: serially in this process")
+    parser.add_argument("--ray-address", default=None,
+                        help="a running Ray cluster (host:port of its head; default "
+                             "$RAY_ADDRESS, else an embedded local Ray)")
+    parser.add_argument("--chunk", type=int, default=chunk,
+                        help="seeds per task (one env each)")
+
+
+def check_parallel_arguments(parser: argparse.ArgumentParser, args) -> None:
+    if args.workers is not None and args.workers < 1:
+        parser.error("--workers must be >= 1")
+    if args.chunk < 1:
+        parser.error("--chunk must be >= 1")
 
 
 def format_table(rows: list[dict]) -> str:
@@ -71,19 +88,21 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--model", default=str(default_policy_path()), help="PPO zip")
     parser.add_argument("--env-kwargs", type=json.loads, default={},
                         help="in-process env keywords as JSON")
-    parser.add_argument("--jobs", type=int, default=1, help="strategies evaluated in parallel")
     parser.add_argument("--csv", type=Path, default=None, help="per-episode rows")
+    add_parallel_arguments(parser)
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error("--episodes must be >= 1")
+    check_parallel_arguments(parser, args)
     seeds = [args.seed + k for k in range(args.episodes)]
-    jobs = [(name, seeds, args.env_kwargs, args.model if name == "ppo" else None)
-            for name in args.strategies]
-    if args.jobs > 1:
-        with worker_pool(args.jobs) as pool:
-            results = list(pool.map(evaluate_strategy, *zip(*jobs)))
-    else:
-        results = [evaluate_strategy(*job) for job in jobs]
+    chunks = [(name, part, args.env_kwargs, args.model if name == "ppo" else None)
+              for name in args.strategies for part in seed_chunks(seeds, args.chunk)]
+    done = map_chunks(evaluate_strategy, chunks, workers=args.workers, address=args.ray_address,
+                      progress=not args.no_progress,
+                      labels=[f"{c[0]} seeds {c[1][0]}..{c[1][-1]}" for c in chunks])
+    results = [[e for chunk, part in zip(chunks, done) if chunk[0] == name for e in part]
+               for name in args.strategies]
     if args.csv is not None:
         args.csv.parent.mkdir(parents=True, exist_ok=True)
         with args.csv.open("w", newline="") as handle:

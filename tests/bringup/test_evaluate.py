@@ -39,7 +39,8 @@ def test_inprocess_evaluation_writes_csv_report_and_figures(tmp_path, untrained_
             writer.writerow([10 * (k + 1), 0, k, 8, 6, 5 - k, 0, k % 2, 0, 0.1])
     out = tmp_path / "eval"
     assert evaluate(["--mode", "inprocess", "--runs", "2", "--human-models", "uniform",
-                     "--seed", "40", "--out", str(out), "--model", str(untrained_policy),
+                     "--seed", "40", "--workers", "1", "--out", str(out),
+                     "--model", str(untrained_policy),
                      "--training-csv", str(training), "--no-progress", *SHORT]) == 0
     episodes = read_csv(out / "episodes.csv")
     assert sorted((e.strategy, e.episode, e.seed) for e in episodes) == sorted(
@@ -55,17 +56,19 @@ def test_inprocess_evaluation_writes_csv_report_and_figures(tmp_path, untrained_
 
 @pytest.mark.slow
 def test_inprocess_evaluation_repeats_bit_for_bit(tmp_path, untrained_policy):
-    """Same seeds, same episodes: serially and on two worker processes, every metric equal
-    (min separation to the last bit), as the graph evaluation's motion settings promise."""
+    """Same seeds, same episodes: serially in this process and as Ray tasks on two workers of
+    an embedded Ray (one seed per task), the episodes CSV is byte for byte the same (min
+    separation to the last bit), as the graph evaluation's motion settings promise."""
     runs = []
-    for jobs in ("1", "2"):
-        out = tmp_path / f"jobs{jobs}"
+    for workers in ("1", "2"):
+        out = tmp_path / f"workers{workers}"
         assert evaluate(["--mode", "inprocess", "--runs", "2", "--strategies", "ppo", "logical",
-                         "--human-models", "gaussian", "--seed", "12", "--jobs", jobs,
-                         "--out", str(out), "--model", str(untrained_policy), "--no-progress",
-                         *SHORT]) == 0
-        runs.append(sorted(read_csv(out / "episodes.csv"), key=lambda e: (e.strategy, e.seed)))
-    assert len(runs[0]) == 4 and runs[0] == runs[1]
+                         "--human-models", "gaussian", "--seed", "12", "--workers", workers,
+                         "--chunk", "1", "--out", str(out), "--model", str(untrained_policy),
+                         "--no-progress", *SHORT]) == 0
+        runs.append((out / "episodes.csv").read_bytes())
+    assert len(read_csv(tmp_path / "workers1" / "episodes.csv")) == 4
+    assert runs[0] == runs[1]
 
 
 def test_missing_policy_is_said_not_faked(tmp_path, capsys):
