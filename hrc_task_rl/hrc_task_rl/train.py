@@ -3,6 +3,7 @@
 Examples::
 
     python -m hrc_task_rl.train --out runs/ppo --total-steps 2000 --n-envs 2 --seed 0
+    python -m hrc_task_rl.train --out runs/ppo --vec ray --n-envs 8 --ray-address HEAD:6379
     python -m hrc_task_rl.train --out runs/ppo2 --resume runs/ppo/model.zip --total-steps 1000
     tensorboard --logdir runs/ppo/tb     # hrc/episode_failures, hrc/episode_replans, ...
 """
@@ -14,7 +15,7 @@ import json
 import sys
 from pathlib import Path
 
-from .core.training import PAPER_HYPERPARAMETERS, POLICIES, TrainConfig, train
+from .core.training import PAPER_HYPERPARAMETERS, POLICIES, VEC_ENVS, TrainConfig, train
 
 BACKENDS = ("inproc", "ros")
 
@@ -25,12 +26,19 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--out", type=Path, required=True, help="run folder")
     parser.add_argument("--backend", choices=BACKENDS, default="inproc",
                         help="inproc: hrc_sim World + hrc_motion executor in this process "
-                             "(or n_envs processes); ros: HrcRosEnv against a running graph")
+                             "(or one Ray actor per env: --vec); ros: HrcRosEnv against a "
+                             "running graph")
     parser.add_argument("--env-id", default=None,
                         help="registered env id (default HrcTask-v0 / HrcTaskRos-v0)")
     parser.add_argument("--env-kwargs", type=json.loads, default={},
                         help='env keyword arguments as JSON, e.g. \'{"human_model": "uniform"}\'')
     parser.add_argument("--n-envs", type=int, default=1)
+    parser.add_argument("--vec", choices=VEC_ENVS, default=None,
+                        help="inproc: every env in this process; ray: one Ray actor per env "
+                             "(default: ray when --n-envs > 1)")
+    parser.add_argument("--ray-address", default=None,
+                        help="the Ray cluster of --vec ray (default $RAY_ADDRESS, else an "
+                             "embedded local Ray)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--total-steps", type=int, default=2000)
     parser.add_argument("--learning-rate", type=float,
@@ -57,6 +65,7 @@ def main(argv: list[str] | None = None) -> int:
     env_id = args.env_id or ("HrcTask-v0" if args.backend == "inproc" else "HrcTaskRos-v0")
     config = TrainConfig(
         out_dir=args.out, env_id=env_id, env_kwargs=args.env_kwargs, n_envs=args.n_envs,
+        vec=args.vec, ray_address=args.ray_address,
         seed=args.seed, total_steps=args.total_steps, learning_rate=args.learning_rate,
         n_steps=args.n_steps, batch_size=args.batch_size,
         checkpoint_every=args.checkpoint_every, resume=args.resume, ppo_kwargs=args.ppo_kwargs,

@@ -25,6 +25,9 @@ PAPER_HYPERPARAMETERS = {"learning_rate": 5e-4, "n_steps": 200, "batch_size": 50
 RESERVED_PPO_KWARGS = frozenset({"policy", "env", "learning_rate", "n_steps", "batch_size",
                                  "seed", "device", "tensorboard_log", "verbose"})
 POLICIES = ("mlp", "spatial")
+# inproc: SB3's DummyVecEnv, every env in this process; ray: one Ray actor per env
+# (hrc_task_rl.core.ray_vec_env), on this machine or anywhere on a cluster.
+VEC_ENVS = ("inproc", "ray")
 
 
 def policy_spec(name: str) -> tuple[str | type, dict]:
@@ -52,7 +55,10 @@ class TrainConfig:
             ``config.json`` and the final ``model.zip``.
         env_id: a registered id (``hrc_task_rl.ENV_IDS``).
         env_kwargs: keyword arguments of the env (variants).
-        n_envs: environments; > 1 runs them in separate processes (SubprocVecEnv).
+        n_envs: environments, stepped together (one vectorised env).
+        vec: how they run (:data:`VEC_ENVS`); None: ``"ray"`` when ``n_envs`` > 1.
+        ray_address: the Ray cluster of ``vec="ray"`` (None: ``$RAY_ADDRESS``, else an
+            embedded local Ray).
         seed: seeds PPO, the env sequence (env ``i`` starts from seed + i) and torch.
         total_steps: environment steps to train for (on top of a resumed model's).
         learning_rate, n_steps, batch_size: paper Table I (``n_steps`` per update, all envs).
@@ -73,6 +79,8 @@ class TrainConfig:
     env_id: str = "HrcTask-v0"
     env_kwargs: dict = field(default_factory=dict)
     n_envs: int = 1
+    vec: str | None = None
+    ray_address: str | None = None
     seed: int = 0
     total_steps: int = 2000
     learning_rate: float = PAPER_HYPERPARAMETERS["learning_rate"]
@@ -93,6 +101,8 @@ class TrainConfig:
             raise ValueError(f"max_wall_minutes must be >= 0, got {self.max_wall_minutes}")
         if self.n_envs < 1:
             raise ValueError(f"n_envs must be >= 1, got {self.n_envs}")
+        if self.vec is not None and self.vec not in VEC_ENVS:
+            raise ValueError(f"vec must be one of {VEC_ENVS} (or None), got {self.vec!r}")
         if self.total_steps < 1:
             raise ValueError(f"total_steps must be >= 1, got {self.total_steps}")
         if self.n_steps < self.n_envs or self.n_steps % self.n_envs:
@@ -115,6 +125,11 @@ def make_registered_env(env_id: str, **kwargs) -> gym.Env:
     return gym.make(env_id, **kwargs)
 
 
+def vec_env_kind(config: TrainConfig) -> str:
+    """The :data:`VEC_ENVS` entry a config runs with."""
+    return config.vec or ("ray" if config.n_envs > 1 else "inproc")
+
+
 def train(config: TrainConfig,
           env_factory: Callable[..., gym.Env] | None = None) -> Path:
     """Train (or resume) PPO; returns the path of the saved model zip.
@@ -122,21 +137,35 @@ def train(config: TrainConfig,
     ``env_factory(**config.env_kwargs)`` builds one env; default: the registered ``env_id``.
     """
     import torch
-    from stable_baselines3 import PPO
-    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
     from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+    from stable_baselines3.common.vec_env import DummyVecEnv
 
-    from .callbacks import EpisodeCsvCallback, EpisodeMetricsCallback, WallClockLimitCallback
+    from .parallel import ray_session
 
     torch.set_num_threads(config.torch_threads)
     out_dir = Path(config.out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "config.json").write_text(json.dumps(asdict(config), indent=2, default=str))
     factory = env_factory or partial(make_registered_env, config.env_id)
-    vec_env = make_vec_env(
-        factory, n_envs=config.n_envs, seed=config.seed, env_kwargs=config.env_kwargs,
-        vec_env_cls=SubprocVecEnv if config.n_envs > 1 else DummyVecEnv)
+    if vec_env_kind(config) == "ray":
+        from .ray_vec_env import RayVecEnv
+
+        with ray_session(config.ray_address):
+            return _learn(config, make_vec_env(
+                factory, n_envs=config.n_envs, seed=config.seed, env_kwargs=config.env_kwargs,
+                vec_env_cls=RayVecEnv), out_dir)
+    return _learn(config, make_vec_env(factory, n_envs=config.n_envs, seed=config.seed,
+                                       env_kwargs=config.env_kwargs, vec_env_cls=DummyVecEnv),
+                  out_dir)
+
+
+def _learn(config: TrainConfig, vec_env, out_dir: Path) -> Path:
+    """PPO on ``vec_env`` (closed at the end): create or resume, learn, save."""
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+
+    from .callbacks import EpisodeCsvCallback, EpisodeMetricsCallback, WallClockLimitCallback
+
     try:
         if config.resume is not None:
             model = PPO.load(str(config.resume), env=vec_env, device="cpu",
