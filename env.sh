@@ -22,3 +22,6 @@ export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-42}"
 export PYTHONUNBUFFERED=1
+# Ray (hrc_task_rl.core.parallel, `ray start`): token authentication, said explicitly so Ray
+# prints no notice about it; every node and driver of a cluster shares ~/.ray/auth_token.
+export RAY_AUTH_MODE="${RAY_AUTH_MODE:-token}"
