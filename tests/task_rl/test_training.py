@@ -58,7 +58,7 @@ def test_ppo_kwargs_reach_the_model(tmp_path):
 
 @pytest.mark.parametrize("kwargs", [dict(n_envs=0), dict(n_steps=201, n_envs=2),
                                     dict(batch_size=500), dict(total_steps=0),
-                                    dict(ppo_kwargs={"learning_rate": 1e-3})])
+                                    dict(ppo_kwargs={"learning_rate": 1e-3}), dict(vec="subproc")])
 def test_bad_config_is_rejected(tmp_path, kwargs):
     with pytest.raises(ValueError):
         TrainConfig(out_dir=tmp_path, **kwargs)
