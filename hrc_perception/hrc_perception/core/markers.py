@@ -2,14 +2,28 @@
 
 Each block is a cube of edge ``block_size`` with ArUco marker ``id`` (= block id) centred on its
 top face; ``marker_length`` is the side of the marker's black square (inside its white margin).
-Per detected marker: solvePnP (IPPE_SQUARE, both solutions kept) gives the marker pose in the
-camera frame; the camera pose turns it into the table frame. IPPE's two solutions differ in tilt:
-the one whose normal is closer to the table normal wins (blocks lie flat). The block centre is
-the marker centre minus half a block along the table normal. With ``snap_to_table`` (default) the
-four corners' viewing rays are intersected with the plane of the block tops instead, and centre
-and yaw are taken from those points: this removes monocular depth error (tens of mm for a 4 cm
-marker seen at ~30 px) and PnP's yaw jitter. Markers whose PnP depth disagrees with that plane by
-more than ``max_height_error`` are not on the table (e.g. a held, lifted block) and are rejected.
+Before detection the grey image is smoothed by a small Gaussian (``prefilter_sigma``): sensor
+noise otherwise breaks the adaptive threshold into thousands of tiny contours, each a candidate
+the detector has to reject. Bits are read from the centre of each cell (``bit_cell_margin``) at
+``bit_pixels_per_cell``, and up to ``error_correction_rate`` x the dictionary's correctable bits
+are repaired: blur smears neighbouring cells into each other.
+
+With ``snap_to_table`` (default) the four corners' viewing rays are intersected with the plane
+of the block tops and centre and yaw are taken from those points: this removes monocular depth
+error (tens of mm for a 4 cm marker seen at ~30 px) and PnP's yaw jitter. The same plane points
+decide whether the marker lies flat at the block-top height: a marker parallel to that plane at
+height h above it, seen from a camera H above it, projects to a square of side
+``marker_length * H / (H - h)``, so the projected side gives the height error; a marker that is
+tilted, or a corner set that is not a marker's, projects to something that is not a square (RMS
+distance of the four points from the best-fitting square, at most ``max_shape_error`` x
+its side). Both stay valid under blur, which moves the corners by a pixel or two;
+solvePnP's tilt and depth from a 30 px square do not (blur of 5 px turns a flat marker's PnP tilt
+into 10-30 degrees).
+
+Without snapping the pose is solvePnP's (IPPE_SQUARE, both solutions kept; the one whose normal is
+closer to the table normal wins, blocks lie flat); the block centre is the marker centre minus half
+a block along the table normal, and the markers tilted more than ``max_tilt`` or with PnP depth
+more than ``max_height_error`` off the block-top plane are rejected.
 
 Table frame: ``robot_from_table`` T_robot_table, z up along the table normal, z = 0 the table
 top (identity in the sim). Positions are reported in the robot frame, yaw about the table normal
@@ -53,8 +67,21 @@ class MarkerConfig:
         block_size: cube edge, metres.
         corner_refinement: one of CORNER_REFINEMENT's keys.
         snap_to_table: put the marker centre on the block-top plane along its viewing ray.
-        max_tilt: radians; markers tilted more than this from the table normal are rejected.
-        max_height_error: metres; reject when PnP's top-face height is this far off the plane.
+        max_tilt: radians; without snapping, markers whose PnP pose is tilted more than this from
+            the table normal are rejected (with snapping the shape check replaces it).
+        max_height_error: metres; reject when the marker's height is this far off the block-top
+            plane (from the plane-projected size with snapping, from PnP's depth without).
+        max_shape_error: with snapping, reject when the plane-projected corners are farther than
+            this fraction of its side (RMS) from the best-fitting square.
+        max_shrink: with snapping, fraction by which the plane-projected square may be smaller
+            than ``marker_length``: blur thins the thresholded black border, so a blurred marker
+            looks smaller (never larger); ``max_height_error`` bounds the other side.
+        min_contrast: reject markers whose ``MarkerDetection.contrast`` is below this (no white
+            quiet zone around a dark border: not a marker on a block top).
+        prefilter_sigma: pixels, Gaussian smoothing before detection; 0 disables it.
+        bit_pixels_per_cell: pixels per marker cell of the rectified candidate bits are read from.
+        bit_cell_margin: fraction of each cell's side ignored at its border when reading its bit.
+        error_correction_rate: 0..1, fraction of the dictionary's correctable bits repaired.
         robot_from_table: (4, 4) T_robot_table.
     """
 
@@ -65,14 +92,37 @@ class MarkerConfig:
     snap_to_table: bool = True
     max_tilt: float = np.deg2rad(25.0)
     max_height_error: float = 0.06
+    max_shape_error: float = 0.12
+    max_shrink: float = 0.12
+    min_contrast: float = 0.2
+    prefilter_sigma: float = 0.8
+    bit_pixels_per_cell: int = 8
+    bit_cell_margin: float = 0.3
+    error_correction_rate: float = 1.0
     robot_from_table: np.ndarray = field(default_factory=lambda: np.eye(4))
 
     def __post_init__(self) -> None:
         aruco_dictionary(self.dictionary)
-        for name in ("marker_length", "block_size", "max_tilt", "max_height_error"):
+        for name in ("marker_length", "block_size", "max_tilt", "max_height_error",
+                     "max_shape_error", "max_shrink", "min_contrast"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be finite and > 0, got {value}")
+        if self.max_shrink >= 1 or self.min_contrast >= 1:
+            raise ValueError("max_shrink and min_contrast must be < 1")
+        if not (np.isfinite(self.prefilter_sigma) and 0 <= self.prefilter_sigma <= 5):
+            raise ValueError(f"prefilter_sigma must be in [0, 5] px, got {self.prefilter_sigma}")
+        if (isinstance(self.bit_pixels_per_cell, bool)
+                or int(self.bit_pixels_per_cell) != self.bit_pixels_per_cell
+                or not 1 <= self.bit_pixels_per_cell <= 32):
+            raise ValueError(f"bit_pixels_per_cell must be an integer in 1..32, got "
+                             f"{self.bit_pixels_per_cell}")
+        object.__setattr__(self, "bit_pixels_per_cell", int(self.bit_pixels_per_cell))
+        if not (np.isfinite(self.bit_cell_margin) and 0 <= self.bit_cell_margin < 0.5):
+            raise ValueError(f"bit_cell_margin must be in [0, 0.5), got {self.bit_cell_margin}")
+        if not (np.isfinite(self.error_correction_rate) and 0 <= self.error_correction_rate <= 1):
+            raise ValueError(f"error_correction_rate must be in [0, 1], got "
+                             f"{self.error_correction_rate}")
         if self.marker_length > self.block_size:
             raise ValueError(f"marker_length {self.marker_length} m cannot exceed block_size "
                              f"{self.block_size} m")
@@ -86,11 +136,20 @@ class MarkerConfig:
 
 @dataclass(frozen=True)
 class MarkerDetection:
-    """One marker found in an image: id and (4, 2) corners in pixels (ArUco order: top-left,
-    top-right, bottom-right, bottom-left of the marker image)."""
+    """One marker found in an image.
+
+    Attributes:
+        id: marker id.
+        corners: (4, 2) pixels, ArUco order: top-left, top-right, bottom-right, bottom-left of
+            the marker image.
+        contrast: Michelson contrast (q - b) / (q + b) of the median grey levels half a cell
+            outside (q, the white quiet zone) and half a cell inside (b, the black border) the
+            marker's outline; nan when not measured (corners from elsewhere).
+    """
 
     id: int
     corners: np.ndarray
+    contrast: float = float("nan")
 
 
 @dataclass(frozen=True)
@@ -102,7 +161,10 @@ class BlockObservation:
         position: (3,) cube centre, robot frame, metres.
         yaw: radians about the table normal, in (-pi, pi].
         tilt: radians between the marker normal (PnP) and the table normal.
-        height_error: metres, PnP top-face height minus the block-top plane's height.
+        height_error: metres, the marker's height minus the block-top plane's (from the
+            plane-projected size with snapping, from PnP's depth without).
+        shape_error: RMS distance of the plane-projected corners from the best-fitting square,
+            fraction of that square's side.
         reprojection_error: RMS pixels of the chosen PnP solution.
         corners: (4, 2) pixels.
     """
@@ -112,6 +174,7 @@ class BlockObservation:
     yaw: float
     tilt: float
     height_error: float
+    shape_error: float
     reprojection_error: float
     corners: np.ndarray
 
@@ -142,7 +205,13 @@ class BlockLocator:
         self.config = config
         parameters = cv2.aruco.DetectorParameters()
         parameters.cornerRefinementMethod = CORNER_REFINEMENT[config.corner_refinement]
-        self._detector = cv2.aruco.ArucoDetector(aruco_dictionary(config.dictionary), parameters)
+        parameters.perspectiveRemovePixelPerCell = config.bit_pixels_per_cell
+        parameters.perspectiveRemoveIgnoredMarginPerCell = config.bit_cell_margin
+        parameters.errorCorrectionRate = config.error_correction_rate
+        dictionary = aruco_dictionary(config.dictionary)
+        self._detector = cv2.aruco.ArucoDetector(dictionary, parameters)
+        # Marker side in cells: the bits plus the black border on both sides.
+        self._cells = dictionary.markerSize + 2 * parameters.markerBorderBits
         half = config.marker_length / 2.0
         # IPPE_SQUARE's required object-point order, in the marker frame (z out of the face).
         self._object_points = np.array([[-half, half, 0.0], [half, half, 0.0],
@@ -153,15 +222,43 @@ class BlockLocator:
         """Markers in a (H, W) grey or (H, W, 3) BGR uint8 image."""
         if image.ndim == 3:
             image = cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
+        if self.config.prefilter_sigma > 0:
+            image = cv2.GaussianBlur(image, (0, 0), self.config.prefilter_sigma)
         corners, ids, _ = self._detector.detectMarkers(image)
         if ids is None:
             return []
-        return [MarkerDetection(int(i), c.reshape(4, 2).astype(float))
-                for i, c in zip(ids.ravel(), corners)]
+        detections = []
+        for i, c in zip(ids.ravel(), corners):
+            c = c.reshape(4, 2).astype(float)
+            detections.append(MarkerDetection(int(i), c, self._contrast(image, c)))
+        return detections
+
+    def _contrast(self, grey: np.ndarray, corners: np.ndarray) -> float:
+        """MarkerDetection.contrast of the marker with these corners in ``grey``."""
+        cells = self._cells
+        image_from_cells = cv2.getPerspectiveTransform(
+            np.array([[0, 0], [cells, 0], [cells, cells], [0, cells]], np.float32),
+            corners.astype(np.float32))
+        ring = []
+        for inset in (-0.5, 0.5):  # quiet zone, then black border
+            t = np.arange(inset, cells - inset + 1e-9, 0.5)
+            a, b = np.full_like(t, inset), np.full_like(t, cells - inset)
+            points = np.concatenate([np.column_stack(side) for side in
+                                     ((t, a), (b, t), (t[::-1], b), (a, t[::-1]))])
+            pixels = cv2.perspectiveTransform(points.reshape(-1, 1, 2).astype(np.float32),
+                                              image_from_cells).reshape(-1, 2)
+            values = cv2.remap(grey, pixels[:, 0].reshape(1, -1), pixels[:, 1].reshape(1, -1),
+                               cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+            ring.append(float(np.median(values)))
+        quiet, border = ring
+        return (quiet - border) / max(quiet + border, 1.0)
 
     def locate(self, detection: MarkerDetection, camera: CameraModel
                ) -> BlockObservation | str:
         """The block under one marker, or a string saying why it was rejected."""
+        if detection.contrast < self.config.min_contrast:  # nan (not measured) passes
+            return (f"no white quiet zone around the marker (contrast {detection.contrast:.2f}"
+                    f" < {self.config.min_contrast})")
         count, rotations, translations, errors = cv2.solvePnPGeneric(
             self._object_points, detection.corners, camera.camera_matrix, camera.distortion,
             flags=cv2.SOLVEPNP_IPPE_SQUARE)
@@ -175,17 +272,25 @@ class BlockLocator:
             if best is None or tilt < best[0]:
                 best = (tilt, rotation, tvec.ravel(), float(error))
         tilt, rotation, marker_in_camera, error = best
-        if tilt > self.config.max_tilt:
-            return f"marker tilted {np.rad2deg(tilt):.0f} deg from the table normal"
-        top_height = self.config.block_size
-        centre = transform_points(table_from_camera, marker_in_camera)
-        height_error = float(centre[2] - top_height)
-        if abs(height_error) > self.config.max_height_error:
-            return f"marker {height_error * 100:+.1f} cm off the block-top plane (not on table)"
         if self.config.snap_to_table:
             on_plane = self._corners_on_top_plane(detection.corners, camera, table_from_camera)
             if on_plane is None:
                 return "viewing ray parallel to or away from the block-top plane"
+            side, shape_error = _square_fit(on_plane[:, :2])
+            # Central projection between parallel planes scales by the ratio of their distances
+            # to the camera, so the projected side tells the marker's height.
+            camera_height = table_from_camera[2, 3] - self.config.block_size
+            height_error = float(camera_height * (1.0 - self.config.marker_length / side))
+            if shape_error > self.config.max_shape_error:
+                return (f"marker corners {shape_error * 100:.0f} % of its side off a square on "
+                        f"the block-top plane (tilted, or not a marker)")
+            if height_error > self.config.max_height_error:
+                return (f"marker {height_error * 100:+.1f} cm off the block-top plane "
+                        f"(not on table)")
+            if side < self.config.marker_length * (1.0 - self.config.max_shrink):
+                return (f"marker {100 * (1 - side / self.config.marker_length):.0f} % smaller "
+                        f"than expected on the block-top plane ({height_error * 100:+.1f} cm off "
+                        f"it: not on table, or not a marker)")
             centre = on_plane.mean(axis=0)
             # Marker x axis from both x-running edges plus both y-running edges turned by -90.
             tl, tr, br, bl = on_plane[:, :2]
@@ -194,13 +299,21 @@ class BlockLocator:
             direction = x_dir + np.array([y_dir[1], -y_dir[0]])
             yaw_table = float(np.arctan2(direction[1], direction[0]))
         else:
+            if tilt > self.config.max_tilt:
+                return f"marker tilted {np.rad2deg(tilt):.0f} deg from the table normal"
+            centre = transform_points(table_from_camera, marker_in_camera)
+            height_error = float(centre[2] - self.config.block_size)
+            if abs(height_error) > self.config.max_height_error:
+                return (f"marker {height_error * 100:+.1f} cm off the block-top plane "
+                        f"(not on table)")
+            shape_error = float("nan")
             yaw_table = float(np.arctan2(rotation[1, 0], rotation[0, 0]))
         centre_table = centre - np.array([0.0, 0.0, self.config.block_size / 2.0])
         robot_from_block = self.config.robot_from_table @ make_transform(
             _yaw_matrix(yaw_table), centre_table)
         yaw = float(np.arctan2(robot_from_block[1, 0], robot_from_block[0, 0]))
         return BlockObservation(detection.id, robot_from_block[:3, 3], yaw, tilt, height_error,
-                                error, detection.corners)
+                                shape_error, error, detection.corners)
 
     def _corners_on_top_plane(self, corners: np.ndarray, camera: CameraModel,
                               table_from_camera: np.ndarray) -> np.ndarray | None:
@@ -230,6 +343,20 @@ class BlockLocator:
             else:
                 blocks.append(located)
         return FrameResult(tuple(blocks), duplicates, tuple(rejected))
+
+
+def _square_fit(points: np.ndarray) -> tuple[float, float]:
+    """(side, RMS residual / side) of the square (any size, position, rotation) closest in least
+    squares to four (4, 2) points in ArUco corner order."""
+    z = points[:, 0] + 1j * points[:, 1]
+    z = z - z.mean()
+    model = np.array([-1 + 1j, 1 + 1j, 1 - 1j, -1 - 1j]) / 2.0  # unit square, same order
+    scale = np.vdot(model, z) / np.vdot(model, model)  # complex: side * e^(i yaw)
+    side = abs(scale)
+    if side == 0:
+        return 0.0, float("inf")
+    residual = np.sqrt(np.mean(np.abs(z - scale * model) ** 2))
+    return float(side), float(residual / side)
 
 
 def _yaw_matrix(yaw: float) -> np.ndarray:
