@@ -29,11 +29,20 @@ import argparse
 import sys
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from hrc_perception.core.arms import ArmModelConfig, SkeletonObservation, skeleton_to_arms
 from hrc_perception.core.camera import CameraModel
+from hrc_perception.core.degrade import (
+    Condition,
+    DefocusBlur,
+    GaussianNoise,
+    Jpeg,
+    LowLight,
+    MotionBlur,
+)
 from hrc_perception.core.markers import BlockLocator, MarkerConfig
 from hrc_sim.core.arms import body18_keypoints
 from hrc_sim.core.skeleton import LAYOUT_BODY_18
@@ -42,6 +51,7 @@ from hrc_sim.core.world import World
 
 BLOCK = 0.05
 MARKER = BLOCK * 6 / 8  # the sim's black square: 6 of the 8 cells of the top face
+FALSE_DISTANCE = 0.02  # metres: a located block farther than this from its truth is false
 SURFACE_TOLERANCE = 0.002  # metres: a ray must reach this close to its target on the top face
 
 
@@ -94,49 +104,35 @@ def yaw_error(a: float, b: float) -> float:
     return float(abs((a - b + np.pi) % (2 * np.pi) - np.pi))
 
 
-def run(scenes: int, seed: int) -> dict:
+@dataclass
+class Scene:
+    """One rendered frame with its truth: blocks on the table and which of them are unoccluded."""
+
+    seed: int
+    bgr: np.ndarray
+    camera: CameraModel
+    truth: dict  # id -> BlockState of blocks on the table
+    unoccluded: frozenset
+
+
+def render_scenes(scenes: int, seed: int) -> tuple[list[Scene], dict]:
+    """Render the scenes once (with occlusion truth) and measure the arm model on them."""
     rng = np.random.default_rng(seed)
-    snapped = BlockLocator(MarkerConfig(marker_length=MARKER, block_size=BLOCK))
-    pnp_only = BlockLocator(MarkerConfig(marker_length=MARKER, block_size=BLOCK,
-                                         snap_to_table=False, max_height_error=0.2))
     arm_config = ArmModelConfig()
-    stats = {k: [] for k in ("error", "yaw", "pnp_error", "ms", "arm_error", "arm_radius",
-                             "noisy_hand")}
-    counts = dict(unoccluded=0, detected_unoccluded=0, occluded=0, detected_occluded=0,
-                  false=0, blocks=0)
+    arm_stats = {k: [] for k in ("arm_error", "arm_radius", "noisy_hand")}
+    rendered = []
     with World() as world:
         for scene in range(scenes):
-            world.reset(int(seed * 100_000 + scene), num_blocks=int(rng.integers(4, 13)),
-                        human_model="gaussian")
+            scene_seed = int(seed * 100_000 + scene)
+            world.reset(scene_seed, num_blocks=int(rng.integers(4, 13)), human_model="gaussian")
             for _ in range(int(rng.integers(0, 90))):
                 world.step_control_period()
             rgb, k, world_from_camera = world.render_camera()
             camera = CameraModel(rgb.shape[1], rgb.shape[0], k, [], world_from_camera)
-            bgr = np.ascontiguousarray(rgb[:, :, ::-1])
-            start = time.perf_counter()
-            result = snapped.process(bgr, camera)
-            stats["ms"].append(1e3 * (time.perf_counter() - start))
-            found = {b.id: b for b in result.blocks}
-            pnp = {b.id: b for b in pnp_only.process(bgr, camera).blocks}
             truth = {b.id: b for b in world.all_blocks() if b.state == BlockState.ON_TABLE}
-            counts["blocks"] += len(truth)
-            for block_id, observed in found.items():
-                if (block_id not in truth
-                        or np.linalg.norm(observed.position - truth[block_id].position) > 0.02):
-                    counts["false"] += 1
-            for block_id, block in truth.items():
-                visible = unoccluded(world, camera, block)
-                key = "unoccluded" if visible else "occluded"
-                counts[key] += 1
-                if block_id in found:
-                    counts["detected_" + key] += 1
-                    if visible:
-                        stats["error"].append(
-                            np.linalg.norm(found[block_id].position - block.position))
-                        stats["yaw"].append(yaw_error(found[block_id].yaw, block.yaw))
-                        if block_id in pnp:
-                            stats["pnp_error"].append(
-                                np.linalg.norm(pnp[block_id].position - block.position))
+            visible = frozenset(i for i, b in truth.items() if unoccluded(world, camera, b))
+            rendered.append(Scene(scene_seed, np.ascontiguousarray(rgb[:, :, ::-1]), camera,
+                                  truth, visible))
 
             keypoints, confidences = body18_keypoints(world.arm_poses())
             truth_arms = {(c.side, c.kind): c for c in world.human_arms().capsules}
@@ -151,11 +147,67 @@ def run(scenes: int, seed: int) -> dict:
                                     np.linalg.norm(capsule.end - reference.end))
                         if noise:
                             if capsule.kind == 1:
-                                stats["noisy_hand"].append(error)
+                                arm_stats["noisy_hand"].append(error)
                         else:
-                            stats["arm_error"].append(error)
-                            stats["arm_radius"].append(abs(capsule.radius - reference.radius))
+                            arm_stats["arm_error"].append(error)
+                            arm_stats["arm_radius"].append(abs(capsule.radius - reference.radius))
+    return rendered, {k: np.asarray(v) for k, v in arm_stats.items()}
+
+
+def evaluate(scenes: list[Scene], locator: BlockLocator, condition: Condition) -> dict:
+    """Markers found by ``locator`` on every scene degraded by ``condition``, against truth."""
+    stats = {k: [] for k in ("error", "yaw", "ms")}
+    counts = dict(unoccluded=0, detected_unoccluded=0, occluded=0, detected_occluded=0,
+                  false=0, blocks=0)
+    for scene in scenes:
+        image = condition.apply(scene.bgr, scene.seed)
+        start = time.perf_counter()
+        result = locator.process(image, scene.camera)
+        stats["ms"].append(1e3 * (time.perf_counter() - start))
+        found = {b.id: b for b in result.blocks}
+        counts["blocks"] += len(scene.truth)
+        for block_id, observed in found.items():
+            if (block_id not in scene.truth or np.linalg.norm(
+                    observed.position - scene.truth[block_id].position) > FALSE_DISTANCE):
+                counts["false"] += 1
+        for block_id, block in scene.truth.items():
+            key = "unoccluded" if block_id in scene.unoccluded else "occluded"
+            counts[key] += 1
+            if block_id in found:
+                counts["detected_" + key] += 1
+                if key == "unoccluded":
+                    stats["error"].append(np.linalg.norm(found[block_id].position
+                                                         - block.position))
+                    stats["yaw"].append(yaw_error(found[block_id].yaw, block.yaw))
     return {"counts": counts, **{k: np.asarray(v) for k, v in stats.items()}}
+
+
+CONDITIONS = (
+    Condition("clean"),
+    Condition("motion 3 px 0°", (MotionBlur(3, 0),)),
+    Condition("motion 5 px 0°", (MotionBlur(5, 0),)),
+    Condition("motion 5 px 45°", (MotionBlur(5, 45),)),
+    Condition("motion 5 px 90°", (MotionBlur(5, 90),)),
+    Condition("motion 9 px 0°", (MotionBlur(9, 0),)),
+    Condition("motion 9 px 60°", (MotionBlur(9, 60),)),
+    Condition("defocus 3 px", (DefocusBlur(3),)),
+    Condition("defocus 5 px", (DefocusBlur(5),)),
+    Condition("defocus 9 px", (DefocusBlur(9),)),
+    Condition("JPEG q50", (Jpeg(50),)),
+    Condition("JPEG q20", (Jpeg(20),)),
+    Condition("JPEG q10", (Jpeg(10),)),
+    Condition("noise σ5", (GaussianNoise(5),)),
+    Condition("noise σ10", (GaussianNoise(10),)),
+    Condition("noise σ20", (GaussianNoise(20),)),
+    Condition("low light ×0.3", (LowLight(0.3),)),
+    Condition("low light ×0.15", (LowLight(0.15, photons=150),)),
+    Condition("motion 5 px + noise σ5 + JPEG q50",
+              (MotionBlur(5, 30), GaussianNoise(5), Jpeg(50))),
+    Condition("defocus 5 px + low light ×0.3 + JPEG q30",
+              (DefocusBlur(5), LowLight(0.3), Jpeg(30))),
+    Condition("motion 9 px + noise σ10 + JPEG q20",
+              (MotionBlur(9, 120), GaussianNoise(10), Jpeg(20))),
+)
 
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -266,6 +318,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenes", type=int, default=200)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--conditions", default="",
+                        help="only the image conditions whose name contains this text")
     parser.add_argument("--loop", action="store_true", help="perception-in-the-loop comparison")
     parser.add_argument("--loop-seed", type=int, default=7)
     parser.add_argument("--num-to-pick", type=int, default=3)
@@ -278,8 +332,14 @@ def main() -> None:
         loop_main(args)
         return
     started = time.perf_counter()
-    r = run(args.scenes, args.seed)
-    c = r["counts"]
+    scenes, arms = render_scenes(args.scenes, args.seed)
+    rendered = time.perf_counter() - started
+    locator = BlockLocator(MarkerConfig(marker_length=MARKER, block_size=BLOCK))
+    pnp_only = BlockLocator(MarkerConfig(marker_length=MARKER, block_size=BLOCK,
+                                         snap_to_table=False, max_height_error=0.2))
+    clean = evaluate(scenes, locator, CONDITIONS[0])
+    pnp = evaluate(scenes, pnp_only, CONDITIONS[0])
+    c = clean["counts"]
     mm = 1e3
     rows = [
         ("scenes / blocks on the table", f"{args.scenes} / {c['blocks']}", ""),
@@ -289,29 +349,56 @@ def main() -> None:
         ("(partly) occluded markers detected",
          f"{c['detected_occluded']}/{c['occluded']}", "info"),
         ("false detections", f"{c['false']}", "0"),
-        ("block position error median", f"{np.median(r['error']) * mm:.2f} mm", "<= 5 mm"),
-        ("block position error p95", f"{np.percentile(r['error'], 95) * mm:.2f} mm", "<= 10 mm"),
-        ("block position error max", f"{r['error'].max() * mm:.2f} mm", ""),
+        ("block position error median", f"{np.median(clean['error']) * mm:.2f} mm", "<= 5 mm"),
+        ("block position error p95", f"{np.percentile(clean['error'], 95) * mm:.2f} mm",
+         "<= 10 mm"),
+        ("block position error max", f"{clean['error'].max() * mm:.2f} mm", ""),
         ("yaw error median / p95",
-         f"{np.rad2deg(np.median(r['yaw'])):.2f} / "
-         f"{np.rad2deg(np.percentile(r['yaw'], 95)):.2f} deg", ""),
+         f"{np.rad2deg(np.median(clean['yaw'])):.2f} / "
+         f"{np.rad2deg(np.percentile(clean['yaw'], 95)):.2f} deg", ""),
         ("PnP only (no plane snap) median / p95",
-         f"{np.median(r['pnp_error']) * mm:.1f} / "
-         f"{np.percentile(r['pnp_error'], 95) * mm:.1f} mm", "info"),
+         f"{np.median(pnp['error']) * mm:.1f} / "
+         f"{np.percentile(pnp['error'], 95) * mm:.1f} mm", "info"),
         ("ms per 640x480 frame median / p95",
-         f"{np.median(r['ms']):.2f} / {np.percentile(r['ms'], 95):.2f} ms", ""),
+         f"{np.median(clean['ms']):.2f} / {np.percentile(clean['ms'], 95):.2f} ms", ""),
         ("arm capsules vs sim truth, max end error",
-         f"{r['arm_error'].max() * mm:.2e} mm", "<= 5 mm"),
-        ("arm capsules radius difference max", f"{r['arm_radius'].max() * mm:.2e} mm", ""),
+         f"{arms['arm_error'].max() * mm:.2e} mm", "<= 5 mm"),
+        ("arm capsules radius difference max", f"{arms['arm_radius'].max() * mm:.2e} mm", ""),
         ("hand centre error, 1 cm keypoint noise, median / p95",
-         f"{np.median(r['noisy_hand']) * mm:.1f} / "
-         f"{np.percentile(r['noisy_hand'], 95) * mm:.1f} mm", "info"),
+         f"{np.median(arms['noisy_hand']) * mm:.1f} / "
+         f"{np.percentile(arms['noisy_hand'], 95) * mm:.1f} mm", "info"),
     ]
     width = max(len(name) for name, _, _ in rows)
     print(f"{'metric':<{width}}  {'value':<28}  target")
     for name, value, target in rows:
         print(f"{name:<{width}}  {value:<28}  {target}")
+    print(f"(rendering and occlusion truth {rendered:.0f} s)")
+    print()
+    print(condition_table(scenes, locator, [c for c in CONDITIONS
+                                            if args.conditions in c.name]))
     print(f"({time.perf_counter() - started:.0f} s)")
+
+
+def condition_table(scenes: list[Scene], locator: BlockLocator, conditions) -> str:
+    """Markdown table: one row per condition, all on the same rendered scenes."""
+    lines = ["| condition | unoccluded detected | false | position error median / p95 / max "
+             "(mm) | yaw error median / p95 (°) | ms per frame median / p95 |",
+             "|---|---|---|---|---|---|"]
+    for condition in conditions:
+        r = evaluate(scenes, locator, condition)
+        c = r["counts"]
+        rate = 100 * c["detected_unoccluded"] / max(c["unoccluded"], 1)
+        if len(r["error"]):
+            errors = " / ".join(f"{1e3 * v:.2f}" for v in (
+                np.median(r["error"]), np.percentile(r["error"], 95), r["error"].max()))
+            yaw = (f"{np.rad2deg(np.median(r['yaw'])):.2f} / "
+                   f"{np.rad2deg(np.percentile(r['yaw'], 95)):.2f}")
+        else:
+            errors = yaw = "-"
+        lines.append(f"| {condition.name} | {c['detected_unoccluded']}/{c['unoccluded']} = "
+                     f"{rate:.1f} % | {c['false']} | {errors} | {yaw} | "
+                     f"{np.median(r['ms']):.1f} / {np.percentile(r['ms'], 95):.1f} |")
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":
