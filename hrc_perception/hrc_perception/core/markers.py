@@ -163,10 +163,10 @@ class BlockObservation:
         tilt: radians between the marker normal (PnP) and the table normal.
         height_error: metres, the marker's height minus the block-top plane's (from the
             plane-projected size with snapping, from PnP's depth without).
-        shape_error: RMS distance of the plane-projected corners from the best-fitting square,
-            fraction of that square's side.
         reprojection_error: RMS pixels of the chosen PnP solution.
         corners: (4, 2) pixels.
+        shape_error: RMS distance of the plane-projected corners from the best-fitting square,
+            fraction of that square's side (nan without snapping).
     """
 
     id: int
@@ -174,9 +174,9 @@ class BlockObservation:
     yaw: float
     tilt: float
     height_error: float
-    shape_error: float
     reprojection_error: float
     corners: np.ndarray
+    shape_error: float = float("nan")
 
 
 @dataclass(frozen=True)
@@ -313,7 +313,7 @@ class BlockLocator:
             _yaw_matrix(yaw_table), centre_table)
         yaw = float(np.arctan2(robot_from_block[1, 0], robot_from_block[0, 0]))
         return BlockObservation(detection.id, robot_from_block[:3, 3], yaw, tilt, height_error,
-                                shape_error, error, detection.corners)
+                                error, detection.corners, shape_error)
 
     def _corners_on_top_plane(self, corners: np.ndarray, camera: CameraModel,
                               table_from_camera: np.ndarray) -> np.ndarray | None:
