@@ -16,8 +16,15 @@ perception_node:
       block_size: 0.05              # m, cube edge
       corner_refinement: subpix     # none | subpix | contour | apriltag
       snap_to_table: true           # corners' rays onto the block-top plane (mm accuracy)
-      max_tilt_deg: 25.0
-      max_height_error: 0.06        # m; PnP top-face height this far off: not on the table
+      max_tilt_deg: 25.0            # PnP tilt limit, used only without snap_to_table
+      max_height_error: 0.06        # m above (snapped) / off (PnP) the block-top plane: not on table
+      max_shape_error: 0.12         # snapped corners' RMS distance from a square, of its side
+      max_shrink: 0.12              # snapped square may be this much smaller (blur thins borders)
+      min_contrast: 0.2             # quiet zone vs black border, Michelson; below: not a marker
+      prefilter_sigma: 0.8          # px Gaussian before detection (sensor noise); 0 = off
+      bit_pixels_per_cell: 8        # rectified pixels per marker cell when reading bits
+      bit_cell_margin: 0.3          # fraction of a cell ignored at its border (blur)
+      error_correction_rate: 1.0    # 0..1 of the dictionary's correctable bits
     table:
       pose: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]   # T_robot_table, z = 0 the table top
     tasks:

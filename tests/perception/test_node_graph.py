@@ -253,6 +253,7 @@ def test_bad_input_is_dropped_with_warnings_and_nothing_stale_is_published(
     ({"camera.extrinsic": [0.0, 0.0, 1.0]}, "camera.extrinsic: expected 7 values"),
     ({"markers.dictionary": "DICT_4X4_51"}, "unknown ArUco dictionary"),
     ({"arms.min_confidence": 2.0}, "min_confidence must lie in [0, 1]"),
+    ({"markers.error_correction_rate": 1.5}, "error_correction_rate must be in [0, 1]"),
 ])
 def test_bad_parameters_exit_with_a_clear_message(ros_graph, params, fragment):
     proc = ros_graph.start("hrc_perception", "perception_node", params=params)
