@@ -9,6 +9,12 @@ number of ticks, one 640x480 ER_TINY_RENDERER image, then:
   the table or > 2 cm off), position error of the block centre (median / p95 / max), yaw error,
   ms per frame of detection + localisation, and the same errors with PnP alone (no block-top
   plane snapping) for comparison.
+* image conditions: every scene is rendered once and each condition of ``CONDITIONS`` (motion
+  and defocus blur of several sizes and directions, JPEG, Gaussian sensor noise, low light,
+  combinations; hrc_perception.core.degrade, seeded by the scene) is applied to the same image;
+  one table row per condition on the same occlusion truth: detection rate of unoccluded markers,
+  false detections, position error median / p95 / max, yaw error, wall and CPU ms per frame
+  (CPU time counts OpenCV's worker threads too, and is less disturbed by other processes).
 * arms: the sim's BODY_18 keypoints (exactly what sim_node publishes) through
   ``skeleton_to_arms``, against the sim's ground-truth capsules; plus the same with 1 cm
   Gaussian keypoint noise (a ZED 2's order of magnitude) to show the sensitivity.
@@ -18,7 +24,8 @@ number of ticks, one 640x480 ER_TINY_RENDERER image, then:
   loop (task_planner ``source: perception``, motion_server on /perception/*); the per-step
   records (assigned task, goal collision, achieved, replans, contacts) are compared.
 
-Run: python bench/perception_quality.py [--scenes 200] [--seed 0]   (~1-2 min for 200 scenes)
+Run: python bench/perception_quality.py [--scenes 200] [--seed 0] [--conditions TEXT]
+         (~3 min for 200 scenes)
      python bench/perception_quality.py --loop [--loop-seed 7] [--num-to-pick 3]
          [--strategy logical]   (minutes)
 """
@@ -156,14 +163,15 @@ def render_scenes(scenes: int, seed: int) -> tuple[list[Scene], dict]:
 
 def evaluate(scenes: list[Scene], locator: BlockLocator, condition: Condition) -> dict:
     """Markers found by ``locator`` on every scene degraded by ``condition``, against truth."""
-    stats = {k: [] for k in ("error", "yaw", "ms")}
+    stats = {k: [] for k in ("error", "yaw", "ms", "cpu_ms")}
     counts = dict(unoccluded=0, detected_unoccluded=0, occluded=0, detected_occluded=0,
                   false=0, blocks=0)
     for scene in scenes:
         image = condition.apply(scene.bgr, scene.seed)
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         result = locator.process(image, scene.camera)
         stats["ms"].append(1e3 * (time.perf_counter() - start))
+        stats["cpu_ms"].append(1e3 * (time.process_time() - cpu))
         found = {b.id: b for b in result.blocks}
         counts["blocks"] += len(scene.truth)
         for block_id, observed in found.items():
@@ -382,8 +390,8 @@ def main() -> None:
 def condition_table(scenes: list[Scene], locator: BlockLocator, conditions) -> str:
     """Markdown table: one row per condition, all on the same rendered scenes."""
     lines = ["| condition | unoccluded detected | false | position error median / p95 / max "
-             "(mm) | yaw error median / p95 (°) | ms per frame median / p95 |",
-             "|---|---|---|---|---|---|"]
+             "(mm) | yaw error median / p95 (°) | ms per frame median / p95 | CPU ms median |",
+             "|---|---|---|---|---|---|---|"]
     for condition in conditions:
         r = evaluate(scenes, locator, condition)
         c = r["counts"]
@@ -397,7 +405,8 @@ def condition_table(scenes: list[Scene], locator: BlockLocator, conditions) -> s
             errors = yaw = "-"
         lines.append(f"| {condition.name} | {c['detected_unoccluded']}/{c['unoccluded']} = "
                      f"{rate:.1f} % | {c['false']} | {errors} | {yaw} | "
-                     f"{np.median(r['ms']):.1f} / {np.percentile(r['ms'], 95):.1f} |")
+                     f"{np.median(r['ms']):.1f} / {np.percentile(r['ms'], 95):.1f} | "
+                     f"{np.median(r['cpu_ms']):.1f} |")
     return "\n".join(lines)
 
 
