@@ -6,7 +6,11 @@ Before detection the grey image is smoothed by a small Gaussian (``prefilter_sig
 noise otherwise breaks the adaptive threshold into thousands of tiny contours, each a candidate
 the detector has to reject. Bits are read from the centre of each cell (``bit_cell_margin``) at
 ``bit_pixels_per_cell``, and up to ``error_correction_rate`` x the dictionary's correctable bits
-are repaired: blur smears neighbouring cells into each other.
+are repaired: blur smears neighbouring cells into each other. Because a repaired code can be
+another marker's, every detection is verified on the image: the ring half a cell outside its
+black border must be clearly brighter than the border (``min_contrast``: a white quiet zone, as
+on every block top), and soft bits read at the cell centres must fit its id at least
+``min_bit_margin`` bits better than any other id of the dictionary in any rotation.
 
 With ``snap_to_table`` (default) the four corners' viewing rays are intersected with the plane
 of the block tops and centre and yaw are taken from those points: this removes monocular depth
@@ -78,6 +82,8 @@ class MarkerConfig:
             looks smaller (never larger); ``max_height_error`` bounds the other side.
         min_contrast: reject markers whose ``MarkerDetection.contrast`` is below this (no white
             quiet zone around a dark border: not a marker on a block top).
+        min_bit_margin: reject markers whose ``MarkerDetection.bit_margin`` is below this: blur
+            can make the detector's corrected bits another marker's id.
         prefilter_sigma: pixels, Gaussian smoothing before detection; 0 disables it.
         bit_pixels_per_cell: pixels per marker cell of the rectified candidate bits are read from.
         bit_cell_margin: fraction of each cell's side ignored at its border when reading its bit.
@@ -95,6 +101,7 @@ class MarkerConfig:
     max_shape_error: float = 0.12
     max_shrink: float = 0.12
     min_contrast: float = 0.2
+    min_bit_margin: float = 1.0
     prefilter_sigma: float = 0.8
     bit_pixels_per_cell: int = 8
     bit_cell_margin: float = 0.3
@@ -104,7 +111,7 @@ class MarkerConfig:
     def __post_init__(self) -> None:
         aruco_dictionary(self.dictionary)
         for name in ("marker_length", "block_size", "max_tilt", "max_height_error",
-                     "max_shape_error", "max_shrink", "min_contrast"):
+                     "max_shape_error", "max_shrink", "min_contrast", "min_bit_margin"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be finite and > 0, got {value}")
@@ -145,11 +152,16 @@ class MarkerDetection:
         contrast: Michelson contrast (q - b) / (q + b) of the median grey levels half a cell
             outside (q, the white quiet zone) and half a cell inside (b, the black border) the
             marker's outline; nan when not measured (corners from elsewhere).
+        bit_margin: how much better the bits read at the cell centres fit this id than any other
+            id of the dictionary in any rotation: the second-best code's summed soft-bit
+            distance minus this id's, in bits (0 when another code fits as well or better);
+            nan when not measured.
     """
 
     id: int
     corners: np.ndarray
     contrast: float = float("nan")
+    bit_margin: float = float("nan")
 
 
 @dataclass(frozen=True)
@@ -212,6 +224,11 @@ class BlockLocator:
         self._detector = cv2.aruco.ArucoDetector(dictionary, parameters)
         # Marker side in cells: the bits plus the black border on both sides.
         self._cells = dictionary.markerSize + 2 * parameters.markerBorderBits
+        # (ids, 4 rotations, bits) every code's bits (1 = white) in reading order, rotation r
+        # being the marker image turned by r x 90 degrees.
+        self._codes = np.array([[np.rot90(cv2.aruco.Dictionary.getBitsFromByteList(
+            dictionary.bytesList[i:i + 1], dictionary.markerSize), -r).ravel()
+            for r in range(4)] for i in range(dictionary.bytesList.shape[0])], float)
         half = config.marker_length / 2.0
         # IPPE_SQUARE's required object-point order, in the marker frame (z out of the face).
         self._object_points = np.array([[-half, half, 0.0], [half, half, 0.0],
@@ -230,28 +247,46 @@ class BlockLocator:
         detections = []
         for i, c in zip(ids.ravel(), corners):
             c = c.reshape(4, 2).astype(float)
-            detections.append(MarkerDetection(int(i), c, self._contrast(image, c)))
+            detections.append(MarkerDetection(int(i), c, *self._verify(image, int(i), c)))
         return detections
 
-    def _contrast(self, grey: np.ndarray, corners: np.ndarray) -> float:
-        """MarkerDetection.contrast of the marker with these corners in ``grey``."""
+    def _verify(self, grey: np.ndarray, marker_id: int, corners: np.ndarray
+                ) -> tuple[float, float]:
+        """(MarkerDetection.contrast, MarkerDetection.bit_margin) of the marker ``marker_id``
+        with these corners in ``grey``."""
         cells = self._cells
         image_from_cells = cv2.getPerspectiveTransform(
             np.array([[0, 0], [cells, 0], [cells, cells], [0, cells]], np.float32),
             corners.astype(np.float32))
+
+        def sample(points: np.ndarray) -> np.ndarray:
+            pixels = cv2.perspectiveTransform(points.reshape(-1, 1, 2).astype(np.float32),
+                                              image_from_cells).reshape(-1, 2)
+            return cv2.remap(grey, pixels[:, 0].reshape(1, -1), pixels[:, 1].reshape(1, -1),
+                             cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE
+                             ).ravel().astype(float)
+
         ring = []
         for inset in (-0.5, 0.5):  # quiet zone, then black border
             t = np.arange(inset, cells - inset + 1e-9, 0.5)
             a, b = np.full_like(t, inset), np.full_like(t, cells - inset)
-            points = np.concatenate([np.column_stack(side) for side in
-                                     ((t, a), (b, t), (t[::-1], b), (a, t[::-1]))])
-            pixels = cv2.perspectiveTransform(points.reshape(-1, 1, 2).astype(np.float32),
-                                              image_from_cells).reshape(-1, 2)
-            values = cv2.remap(grey, pixels[:, 0].reshape(1, -1), pixels[:, 1].reshape(1, -1),
-                               cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-            ring.append(float(np.median(values)))
+            ring.append(float(np.median(sample(np.concatenate(
+                [np.column_stack(side) for side in ((t, a), (b, t), (t[::-1], b),
+                                                     (a, t[::-1]))])))))
         quiet, border = ring
-        return (quiet - border) / max(quiet + border, 1.0)
+        contrast = (quiet - border) / max(quiet + border, 1.0)
+        # Soft bits: each inner cell's centre (3 x 3 samples over its middle 40 %), 0 = black
+        # border level, 1 = quiet-zone level, row by row from the first corner.
+        size = cells - 2
+        offsets = np.array([-0.2, 0.0, 0.2])
+        grid = np.array([(1.5 + col + du, 1.5 + row + dv) for row in range(size)
+                         for col in range(size) for dv in offsets for du in offsets])
+        levels = sample(grid).reshape(size * size, -1).mean(axis=1)
+        soft = np.clip((levels - border) / max(quiet - border, 1.0), 0.0, 1.0)
+        distances = np.abs(self._codes - soft).sum(axis=2)  # (ids, 4 rotations)
+        own = distances[marker_id, 0]
+        others = np.delete(distances, marker_id, axis=0).min()
+        return contrast, float(max(others - own, 0.0))
 
     def locate(self, detection: MarkerDetection, camera: CameraModel
                ) -> BlockObservation | str:
@@ -259,6 +294,9 @@ class BlockLocator:
         if detection.contrast < self.config.min_contrast:  # nan (not measured) passes
             return (f"no white quiet zone around the marker (contrast {detection.contrast:.2f}"
                     f" < {self.config.min_contrast})")
+        if detection.bit_margin < self.config.min_bit_margin:  # nan (not measured) passes
+            return (f"marker bits fit id {detection.id} only {detection.bit_margin:.2f} bits "
+                    f"better than another id (< {self.config.min_bit_margin}): ambiguous")
         count, rotations, translations, errors = cv2.solvePnPGeneric(
             self._object_points, detection.corners, camera.camera_matrix, camera.distortion,
             flags=cv2.SOLVEPNP_IPPE_SQUARE)
