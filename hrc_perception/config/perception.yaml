@@ -21,6 +21,7 @@ perception_node:
       max_shape_error: 0.12         # snapped corners' RMS distance from a square, of its side
       max_shrink: 0.12              # snapped square may be this much smaller (blur thins borders)
       min_contrast: 0.2             # quiet zone vs black border, Michelson; below: not a marker
+      min_bit_margin: 1.0           # soft bits must fit the id this much better than any other
       prefilter_sigma: 0.8          # px Gaussian before detection (sensor noise); 0 = off
       bit_pixels_per_cell: 8        # rectified pixels per marker cell when reading bits
       bit_cell_margin: 0.3          # fraction of a cell ignored at its border (blur)
