@@ -161,9 +161,23 @@ def test_a_square_without_a_white_quiet_zone_is_rejected(clean_image):
     grey = clean_image[..., 1]
     centre = np.array([60.0, 60.0])
     corners = centre + 12.0 * np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]])
-    detection = MarkerDetection(42, corners, locator._contrast(grey, corners))
+    detection = MarkerDetection(42, corners, *locator._verify(grey, 42, corners))
     reason = locator.locate(detection, CAMERA)
     assert isinstance(reason, str) and "quiet zone" in reason
+
+
+@pytest.mark.parametrize("claimed", [9, 37])
+def test_a_marker_read_as_another_id_is_rejected(clean_image, claimed):
+    """Block 5's marker reported as id 9 (a block in view) or 37 (on no block): its bits fit
+    its own code better than the claimed one, so the bit margin is zero."""
+    locator = BlockLocator(CONFIG)
+    grey = clean_image[..., 1]
+    good = detection_of(clean_image, 5, locator)
+    assert good.bit_margin > 3.0
+    contrast, margin = locator._verify(grey, claimed, good.corners)
+    assert margin == 0.0
+    reason = locator.locate(MarkerDetection(claimed, good.corners, contrast, margin), CAMERA)
+    assert isinstance(reason, str) and "ambiguous" in reason
 
 
 def test_a_clean_marker_has_full_contrast(clean_image):
