@@ -7,6 +7,7 @@ sim_node:
     frame_id: world               # robot base frame of every pose/point
     camera_frame_id: camera_optical
     gui: false
+    physics: dynamic              # dynamic | kinematic (trajectory followed exactly)
     seed: 0                       # first episode at start-up
     num_blocks: 12
     num_to_pick: 6

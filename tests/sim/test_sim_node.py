@@ -261,6 +261,7 @@ def test_bad_input_is_rejected_and_the_node_keeps_working(start_sim):
     ({"clock_mode": "warp"}, "clock_mode"),
     ({"control_period": 0.01}, "control_period"),
     ({"real_time_factor": 0.0}, "real_time_factor"),
+    ({"physics": "quantum"}, "physics"),
 ])
 def test_bad_parameters_exit_with_a_clear_message(ros_graph, params, word):
     process = ros_graph.start("hrc_sim", "sim_node", param_files=[str(CONFIG)], params=params)

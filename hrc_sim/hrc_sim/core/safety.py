@@ -98,7 +98,18 @@ class SafetyMonitor:
 
     def end_tick(self, robot_bodies, upper_bound: float = math.inf) -> None:
         """Close the tick: distance at its end, and the episode accumulators."""
-        self.tick_min_distance = self.distance(robot_bodies, upper_bound)
+        self._close_tick(self.distance(robot_bodies, upper_bound))
+
+    def end_tick_single_query(self, robot_bodies, upper_bound: float = math.inf) -> None:
+        """Close a tick whose only safety instant is its end (the kinematic World): the
+        separation, then the contact pairs when it is within ``CONTACT_MARGIN``."""
+        distance = self.distance(robot_bodies, upper_bound)
+        if distance <= CONTACT_MARGIN:
+            self.collect_contacts(robot_bodies)
+        self._close_tick(distance)
+
+    def _close_tick(self, distance: float) -> None:
+        self.tick_min_distance = distance
         in_contact = bool(self.tick_contacts)
         self.stats.contact_ticks += in_contact
         self.stats.contact_events += in_contact and not self._previous_contacts

@@ -46,6 +46,16 @@ step; ``min_human_distance`` is the robot-arm separation at the end of the tick.
 exact; a physics step's contact query is skipped only when core/safety.py's reach bound proves
 that no contact is possible, and the separation query looks only as far as its bound
 (``separation_bound=False`` queries every step over the full horizon: identical results, slower).
+
+Physics fidelity (``physics``): ``"dynamic"`` (the default; every evaluation that reproduces the
+paper) runs the PyBullet substeps with position-controlled motors. ``"kinematic"`` (training)
+runs no dynamics: at the end of each tick the arm's joints are exactly where the commanded
+trajectory says (an ideal JointTrajectoryController: positions and velocities of the
+trajectory sampled at the tick's end), the fingers are at their target, a grasped block moves
+rigidly with the hand, a block released over the bin's floor lies on it (released elsewhere it
+lies on the table below where it was let go, or off the table), and resting blocks stay where
+they are. The safety truth stays PyBullet's: one contact and one separation query per tick
+(against the robot and held block as they are at the tick's end).
 """
 
 from __future__ import annotations
@@ -99,6 +109,7 @@ GRASP_TARGET_LINK = 11
 ARM_FORCES = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)  # N m, Franka's torque limits
 FINGER_FORCE = 20.0  # N
 MAX_SEED = 2**32 - 1
+PHYSICS_MODES = ("dynamic", "kinematic")
 _BOUND_JOINTS = ARM_JOINTS + FINGER_JOINTS
 _ZERO_VELOCITY = (0.0,) * 7
 
@@ -120,6 +131,8 @@ class World:
         separation_bound: skip a physics step's contact query when the bound of core/safety.py
             proves the robot cannot touch an arm, and bound the separation query's horizon
             (results identical); False queries every step over the full horizon (reference).
+        physics: ``"dynamic"`` (PyBullet dynamics, the default) or ``"kinematic"`` (the
+            commanded trajectory followed exactly, no dynamics; see the module doc).
     """
 
     def __init__(self, scene: SceneConfig | None = None, control_period: float = 1 / 30,
@@ -130,7 +143,10 @@ class World:
                  human_speed: float = DEFAULT_HUMAN_SPEED,
                  grasp_tolerance_xy: float = 0.02, grasp_tolerance_z: float = 0.03,
                  asset_dir: str | Path | None = None,
-                 separation_bound: bool = True) -> None:
+                 separation_bound: bool = True, physics: str = "dynamic") -> None:
+        if physics not in PHYSICS_MODES:
+            raise ValueError(f"physics must be one of {PHYSICS_MODES}, got {physics!r}")
+        self.physics = physics
         substeps = control_period * physics_hz
         if not (np.isfinite(substeps) and substeps >= 1 - 1e-9
                 and abs(substeps - round(substeps)) < 1e-6):
@@ -345,8 +361,10 @@ class World:
         held, self._held = self._held, None
         self._separation_known = False  # the robot's body set changed
         centre = held.release()
-        self._block_states[held.block_id] = (BlockState.IN_BIN if self._over_bin(centre)
-                                             else BlockState.ON_TABLE)
+        in_bin = self._over_bin(centre)
+        self._block_states[held.block_id] = BlockState.IN_BIN if in_bin else BlockState.ON_TABLE
+        if self.physics == "kinematic":
+            self._rest_released(held.body, centre, in_bin)
 
     def gripper_close(self) -> int | None:
         """Close the fingers; returns the id of the block now held, or None."""
@@ -380,6 +398,9 @@ class World:
     def step_control_period(self) -> None:
         """Advance one control period: physics substeps, human motion, safety truth."""
         self._require_episode()
+        if self.physics == "kinematic":
+            self._step_kinematic()
+            return
         client, robot = self.client_id, self.robot_id
         self._monitor.begin_tick()
         # The human moves first (per tick: at 30 Hz a hand moves ~1 cm), so contacts are
@@ -420,6 +441,55 @@ class World:
         upper = (self._monitor.tick_min_distance + shift + moved) if bounded else np.inf
         self._monitor.end_tick(bodies, upper_bound=upper)
         self._separation_known = True
+
+    def _step_kinematic(self) -> None:
+        """`step_control_period` without dynamics (module doc): the arms move, the robot is
+        placed where the trajectory is at the tick's end, then one safety query."""
+        self._monitor.begin_tick()
+        previous_poses = self._poses
+        self._hands = self.human_model.advance(self.control_period)
+        self._place_arms()
+        robot_bodies = self._safety_bodies()
+        bounded = self.separation_bound and self._separation_known
+        if bounded:
+            shift = arm_shift(previous_poses, self._poses, self.scene.forearm_length,
+                              self.scene.forearm_radius)
+            start = self._robot_state()
+        for _ in range(self.substeps):  # the same clock arithmetic as the dynamic tick
+            self.time += self.physics_dt
+        if self._follower is not None:
+            q, qd = self._follower.sample(self.time)
+            if self.time >= self._follower.end_time:
+                self._follower = None
+        else:
+            q, qd = self._hold, _ZERO_VELOCITY
+        finger = self._finger_target
+        self.pb.resetJointStatesMultiDof(
+            self.robot_id, _BOUND_JOINTS,
+            targetValues=[[float(v)] for v in q] + [[finger], [finger]],
+            targetVelocities=[[float(v)] for v in qd] + [[0.0], [0.0]])
+        if self._held is not None:
+            self._held.carry()
+        upper = np.inf
+        if bounded:
+            moved = self._robot_displacement(start)
+            upper = min(self._monitor.tick_min_distance, DISTANCE_HORIZON) + shift + moved
+        self._monitor.end_tick_single_query(robot_bodies, upper_bound=upper)
+        self._separation_known = True
+
+    def _rest_released(self, body: int, centre: np.ndarray, in_bin: bool) -> None:
+        """Kinematic release: the block lies level (its yaw kept) on the bin's floor, on the
+        table below where it was let go, or off the table (below it) when beyond its edge."""
+        _, orientation = self.pb.getBasePositionAndOrientation(body)
+        yaw = self.pb.getEulerFromQuaternion(orientation)[2]
+        half = self.scene.block_size / 2
+        tx, ty, _ = self.scene.table_center
+        sx, sy, _ = self.scene.table_size
+        on_table = abs(centre[0] - tx) <= sx / 2 and abs(centre[1] - ty) <= sy / 2
+        z = bodies.BIN_WALL + half if in_bin else (half if on_table else -1.0)
+        self.pb.resetBasePositionAndOrientation(
+            body, (float(centre[0]), float(centre[1]), z),
+            self.pb.getQuaternionFromEuler((0.0, 0.0, yaw)))
 
     def _command_arm(self, q_des, qd_des) -> None:
         p.setJointMotorControlArray(self.robot_id, ARM_JOINTS, p.POSITION_CONTROL,

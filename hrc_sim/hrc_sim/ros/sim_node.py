@@ -52,7 +52,7 @@ from hrc_interfaces.srv import GripperCommand, ResetEpisode
 from ..core.arms import body18_keypoints
 from ..core.human_motion import HUMAN_MODELS
 from ..core.render_worker import CameraWorker
-from ..core.world import MAX_SEED, World
+from ..core.world import MAX_SEED, PHYSICS_MODES, World
 from . import conversions as cv
 
 PARAMETERS = {  # name: default (mirrored in config/sim.yaml)
@@ -62,7 +62,7 @@ PARAMETERS = {  # name: default (mirrored in config/sim.yaml)
     "human.model": "gaussian", "human.sigma": 0.08, "human.resample_period": 2.0,
     "human.speed": 0.3, "human.static_positions": [0.9, -0.2, 0.9, 0.2],
     "camera_rate": 1.0, "camera_worker": True, "markers_rate": 5.0,
-    "sync.republish_period": 0.5, "sync.timeout": 0.0,
+    "sync.republish_period": 0.5, "sync.timeout": 0.0, "physics": "dynamic",
 }
 
 # ResetEpisode bounds beyond the models' own checks: a resample period far below the physics
@@ -95,6 +95,7 @@ class SimNodeConfig:
     markers_rate: float
     republish_period: float
     sync_timeout: float
+    physics: str
 
     @classmethod
     def from_node(cls, node: Node) -> SimNodeConfig:
@@ -106,7 +107,9 @@ class SimNodeConfig:
             float(v["human.sigma"]), float(v["human.resample_period"]), float(v["human.speed"]),
             tuple(float(x) for x in v["human.static_positions"]), float(v["camera_rate"]),
             bool(v["camera_worker"]), float(v["markers_rate"]), float(v["sync.republish_period"]),
-            float(v["sync.timeout"]))
+            float(v["sync.timeout"]), v["physics"])
+        if config.physics not in PHYSICS_MODES:
+            raise ValueError(f"physics must be one of {PHYSICS_MODES}, got {config.physics!r}")
         if config.clock_mode not in ("realtime", "sync"):
             raise ValueError(f"clock_mode must be 'realtime' or 'sync', got {config.clock_mode}")
         for name in ("real_time_factor", "republish_period"):
@@ -129,7 +132,8 @@ class SimNode(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         cfg = self.config
-        world_kwargs = {"control_period": cfg.control_period, "human_speed": cfg.human_speed}
+        world_kwargs = {"control_period": cfg.control_period, "human_speed": cfg.human_speed,
+                        "physics": cfg.physics}
         self.world = World(gui=cfg.gui, **world_kwargs)
         # Realtime mode renders in a mirror World in a child process so ticks never stall.
         self._camera_worker = (CameraWorker(world_kwargs) if cfg.clock_mode == "realtime"

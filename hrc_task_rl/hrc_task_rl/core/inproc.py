@@ -111,7 +111,8 @@ def make_inproc_env(human_model: str = "gaussian", num_blocks: int = 12, num_to_
                     max_steps: int = 20, arm_marking: str = "footprint",
                     weights: dict | None = None, human_params: dict | None = None,
                     motion: dict | None = None, occupied_hold: float = 1.0,
-                    goal_check: str = "motion", scene: SceneConfig | None = None) -> HrcEnv:
+                    goal_check: str = "motion", scene: SceneConfig | None = None,
+                    physics: str = "dynamic") -> HrcEnv:
     """Build the in-process HrcEnv (the entry point of the registered ``HrcTask*`` ids).
 
     Args:
@@ -123,12 +124,14 @@ def make_inproc_env(human_model: str = "gaussian", num_blocks: int = 12, num_to_
         goal_check: ``"motion"`` (hrc_motion's model on the pick-and-drop goals, with the
             stack's inflation) or ``"column"`` (see :mod:`hrc_task_rl.core.goal_check`).
         scene: geometry (default ``default_cell()``).
+        physics: the World's fidelity, ``"dynamic"`` (PyBullet dynamics: evaluation) or
+            ``"kinematic"`` (the commanded trajectory followed exactly: fast, for training).
     """
     from hrc_motion.core.stack import build_inprocess_stack
     from hrc_sim.core.world import World
 
     scene = scene or default_cell()
-    world = World(scene=scene)
+    world = World(scene=scene, physics=physics)
     stack = build_inprocess_stack(world, scene=scene, **(motion or {}))
     return HrcEnv(
         goal_check=make_goal_check(goal_check, scene, stack.config.inflation),
