@@ -4,9 +4,15 @@
     python bench/env_step.py --full     # 60 steps, plus a cProfile breakdown
     python bench/env_step.py --env-kwargs '{"motion": {"planner": "RRTConnect"}}'
     python bench/env_step.py --backend ros   # the same through sim_node + motion_server (DDS)
+    python bench/env_step.py --physics both  # dynamic and kinematic World, ratio, CPU split
 
 Prints a table: steps, wall seconds, steps/s, step time percentiles, reset time, and (with
---profile or --full) where the time goes by function (cumulative seconds).
+--profile or --full) where the time goes by function (cumulative seconds). ``--physics`` picks
+the World's fidelity (default: the env's, dynamic); with it, each fidelity is run twice on the
+same workload: once plain (the steps per CPU-second figure) and once instrumented for the CPU
+split into physics (every PyBullet call), world bookkeeping (the World's own Python), executor
+(the per-tick checks and book-keeping of hrc_motion's executor), planning (OMPL), IK, policy
+(the strategy's choice) and the rest (env: observation, goal check, reward).
 """
 
 from __future__ import annotations
@@ -118,6 +124,109 @@ def timed_steps(env, steps: int, seed: int, strategy_name: str):
     return wall, cpu, np.array(step_times), np.array(reset_times), executed
 
 
+SECTIONS = ("physics", "world", "executor", "planning", "ik", "policy", "env")
+
+
+class CpuSplit:
+    """Exclusive process-time per section: a call to a wrapped function charges its own time
+    (less that of wrapped calls nested in it) to its section; the rest goes to ``env``."""
+
+    def __init__(self) -> None:
+        self.seconds = dict.fromkeys(SECTIONS, 0.0)
+        self._stack = ["env"]
+        self._mark = time.process_time()
+
+    def wrap(self, function, section: str):
+        import functools
+
+        @functools.wraps(function)
+        def timed(*args, **kwargs):
+            now = time.process_time()
+            self.seconds[self._stack[-1]] += now - self._mark
+            self._mark = now
+            self._stack.append(section)
+            try:
+                return function(*args, **kwargs)
+            finally:
+                now = time.process_time()
+                self.seconds[self._stack.pop()] += now - self._mark
+                self._mark = now
+
+        return timed
+
+    def close(self) -> None:
+        now = time.process_time()
+        self.seconds[self._stack[-1]] += now - self._mark
+        self._mark = now
+
+
+@contextlib.contextmanager
+def cpu_split():
+    """Instrument PyBullet, the World, the executor, the planner, the IK and the strategies;
+    yields the CpuSplit; restores everything after."""
+    import pybullet
+    from hrc_motion.core.executor import Executor
+    from hrc_motion.core.pick_and_drop import PickAndDrop
+    from hrc_motion.core.planner import Planner
+    from hrc_sim.core.world import World
+    from hrc_task_rl.core import strategies
+
+    split = CpuSplit()
+    saved = []
+
+    def patch(owner, name, section):
+        saved.append((owner, name, owner.__dict__[name]))
+        setattr(owner, name, split.wrap(owner.__dict__[name], section))
+
+    for name, value in list(vars(pybullet).items()):
+        if callable(value) and not isinstance(value, type) and not name.startswith("_"):
+            patch(pybullet, name, "physics")
+    for name, value in list(vars(World).items()):
+        if callable(value) and not name.startswith("__"):
+            patch(World, name, "world")
+    for name in ("move_to", "stand_by"):
+        patch(Executor, name, "executor")
+    patch(Planner, "plan", "planning")
+    patch(PickAndDrop, "_solve", "ik")
+    for cls in vars(strategies).values():
+        if isinstance(cls, type) and "act" in vars(cls):
+            patch(cls, "act", "policy")
+    try:
+        yield split
+    finally:
+        split.close()
+        for owner, name, value in reversed(saved):
+            setattr(owner, name, value)
+
+
+def compare_physics(modes: list[str], args) -> None:
+    """Per fidelity: a plain run (steps per CPU-second), then an instrumented one (CPU split)."""
+    rows = {}
+    for mode in modes:
+        kwargs = {**args.env_kwargs, "physics": mode}
+        wall, cpu, step_times, _, executed = run(args.env_id, kwargs, args.steps_, args.seed,
+                                                 args.strategy)
+        with cpu_split() as split:
+            run(args.env_id, kwargs, args.steps_, args.seed, args.strategy)
+        rows[mode] = (len(step_times), executed, wall, cpu, dict(split.seconds))
+    print(f"env {args.env_id} {args.env_kwargs or ''}  strategy {args.strategy}  seed "
+          f"{args.seed}  steps {args.steps_}")
+    print(f"{'physics':>10}{'steps':>7}{'executed':>10}{'cpu s':>8}{'steps/cpu-s':>13}"
+          + "".join(f"{name:>10}" for name in SECTIONS) + "   (CPU split, % of the "
+          "instrumented run)")
+    for mode, (steps, executed, _, cpu, seconds) in rows.items():
+        total = sum(seconds.values())
+        print(f"{mode:>10}{steps:>7}{executed:>10}{cpu:>8.2f}{steps / cpu:>13.2f}"
+              + "".join(f"{100 * seconds[name] / total:>9.1f}%" for name in SECTIONS))
+    for mode, (steps, _, _, _, seconds) in rows.items():
+        print(f"{mode:>10} CPU ms per step: " + ", ".join(
+            f"{name} {1000 * seconds[name] / steps:.1f}" for name in SECTIONS))
+    if len(rows) == 2:
+        (_, a), (_, b) = rows.items()
+        print(f"kinematic / dynamic steps per CPU-second: "
+              f"{(b[0] / b[3]) / (a[0] / a[3]):.2f}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     size = parser.add_mutually_exclusive_group()
@@ -130,9 +239,18 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--profile", action="store_true")
     parser.add_argument("--backend", choices=("inproc", "ros"), default="inproc")
+    parser.add_argument("--physics", choices=("dynamic", "kinematic", "both"), default=None,
+                        help="World fidelity; runs plain + instrumented (CPU split)")
     args = parser.parse_args()
     steps = args.steps or (60 if args.full else 12)
     profile = args.profile or args.full
+    if args.physics is not None:
+        if args.backend != "inproc":
+            parser.error("--physics compares in-process Worlds (--backend inproc)")
+        args.steps_ = steps
+        compare_physics(["dynamic", "kinematic"] if args.physics == "both" else [args.physics],
+                        args)
+        return
 
     profiler = cProfile.Profile() if profile else None
     if profiler:

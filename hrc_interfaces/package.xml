@@ -17,6 +17,7 @@
 
   <exec_depend>rosidl_default_runtime</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <member_of_group>rosidl_interface_packages</member_of_group>
 

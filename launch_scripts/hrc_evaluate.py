@@ -221,7 +221,7 @@ def evaluate(options: argparse.Namespace) -> int:
             # charge made two in-process runs of the same seeds differ).
             env_kwargs = {"motion": deterministic_motion()}
             env_kwargs.update({k: params[k] for k in ("num_blocks", "num_to_pick", "max_steps",
-                                                      "goal_check", "occupied_hold")
+                                                      "goal_check", "occupied_hold", "physics")
                                if k in params})
             jobs = [(s, h, options.seed + k) for h in options.human_models for s in strategies
                     for k in range(options.runs)]

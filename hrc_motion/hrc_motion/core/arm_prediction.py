@@ -12,6 +12,8 @@ nothing (no duplicate primitive), so static scenes are checked exactly as before
 
 from __future__ import annotations
 
+from math import sqrt
+
 import numpy as np
 from hrc_domain.types import HumanArmsState
 
@@ -38,7 +40,7 @@ def _displacements(previous: HumanArmsState | None, current: HumanArmsState, hor
         moves = []
         for a, b in ((before.start, now.start), (before.end, now.end)):
             step = (np.asarray(b) - np.asarray(a)) * scale
-            length = float(np.linalg.norm(step))
+            length = sqrt(step.dot(step))  # = np.linalg.norm(step), bit for bit, cheaper
             moves.append(step * (cap / length) if length > cap else step)
         result.append((moves[0], moves[1]))
     return result
@@ -60,7 +62,7 @@ def swept_arms(previous: HumanArmsState | None, current: HumanArmsState, horizon
         return current
     predicted = []
     for now, moves in zip(current.capsules, displacements):
-        if max(float(np.linalg.norm(m)) for m in moves) > _STILL:
+        if max(sqrt(m.dot(m)) for m in moves) > _STILL:
             for k in range(1, copies + 1):
                 f = k / copies
                 predicted.append(now.moved(f * moves[0], f * moves[1]))

@@ -7,8 +7,9 @@ hull, which is what pybullet collides) plus ``MESH_PADDING``. They were fitted w
 ``mesh_vertices``; the tests re-check enclosure and that they never miss a pybullet mesh
 contact.
 
-Distances here are between segments (capsule axes) or a segment and an axis-aligned box; a
-capsule pair collides when the axis distance is below the sum of radii. All functions
+Distances here are between segments (capsule axes: ``segment_distance``, hrc_domain.geometry's,
+re-exported) or a segment and an axis-aligned box; a capsule pair collides when the axis
+distance is below the sum of radii. All functions
 broadcast over leading dimensions: points are (..., 3) float64 metres.
 """
 
@@ -18,6 +19,7 @@ from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
+from hrc_domain.geometry import segment_distance  # noqa: F401 (re-exported)
 
 from hrc_motion.core.kinematics import FRAME_INDEX
 
@@ -129,32 +131,6 @@ def fit_capsule(
         refined = min((_fit_along(vertices, d) for d in candidates), key=lambda fit: fit[0])
         best = min(best, refined, key=lambda fit: fit[0])
     return best[1], best[2], best[3]
-
-
-def segment_distance(p0, p1, q0, q1) -> np.ndarray:
-    """Distance between segments p0–p1 and q0–q1, broadcast over leading dimensions.
-
-    Ericson's closest points, written branch-free: s from the infinite lines (0 when they are
-    parallel), then t = clamp(best t for s), then s = clamp(best s for t). The final
-    recomputation of s is exact (it reproduces s whenever t was not clamped), and guarded
-    denominators make points (a hand sphere, a = 0 or e = 0) come out right.
-    Returns (...) metres.
-    """
-    d1, d2, r = p1 - p0, q1 - q0, p0 - q0
-    a = (d1 * d1).sum(-1)
-    e = (d2 * d2).sum(-1)
-    b = (d1 * d2).sum(-1)
-    c = (d1 * r).sum(-1)
-    f = (d2 * r).sum(-1)
-    a_safe = np.maximum(a, 1e-12)
-    e_safe = np.maximum(e, 1e-12)
-    denom = a * e - b * b
-    s = np.clip((b * f - c * e) / np.maximum(denom, 1e-12), 0.0, 1.0)
-    s = np.where(denom > 1e-12, s, 0.0)
-    t = np.clip((b * s + f) / e_safe, 0.0, 1.0)
-    s = np.clip((b * t - c) / a_safe, 0.0, 1.0)
-    closest = r + d1 * s[..., None] - d2 * t[..., None]
-    return np.sqrt((closest * closest).sum(-1))
 
 
 def segment_box_distance(p0, p1, box_low, box_high) -> np.ndarray:

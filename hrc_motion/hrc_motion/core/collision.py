@@ -48,7 +48,7 @@ from hrc_domain.panda import FINGER_MAX
 from hrc_domain.scene import SceneConfig, default_cell
 from hrc_domain.types import Capsule, HumanArmsState
 
-from hrc_motion.core import scalar
+from hrc_motion.core import kernels, scalar
 from hrc_motion.core.capsules import (
     BASE_CAPSULE_INDEX,
     PANDA_CAPSULES,
@@ -91,7 +91,13 @@ SELF_PAIRS = np.array(
 
 
 def _segments_and_grasp(qs, finger_opening: float) -> tuple[np.ndarray, np.ndarray]:
-    """(N, L, 2, 3) capsule axis end points and (N, 3) grasp-target origins, one FK."""
+    """(N, L, 2, 3) capsule axis end points and (N, 3) grasp-target origins, one FK
+    (compiled: kernels.py, bit-identical to `_segments_and_grasp_numpy`)."""
+    return kernels.segments_and_grasp(qs, finger_opening)
+
+
+def _segments_and_grasp_numpy(qs, finger_opening: float) -> tuple[np.ndarray, np.ndarray]:
+    """The numpy form of `_segments_and_grasp` (the reference of the compiled kernel)."""
     frames = forward_kinematics_batch(qs, finger_opening)
     segments = np.swapaxes(frames[:, _FRAMES, :3, :] @ _LOCAL_HOMOGENEOUS, -1, -2)
     return segments, frames[:, GRASP_FRAME, :3, 3]
@@ -262,10 +268,15 @@ class CollisionModel:
         return axis - ROBOT_RADII[None, :, None] - self._human_radius[None, None, :]
 
     def _human_hits(self, segments: np.ndarray, inflation: float) -> np.ndarray:
-        """(N,) bool: some robot capsule is closer than ``inflation`` to a human primitive.
+        """(N,) bool: some robot capsule is closer than ``inflation`` to a human primitive
+        (compiled: kernels.py, the same answer as `_human_hits_numpy`)."""
+        return kernels.human_hits(segments, self._human_start, self._human_end,
+                                  self._human_radius, self._human_centre, self._human_reach,
+                                  inflation)
 
-        Bounding spheres discard far pairs first; only the rest get the exact distance.
-        """
+    def _human_hits_numpy(self, segments: np.ndarray, inflation: float) -> np.ndarray:
+        """The numpy form of `_human_hits`: bounding spheres discard far pairs first; only the
+        rest get the exact distance."""
         centres = 0.5 * (segments[:, :, 0] + segments[:, :, 1])  # (N, L, 3)
         reach = 0.5 * np.linalg.norm(segments[:, :, 1] - segments[:, :, 0], axis=-1)
         reach += ROBOT_RADII + inflation
@@ -441,6 +452,15 @@ class CollisionModel:
         if not self.human_capsules:
             return np.full(len(qs), np.inf)
         segments, grasp = _segments_and_grasp(qs, self.finger_opening)
+        return kernels.clearances(segments, grasp, self._human_start, self._human_end,
+                                  self._human_radius, self.held_radius)
+
+    def _min_distances_numpy(self, qs) -> np.ndarray:
+        """The numpy form of `min_distances` (the reference of the compiled kernel)."""
+        qs = np.asarray(qs, dtype=np.float64).reshape(-1, 7)
+        if not self.human_capsules:
+            return np.full(len(qs), np.inf)
+        segments, grasp = _segments_and_grasp_numpy(qs, self.finger_opening)
         clearance = self._human_clearance(segments).min(axis=(1, 2))
         if self.held_radius is not None:
             point = grasp[:, None]

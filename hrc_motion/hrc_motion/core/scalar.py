@@ -2,13 +2,16 @@
 
 numpy's per-call overhead (~1 µs per operation) makes a single-configuration check cost
 hundreds of µs; the same arithmetic on Python floats is ~10× faster. These functions mirror
-``kinematics.forward_kinematics_batch`` and ``capsules.segment_distance`` exactly (the tests
-compare them) and serve ``CollisionModel.in_collision``.
+``kinematics.forward_kinematics_batch`` exactly (the tests compare them) and serve
+``CollisionModel.in_collision``; ``segment_distance`` here is hrc_domain.geometry's compiled
+one-pair twin of ``capsules.segment_distance``.
 """
 
 from __future__ import annotations
 
 from math import cos, sin, sqrt
+
+from hrc_domain.geometry import segment_distance_one as segment_distance  # noqa: F401
 
 from hrc_motion.core.capsules import PANDA_CAPSULES
 from hrc_motion.core.kinematics import _DH, FINGER_BASE_Z, HAND_YAW_OFFSET
@@ -115,38 +118,6 @@ def capsule_segments(q, finger: float) -> list[tuple[tuple[float, ...], tuple[fl
     frames = flat_frames(q, finger)
     return [(*capsule_segment(frames, index), radius)
             for index, (_, _, _, radius) in enumerate(_CAPSULES)]
-
-
-def segment_distance(p0, p1, q0, q1) -> float:
-    """Distance between segments p0–p1 and q0–q1 (3-tuples), as capsules.segment_distance."""
-    d1 = (p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2])
-    d2 = (q1[0] - q0[0], q1[1] - q0[1], q1[2] - q0[2])
-    r = (p0[0] - q0[0], p0[1] - q0[1], p0[2] - q0[2])
-    a = d1[0] * d1[0] + d1[1] * d1[1] + d1[2] * d1[2]
-    e = d2[0] * d2[0] + d2[1] * d2[1] + d2[2] * d2[2]
-    f = d2[0] * r[0] + d2[1] * r[1] + d2[2] * r[2]
-    eps = 1e-12
-    if a <= eps and e <= eps:
-        s = t = 0.0
-    elif a <= eps:
-        s, t = 0.0, min(max(f / e, 0.0), 1.0)
-    else:
-        c = d1[0] * r[0] + d1[1] * r[1] + d1[2] * r[2]
-        if e <= eps:
-            s, t = min(max(-c / a, 0.0), 1.0), 0.0
-        else:
-            b = d1[0] * d2[0] + d1[1] * d2[1] + d1[2] * d2[2]
-            denom = a * e - b * b
-            s = min(max((b * f - c * e) / denom, 0.0), 1.0) if denom > eps else 0.0
-            t = (b * s + f) / e
-            if t < 0.0:
-                s, t = min(max(-c / a, 0.0), 1.0), 0.0
-            elif t > 1.0:
-                s, t = min(max((b - c) / a, 0.0), 1.0), 1.0
-    dx = r[0] + d1[0] * s - d2[0] * t
-    dy = r[1] + d1[1] * s - d2[1] * t
-    dz = r[2] + d1[2] * s - d2[2] * t
-    return sqrt(dx * dx + dy * dy + dz * dz)
 
 
 def length(p0, p1) -> float:

@@ -10,34 +10,13 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+from hrc_domain.geometry import segment_distance_one as segment_distance
 from hrc_domain.types import Capsule
 
 from .camera import CameraModel
 from .tasks import MissExplainer, TrackedBlock
 
-
-def segment_distance(p0: np.ndarray, p1: np.ndarray, q0: np.ndarray, q1: np.ndarray) -> float:
-    """Shortest distance in metres between segments p0-p1 and q0-q1 ((3,) each)."""
-    d1, d2, r = p1 - p0, q1 - q0, p0 - q0
-    a, e, f = float(d1 @ d1), float(d2 @ d2), float(d2 @ r)
-    if a < 1e-12 and e < 1e-12:
-        return float(np.linalg.norm(r))
-    if a < 1e-12:
-        s, t = 0.0, np.clip(f / e, 0.0, 1.0)
-    else:
-        c = float(d1 @ r)
-        if e < 1e-12:
-            s, t = np.clip(-c / a, 0.0, 1.0), 0.0
-        else:
-            b = float(d1 @ d2)
-            denominator = a * e - b * b
-            s = np.clip((b * f - c * e) / denominator, 0.0, 1.0) if denominator > 1e-12 else 0.0
-            t = (b * s + f) / e
-            if t < 0.0:
-                s, t = np.clip(-c / a, 0.0, 1.0), 0.0
-            elif t > 1.0:
-                s, t = np.clip((b - c) / a, 0.0, 1.0), 1.0
-    return float(np.linalg.norm(p0 + d1 * s - (q0 + d2 * t)))
+__all__ = ["miss_explainer", "segment_distance", "top_face_samples"]
 
 
 def top_face_samples(position: np.ndarray, yaw: float, block_size: float) -> np.ndarray:

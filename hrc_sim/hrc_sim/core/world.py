@@ -169,6 +169,7 @@ class World:
         self.pb = BulletClient(connection_mode=p.GUI if gui else p.DIRECT)
         self.client_id: int = self.pb._client
         self.robot_id = -1
+        self._arm_state_cache: tuple[np.ndarray, np.ndarray] | None = None
         self.time = 0.0
         self._episode_ready = False
         self.separation_bound = bool(separation_bound)
@@ -183,6 +184,7 @@ class World:
     # ----------------------------------------------------------------------------- episodes
     def _build_static_world(self) -> None:
         pb = self.pb
+        self._arm_state_cache = None
         pb.resetSimulation()
         pb.setAdditionalSearchPath(pybullet_data.getDataPath())
         pb.setGravity(0, 0, -9.81)
@@ -255,13 +257,20 @@ class World:
     # ------------------------------------------------------------------------------- robot
     def joint_positions(self) -> np.ndarray:
         """(7,) arm joint positions, radians."""
-        states = self.pb.getJointStates(self.robot_id, ARM_JOINTS)
-        return np.array([s[0] for s in states])
+        return self._arm_state()[0].copy()
 
     def joint_velocities(self) -> np.ndarray:
         """(7,) arm joint velocities, rad/s."""
-        states = self.pb.getJointStates(self.robot_id, ARM_JOINTS)
-        return np.array([s[1] for s in states])
+        return self._arm_state()[1].copy()
+
+    def _arm_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """(positions, velocities) of the arm as PyBullet reports them, read once per change
+        of the robot's state (a tick, a teleport, a reset): the executor asks many times."""
+        if self._arm_state_cache is None:
+            states = p.getJointStates(self.robot_id, ARM_JOINTS, physicsClientId=self.client_id)
+            self._arm_state_cache = (np.array([s[0] for s in states]),
+                                     np.array([s[1] for s in states]))
+        return self._arm_state_cache
 
     def finger_positions(self) -> np.ndarray:
         """(2,) finger joint positions, metres each."""
@@ -340,6 +349,7 @@ class World:
         return self._hold.copy()
 
     def _teleport(self, q, finger: float | None) -> None:
+        self._arm_state_cache = None
         for joint, value in zip(ARM_JOINTS, q, strict=True):
             self.pb.resetJointState(self.robot_id, joint, float(value), 0.0)
         if finger is not None:
@@ -398,6 +408,7 @@ class World:
     def step_control_period(self) -> None:
         """Advance one control period: physics substeps, human motion, safety truth."""
         self._require_episode()
+        self._arm_state_cache = None
         if self.physics == "kinematic":
             self._step_kinematic()
             return
@@ -593,6 +604,7 @@ class World:
     def show_visual_state(self, state: VisualState) -> None:
         """Teleport robot, blocks and arms to ``state`` (rendering only: physics is not run)."""
         self._require_episode()
+        self._arm_state_cache = None
         for joint, value in zip(ARM_JOINTS + FINGER_JOINTS,
                                 (*state.joint_positions, *state.finger_positions), strict=True):
             self.pb.resetJointState(self.robot_id, joint, float(value), 0.0)

@@ -15,8 +15,12 @@ The executor's check during execution remains the authority (``TaskOutcome.goal_
 from __future__ import annotations
 
 import numpy as np
+from hrc_domain.geometry import segment_distance_one as segment_segment_distance
 from hrc_domain.scene import SceneConfig, default_cell
 from hrc_domain.types import Block, HumanArmsState
+
+__all__ = ["GOAL_CHECKS", "GripperColumnCheck", "MotionGoalCheck", "make_goal_check",
+           "segment_segment_distance"]
 
 
 class GripperColumnCheck:
@@ -100,33 +104,6 @@ class MotionGoalCheck:
             return False
         self.model.set_human_arms(arms)
         return bool(np.any(self.model.path_in_collision(configurations)))
-
-
-def segment_segment_distance(p0, p1, q0, q1) -> float:
-    """Smallest distance between 3-D segments p0→p1 and q0→q1 (points allowed), metres."""
-    p0, p1, q0, q1 = (np.asarray(v, dtype=np.float64) for v in (p0, p1, q0, q1))
-    d1, d2, r = p1 - p0, q1 - q0, p0 - q0
-    a, e, f = float(d1 @ d1), float(d2 @ d2), float(d2 @ r)
-    eps = 1e-12
-    if a <= eps and e <= eps:
-        return float(np.linalg.norm(r))
-    if a <= eps:
-        s, t = 0.0, float(np.clip(f / e, 0.0, 1.0))
-    else:
-        c = float(d1 @ r)
-        if e <= eps:
-            s, t = float(np.clip(-c / a, 0.0, 1.0)), 0.0
-        else:
-            b = float(d1 @ d2)
-            denom = a * e - b * b
-            s = float(np.clip((b * f - c * e) / denom, 0.0, 1.0)) if denom > eps else 0.0
-            t = (b * s + f) / e
-            # Clamp t to the segment and recompute s for the clamped t (Ericson, RTCD 5.1.9).
-            if t < 0.0:
-                t, s = 0.0, float(np.clip(-c / a, 0.0, 1.0))
-            elif t > 1.0:
-                t, s = 1.0, float(np.clip((b - c) / a, 0.0, 1.0))
-    return float(np.linalg.norm((p0 + s * d1) - (q0 + t * d2)))
 
 
 GOAL_CHECKS = ("motion", "column")

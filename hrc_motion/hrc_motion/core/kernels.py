@@ -1,0 +1,237 @@
+"""Compiled (numba) twins of the collision model's hot numpy kernels: FK to capsule axes, and
+the robot-human clearance of N configurations in one call.
+
+They reproduce the numpy code of kinematics.py, collision.py and hrc_domain.geometry bit for
+bit on this project's machines (numpy's small matrix products go to OpenBLAS, whose kernels
+accumulate ``c = a0 b0``, then ``c = fma(a_k, b_k, c)``; the element-wise steps are done in
+numpy's order), which is what keeps a seeded run's every float the same whichever path ran
+(tests/motion/test_kernels.py compares them on random inputs, bitwise and to 1e-9 m).
+
+numba is a pinned dependency; the compiled code is cached on disk (``cache=True``).
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+from llvmlite import ir
+from numba import types
+from numba.extending import intrinsic
+
+from hrc_motion.core.capsules import PANDA_CAPSULES
+from hrc_motion.core.kinematics import (
+    _FLANGE,
+    _GRASP_IN_HAND,
+    _HAND,
+    _JOINT_COS,
+    _JOINT_ONE,
+    _JOINT_SIN,
+    FINGER_BASE_Z,
+    GRASP_FRAME,
+)
+
+EPS = 1e-12
+FRAMES = np.array([c.frame for c in PANDA_CAPSULES], dtype=np.int64)
+LOCAL_HOMOGENEOUS = np.ascontiguousarray(np.concatenate(
+    [np.swapaxes(np.stack([np.array([c.start, c.end], dtype=np.float64)
+                           for c in PANDA_CAPSULES]), 1, 2),
+     np.ones((len(PANDA_CAPSULES), 1, 2))], axis=1))  # (L, 4, 2)
+RADII = np.array([c.radius for c in PANDA_CAPSULES])
+
+
+@intrinsic
+def _fma(typingctx, a, b, c):
+    """Fused multiply-add a * b + c (one rounding), LLVM's llvm.fma.f64."""
+    signature = types.float64(types.float64, types.float64, types.float64)
+
+    def codegen(context, builder, sig, args):
+        double = ir.DoubleType()
+        function = builder.module.declare_intrinsic(
+            "llvm.fma", [double], ir.FunctionType(double, [double, double, double]))
+        return builder.call(function, args)
+
+    return signature, codegen
+
+
+@numba.njit(cache=True, nogil=True)
+def _matmul4(a, b, out):
+    """out = a @ b for (4, 4) matrices, accumulated as OpenBLAS does."""
+    for i in range(4):
+        for j in range(4):
+            c = a[i, 0] * b[0, j]
+            c = _fma(a[i, 1], b[1, j], c)
+            c = _fma(a[i, 2], b[2, j], c)
+            out[i, j] = _fma(a[i, 3], b[3, j], c)
+
+
+@numba.njit(cache=True, nogil=True)
+def _frames(q, finger, joint_cos, joint_sin, joint_one, flange, hand, grasp_in_hand,
+            finger_z, out):
+    """The 13 link frames of one configuration into out (13, 4, 4) (kinematics.py's FK)."""
+    joint = np.empty((4, 4))
+    for r in range(4):
+        for c in range(4):
+            out[0, r, c] = 1.0 if r == c else 0.0
+    for k in range(7):
+        cos_q, sin_q = np.cos(q[k]), np.sin(q[k])
+        for r in range(4):
+            for c in range(4):
+                joint[r, c] = (cos_q * joint_cos[k, r, c] + sin_q * joint_sin[k, r, c]
+                               + joint_one[k, r, c])
+        if k == 0:
+            out[1] = joint
+        else:
+            _matmul4(out[k], joint, out[k + 1])
+    _matmul4(out[7], flange, out[8])
+    _matmul4(out[7], hand, out[9])
+    _matmul4(out[9], grasp_in_hand, out[10])
+    shift = np.eye(4)
+    shift[1, 3] = finger
+    shift[2, 3] = finger_z
+    _matmul4(out[9], shift, out[11])
+    shift[1, 3] = -finger
+    _matmul4(out[9], shift, out[12])
+
+
+@numba.njit(cache=True, nogil=True)
+def _segments(qs, finger, frame_of, local, joint_cos, joint_sin, joint_one, flange, hand,
+              grasp_in_hand, finger_z, grasp_frame):
+    """(N, L, 2, 3) capsule axis end points and (N, 3) grasp points (collision.py's
+    ``_segments_and_grasp``)."""
+    n, links = qs.shape[0], frame_of.shape[0]
+    segments = np.empty((n, links, 2, 3))
+    grasp = np.empty((n, 3))
+    frames = np.empty((13, 4, 4))
+    for m in range(n):
+        _frames(qs[m], finger, joint_cos, joint_sin, joint_one, flange, hand, grasp_in_hand,
+                finger_z, frames)
+        for link in range(links):
+            f = frames[frame_of[link]]
+            for end in range(2):
+                for r in range(3):
+                    c = f[r, 0] * local[link, 0, end]
+                    c = _fma(f[r, 1], local[link, 1, end], c)
+                    c = _fma(f[r, 2], local[link, 2, end], c)
+                    segments[m, link, end, r] = _fma(f[r, 3], local[link, 3, end], c)
+        for r in range(3):
+            grasp[m, r] = frames[grasp_frame, r, 3]
+    return segments, grasp
+
+
+@numba.njit(cache=True, nogil=True)
+def _axis_distance(p00, p01, p02, p10, p11, p12, q00, q01, q02, q10, q11, q12):
+    """hrc_domain.geometry.segment_distance (the branch-free numpy form) for one pair, in
+    numpy's operation order."""
+    d10, d11, d12 = p10 - p00, p11 - p01, p12 - p02
+    d20, d21, d22 = q10 - q00, q11 - q01, q12 - q02
+    r0, r1, r2 = p00 - q00, p01 - q01, p02 - q02
+    a = d10 * d10 + d11 * d11 + d12 * d12
+    e = d20 * d20 + d21 * d21 + d22 * d22
+    b = d10 * d20 + d11 * d21 + d12 * d22
+    c = d10 * r0 + d11 * r1 + d12 * r2
+    f = d20 * r0 + d21 * r1 + d22 * r2
+    a_safe = max(a, EPS)
+    e_safe = max(e, EPS)
+    denom = a * e - b * b
+    s = min(max((b * f - c * e) / max(denom, EPS), 0.0), 1.0)
+    if not denom > EPS:
+        s = 0.0
+    t = min(max((b * s + f) / e_safe, 0.0), 1.0)
+    s = min(max((b * t - c) / a_safe, 0.0), 1.0)
+    x = r0 + d10 * s - d20 * t
+    y = r1 + d11 * s - d21 * t
+    z = r2 + d12 * s - d22 * t
+    return np.sqrt(x * x + y * y + z * z)
+
+
+@numba.njit(cache=True, nogil=True)
+def _clearances(segments, grasp, radii, human_start, human_end, human_radius, held_radius):
+    """(N,) min over robot capsules (and the held sphere when held_radius > 0) of the surface
+    distance to the human primitives (collision.py's ``min_distances``)."""
+    n, links = segments.shape[0], segments.shape[1]
+    humans = human_start.shape[0]
+    out = np.empty(n)
+    for m in range(n):
+        best = np.inf
+        for link in range(links):
+            s, e = segments[m, link, 0], segments[m, link, 1]
+            for h in range(humans):
+                hs, he = human_start[h], human_end[h]
+                axis = _axis_distance(s[0], s[1], s[2], e[0], e[1], e[2],
+                                      hs[0], hs[1], hs[2], he[0], he[1], he[2])
+                value = axis - radii[link] - human_radius[h]
+                if value < best:
+                    best = value
+        if held_radius > 0.0:
+            g = grasp[m]
+            held = np.inf
+            for h in range(humans):
+                hs, he = human_start[h], human_end[h]
+                axis = _axis_distance(g[0], g[1], g[2], g[0], g[1], g[2],
+                                      hs[0], hs[1], hs[2], he[0], he[1], he[2])
+                value = axis - human_radius[h]
+                if value < held:
+                    held = value
+            held = held - held_radius
+            if held < best:
+                best = held
+        out[m] = best
+    return out
+
+
+def segments_and_grasp(qs: np.ndarray, finger: float) -> tuple[np.ndarray, np.ndarray]:
+    """(N, L, 2, 3) capsule axes and (N, 3) grasp points of (N, 7) configurations."""
+    qs = np.ascontiguousarray(qs, dtype=np.float64).reshape(-1, 7)
+    return _segments(qs, float(finger), FRAMES,
+                     LOCAL_HOMOGENEOUS, _JOINT_COS, _JOINT_SIN, _JOINT_ONE, _FLANGE, _HAND,
+                     _GRASP_IN_HAND, FINGER_BASE_Z, GRASP_FRAME)
+
+
+def clearances(segments: np.ndarray, grasp: np.ndarray, human_start: np.ndarray,
+               human_end: np.ndarray, human_radius: np.ndarray,
+               held_radius: float | None) -> np.ndarray:
+    """(N,) robot-human clearance (metres, inflation not subtracted) of the (N, L, 2, 3) axes
+    and (N, 3) grasp points; ``held_radius`` None: nothing held."""
+    return _clearances(segments, grasp, RADII, human_start, human_end, human_radius,
+                       0.0 if held_radius is None else float(held_radius))
+
+
+@numba.njit(cache=True, nogil=True)
+def _human_hits(segments, radii, human_start, human_end, human_radius, human_centre,
+                human_reach, inflation):
+    """(N,) bool: some robot capsule is closer than ``inflation`` to a human primitive
+    (collision.py's ``_human_hits``: the same bounding-sphere filter, then the axis test)."""
+    n, links = segments.shape[0], segments.shape[1]
+    humans = human_start.shape[0]
+    hits = np.zeros(n, dtype=np.bool_)
+    for m in range(n):
+        for link in range(links):
+            s, e = segments[m, link, 0], segments[m, link, 1]
+            c0, c1, c2 = 0.5 * (s[0] + e[0]), 0.5 * (s[1] + e[1]), 0.5 * (s[2] + e[2])
+            x, y, z = e[0] - s[0], e[1] - s[1], e[2] - s[2]
+            reach = 0.5 * np.sqrt(x * x + y * y + z * z) + (radii[link] + inflation)
+            for h in range(humans):
+                g0 = c0 - human_centre[h, 0]
+                g1 = c1 - human_centre[h, 1]
+                g2 = c2 - human_centre[h, 2]
+                bound = reach + human_reach[h]
+                if not g0 * g0 + g1 * g1 + g2 * g2 < bound * bound:
+                    continue
+                hs, he = human_start[h], human_end[h]
+                axis = _axis_distance(s[0], s[1], s[2], e[0], e[1], e[2],
+                                      hs[0], hs[1], hs[2], he[0], he[1], he[2])
+                if axis < radii[link] + human_radius[h] + inflation:
+                    hits[m] = True
+                    break
+            if hits[m]:
+                break
+    return hits
+
+
+def human_hits(segments: np.ndarray, human_start: np.ndarray, human_end: np.ndarray,
+               human_radius: np.ndarray, human_centre: np.ndarray, human_reach: np.ndarray,
+               inflation: float) -> np.ndarray:
+    """(N,) bool: a robot capsule of the (N, L, 2, 3) axes within ``inflation`` of a human
+    primitive (start, end, radius, bounding centre and reach arrays over H primitives)."""
+    return _human_hits(segments, RADII, human_start, human_end, human_radius, human_centre,
+                       human_reach, float(inflation))
