@@ -30,7 +30,7 @@ def within_limits(q, tolerance: float = 0.0) -> bool:
     q = np.asarray(q, dtype=float)
     return bool(
         q.shape == (7,)
-        and np.all(np.isfinite(q))
-        and np.all(q >= Q_MIN - tolerance)
-        and np.all(q <= Q_MAX + tolerance)
+        and np.isfinite(q).all()
+        and (q >= Q_MIN - tolerance).all()
+        and (q <= Q_MAX + tolerance).all()
     )

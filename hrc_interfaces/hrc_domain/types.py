@@ -67,7 +67,7 @@ class Capsule:
         object.__setattr__(self, "start", _vec3(self.start))
         object.__setattr__(self, "end", _vec3(self.end))
         object.__setattr__(self, "radius", float(self.radius))
-        if not (np.all(np.isfinite(self.start)) and np.all(np.isfinite(self.end))):
+        if not (np.isfinite(self.start).all() and np.isfinite(self.end).all()):
             raise ValueError("Capsule end points must be finite")
         if not np.isfinite(self.radius) or self.radius <= 0.0:
             raise ValueError(f"Capsule radius must be finite and > 0, got {self.radius}")
@@ -78,7 +78,7 @@ class Capsule:
         Side, kind and radius are this one's, already validated, so only the new end points
         are checked (the arm prediction builds dozens of these every control tick)."""
         start, end = self.start + start_shift, self.end + end_shift
-        if not (np.all(np.isfinite(start)) and np.all(np.isfinite(end))):
+        if not (np.isfinite(start).all() and np.isfinite(end).all()):
             raise ValueError("Capsule end points must be finite")
         start.setflags(write=False)
         end.setflags(write=False)

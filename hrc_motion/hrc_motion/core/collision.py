@@ -203,7 +203,8 @@ class CollisionModel:
         else:
             start = end = np.zeros((0, 3))
             radius = np.zeros(0)
-        scalar = [(tuple(c.start), tuple(c.end), c.radius) for c in capsules]
+        # Python floats (the same values): the single-configuration check's arithmetic.
+        scalar = [(tuple(c.start.tolist()), tuple(c.end.tolist()), c.radius) for c in capsules]
         # Bounding box of all human primitives grown by radius + inflation (empty: inverted).
         if capsules:
             grow = (radius + self.inflation)[:, None]

@@ -20,14 +20,10 @@ from hrc_domain.panda import FINGER_MAX
 from hrc_domain.scene import SceneConfig, default_cell
 from hrc_domain.types import HumanArmsState
 
+from . import kernels
 from .collision import CollisionModel, held_block_radius
 from .executor import Executor, ExecutorConfig, PlanOutcome
-from .kinematics import (
-    GRASP_FRAME,
-    cartesian_directions,
-    forward_kinematics_batch,
-    grasp_jacobian,
-)
+from .kinematics import cartesian_directions, grasp_jacobian
 from .pick_and_drop import PickAndDrop, PickAndDropConfig
 from .planner import Planner, PlannerConfig
 from .robot_interface import InProcessRobot, RobotInterface
@@ -155,8 +151,9 @@ def plan_function(planner: Planner):
 
 
 def ee_position(q: np.ndarray) -> np.ndarray:
-    """(3,) grasp-target position of a (7,) configuration, metres, base frame."""
-    return forward_kinematics_batch(q)[0, GRASP_FRAME, :3, 3]
+    """(3,) grasp-target position of a (7,) configuration, metres, base frame (the compiled
+    FK of kernels.py: the same bits as ``forward_kinematics_batch(q)[0, GRASP_FRAME, :3, 3]``)."""
+    return kernels.segments_and_grasp(q, FINGER_MAX)[1][0]
 
 
 @dataclass

@@ -24,19 +24,19 @@ def validate_waypoints(times, positions, velocities=None, dof: int = 7,
         raise ValueError("a trajectory needs at least one waypoint (times shape (N,))")
     if positions.shape != (len(times), dof):
         raise ValueError(f"positions must have shape ({len(times)}, {dof}), got {positions.shape}")
-    if not (np.all(np.isfinite(times)) and np.all(np.isfinite(positions))):
+    if not (np.isfinite(times).all() and np.isfinite(positions).all()):
         raise ValueError("trajectory times and positions must be finite (no NaN/inf)")
-    if times[0] < 0 or np.any(np.diff(times) <= 0):
+    if times[0] < 0 or (np.diff(times) <= 0).any():
         raise ValueError("time_from_start must be >= 0 and strictly increasing")
-    if q_min is not None and np.any(positions < np.asarray(q_min) - tolerance):
+    if q_min is not None and (positions < np.asarray(q_min) - tolerance).any():
         raise ValueError("trajectory position below the joint lower limits")
-    if q_max is not None and np.any(positions > np.asarray(q_max) + tolerance):
+    if q_max is not None and (positions > np.asarray(q_max) + tolerance).any():
         raise ValueError("trajectory position above the joint upper limits")
     if velocities is not None:
         velocities = np.asarray(velocities, dtype=float)
         if velocities.shape != positions.shape:
             raise ValueError(f"velocities must have shape {positions.shape}")
-        if not np.all(np.isfinite(velocities)):
+        if not np.isfinite(velocities).all():
             raise ValueError("trajectory velocities must be finite")
     return times, positions, velocities
 
@@ -51,12 +51,14 @@ class TrajectoryFollower:
         positions: (N, dof) radians.
         velocities: optional (N, dof) rad/s (then cubic interpolation).
         start_velocities: (dof,) rad/s at start_time, used by the cubic first segment.
+        validated: the waypoints are `validate_waypoints` output already (float arrays).
     """
 
     def __init__(self, start_time: float, start_positions, times, positions,
-                 velocities=None, start_velocities=None) -> None:
-        times, positions, velocities = validate_waypoints(
-            times, positions, velocities, dof=len(np.asarray(start_positions)))
+                 velocities=None, start_velocities=None, validated: bool = False) -> None:
+        if not validated:  # (the World validated them already)
+            times, positions, velocities = validate_waypoints(
+                times, positions, velocities, dof=len(np.asarray(start_positions)))
         start_positions = np.asarray(start_positions, dtype=float)
         if times[0] > 0:
             # The implicit segment from the current state to the first waypoint.

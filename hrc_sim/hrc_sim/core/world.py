@@ -327,7 +327,8 @@ class World:
         if not np.isfinite(begin):
             raise ValueError("trajectory start_time must be finite")
         self._follower = TrajectoryFollower(begin, start, times, positions, velocities,
-                                            start_velocities=self.joint_velocities())
+                                            start_velocities=self.joint_velocities(),
+                                            validated=True)
         self._hold = self._follower.final_positions
 
     def trajectory_active(self) -> bool:
