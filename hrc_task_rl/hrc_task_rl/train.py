@@ -4,6 +4,7 @@ Examples::
 
     python -m hrc_task_rl.train --out runs/ppo --total-steps 2000 --n-envs 2 --seed 0
     python -m hrc_task_rl.train --out runs/ppo2 --resume runs/ppo/model.zip --total-steps 1000
+    python -m hrc_task_rl.train --out runs/ppo3 --physics dynamic   # train on full dynamics
     tensorboard --logdir runs/ppo/tb     # hrc/episode_failures, hrc/episode_replans, ...
 """
 
@@ -17,6 +18,7 @@ from pathlib import Path
 from .core.training import PAPER_HYPERPARAMETERS, POLICIES, TrainConfig, train
 
 BACKENDS = ("inproc", "ros")
+PHYSICS = ("kinematic", "dynamic")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -30,6 +32,10 @@ def build_parser() -> argparse.ArgumentParser:
                         help="registered env id (default HrcTask-v0 / HrcTaskRos-v0)")
     parser.add_argument("--env-kwargs", type=json.loads, default={},
                         help='env keyword arguments as JSON, e.g. \'{"human_model": "uniform"}\'')
+    parser.add_argument("--physics", choices=PHYSICS, default="kinematic",
+                        help="inproc: the World's fidelity (kinematic: the commanded trajectory "
+                             "followed exactly, fast; dynamic: PyBullet dynamics, what evaluation "
+                             "runs; docs/results/physics/); an env-kwargs 'physics' wins")
     parser.add_argument("--n-envs", type=int, default=1)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--total-steps", type=int, default=2000)
@@ -55,8 +61,11 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     env_id = args.env_id or ("HrcTask-v0" if args.backend == "inproc" else "HrcTaskRos-v0")
+    env_kwargs = dict(args.env_kwargs)
+    if args.backend == "inproc":
+        env_kwargs.setdefault("physics", args.physics)
     config = TrainConfig(
-        out_dir=args.out, env_id=env_id, env_kwargs=args.env_kwargs, n_envs=args.n_envs,
+        out_dir=args.out, env_id=env_id, env_kwargs=env_kwargs, n_envs=args.n_envs,
         seed=args.seed, total_steps=args.total_steps, learning_rate=args.learning_rate,
         n_steps=args.n_steps, batch_size=args.batch_size,
         checkpoint_every=args.checkpoint_every, resume=args.resume, ppo_kwargs=args.ppo_kwargs,
