@@ -209,7 +209,7 @@ def evaluate(options: argparse.Namespace) -> int:
             # charge made two in-process runs of the same seeds differ).
             env_kwargs = {"motion": deterministic_motion()}
             env_kwargs.update({k: params[k] for k in ("num_blocks", "num_to_pick", "max_steps",
-                                                      "goal_check", "occupied_hold")
+                                                      "goal_check", "occupied_hold", "physics")
                                if k in params})
             seeds = [options.seed + k for k in range(options.runs)]
             episodes = run_inprocess(strategies, options.human_models, seeds, env_kwargs,
