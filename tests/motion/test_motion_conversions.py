@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from geometry_msgs.msg import Point
 from hrc_domain.panda import ARM_JOINT_NAMES, FINGER_JOINT_NAMES
+from hrc_domain.ros.conversions import human_arms_from_msg
 from hrc_domain.types import CapsuleKind, Side
 from hrc_motion.core.pick_and_drop import TaskResult
 from hrc_motion.ros import conversions
@@ -52,7 +53,7 @@ def arm_msg(radius=0.06, x=0.5) -> HumanArms:
 
 
 def test_human_arms_round_values():
-    arms = conversions.human_arms_from_msg(arm_msg())
+    arms = human_arms_from_msg(arm_msg())
     assert arms.stamp == pytest.approx(3.5)
     assert [(c.side, c.kind) for c in arms.capsules] == [(Side.LEFT, CapsuleKind.CYLINDER),
                                                          (Side.LEFT, CapsuleKind.SPHERE)]
@@ -64,14 +65,14 @@ def test_human_arms_round_values():
                                  arm_msg(radius=math.nan)])
 def test_bad_human_arms_raise(msg):
     with pytest.raises(ValueError):
-        conversions.human_arms_from_msg(msg)
+        human_arms_from_msg(msg)
 
 
 def test_unknown_capsule_kind_raises():
     msg = arm_msg()
     msg.capsules[0].kind = 7
     with pytest.raises(ValueError, match="capsule 0"):
-        conversions.human_arms_from_msg(msg)
+        human_arms_from_msg(msg)
 
 
 def test_blocks_carry_yaw_from_the_quaternion():

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from builtin_interfaces.msg import Duration, Time
 from hrc_domain.panda import ARM_JOINT_NAMES, Q_HOME
+from hrc_domain.ros.conversions import human_arms_from_msg
 from hrc_domain.scene import default_cell
 from hrc_domain.types import Block, BlockState
 from hrc_sim.core.arms import arms_state
@@ -89,7 +90,7 @@ def test_human_arms_round_trip():
     state = arms_state(np.array([[0.4, -0.1], [0.6, 0.2]]), default_cell(), stamp=2.5)
     msg = cv.human_arms_msg(state, 2_500_000_000, "world")
     assert msg.header.frame_id == "world" and msg.source == msg.SOURCE_GROUND_TRUTH
-    back = cv.human_arms_from_msg(msg)
+    back = human_arms_from_msg(msg)  # the consumers' parser (hrc_domain.ros)
     assert back.stamp == pytest.approx(2.5)
     for a, b in zip(state.capsules, back.capsules, strict=True):
         assert (a.side, a.kind, a.radius) == (b.side, b.kind, b.radius)

@@ -12,13 +12,13 @@ import numpy as np
 from builtin_interfaces.msg import Duration
 from geometry_msgs.msg import Point
 from hrc_domain.panda import ARM_JOINT_NAMES
-from hrc_domain.types import Block, BlockState, Capsule, HumanArmsState
+from hrc_domain.types import Block, BlockState
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from visualization_msgs.msg import Marker, MarkerArray
 
 from hrc_interfaces.action import ExecuteTask, StandBy
-from hrc_interfaces.msg import HumanArms, TaskObjectArray
+from hrc_interfaces.msg import TaskObjectArray
 
 from ..core.executor import ExecutorConfig, MoveResult
 from ..core.pick_and_drop import TaskResult
@@ -45,11 +45,6 @@ def stack_config_from_parameters(value: dict) -> MotionStackConfig:
         planning_iterations=int(value["planning_iterations"]),
         inflation=float(value["inflation"]), seed=int(value["seed"]),
         executor=executor_config)
-
-
-def stamp_seconds(stamp) -> float:
-    """builtin_interfaces/Time -> seconds."""
-    return float(stamp.sec) + 1e-9 * float(stamp.nanosec)
 
 
 def duration_msg(seconds: float) -> Duration:
@@ -84,18 +79,6 @@ def arm_positions_from_joint_state(msg: JointState) -> np.ndarray:
     if not np.all(np.isfinite(q)):
         raise ValueError("JointState arm positions contain NaN or inf")
     return q
-
-
-def human_arms_from_msg(msg: HumanArms) -> HumanArmsState:
-    """HumanArms -> HumanArmsState (stamp from the header, seconds). Raises ValueError."""
-    capsules = []
-    for i, capsule in enumerate(msg.capsules):
-        try:
-            capsules.append(Capsule(capsule.side, capsule.kind, _vec(capsule.start),
-                                    _vec(capsule.end), capsule.radius))
-        except ValueError as exc:  # Side/CapsuleKind enum errors are ValueErrors too
-            raise ValueError(f"capsule {i}: {exc}") from exc
-    return HumanArmsState(stamp_seconds(msg.header.stamp), tuple(capsules))
 
 
 def blocks_from_msg(msg: TaskObjectArray) -> dict[int, Block]:

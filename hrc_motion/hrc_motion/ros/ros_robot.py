@@ -39,6 +39,7 @@ import math
 import threading
 
 import numpy as np
+from hrc_domain.ros.conversions import human_arms_from_msg, stamp_seconds
 from hrc_domain.types import HumanArmsState
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
@@ -125,7 +126,7 @@ class RosRobot:
             self._node.get_logger().warning(f"dropping /joint_states: {exc}",
                                             throttle_duration_sec=5.0)
             return
-        stamp = conversions.stamp_seconds(msg.header.stamp)
+        stamp = stamp_seconds(msg.header.stamp)
         with self._condition:
             # The latest message wins, even going back in time (a restarted driver clock).
             self._q, self._stamp, self._stamp_msg = q, stamp, msg.header.stamp
@@ -135,7 +136,7 @@ class RosRobot:
     def _on_human_arms(self, msg: HumanArms) -> None:
         try:
             conversions.check_frame(msg.header.frame_id, self._frame_id, "human arms")
-            arms = conversions.human_arms_from_msg(msg)
+            arms = human_arms_from_msg(msg)
         except ValueError as exc:
             self.dropped_messages += 1
             self._node.get_logger().warning(f"dropping human arms: {exc}",
@@ -146,7 +147,7 @@ class RosRobot:
             self._condition.notify_all()
 
     def _on_sim_safety(self, msg: SimSafety) -> None:
-        stamp = conversions.stamp_seconds(msg.header.stamp)
+        stamp = stamp_seconds(msg.header.stamp)
         # inf is "nothing within range"; -inf or NaN is no distance at all.
         if not (msg.tick_min_distance > -math.inf and math.isfinite(stamp)):
             self.dropped_messages += 1

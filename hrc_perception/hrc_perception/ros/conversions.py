@@ -11,6 +11,7 @@ from collections.abc import Iterable
 import numpy as np
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, Pose, Quaternion
+from hrc_domain.ros.conversions import stamp_seconds
 from hrc_domain.types import BlockState, HumanArmsState
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
@@ -26,11 +27,6 @@ from ..core.tasks import TrackedBlock
 IMAGE_ENCODINGS: dict[str, int] = {
     "mono8": 1, "8UC1": 1, "bgr8": 3, "rgb8": 3, "8UC3": 3, "bgra8": 4, "rgba8": 4,
 }
-
-
-def stamp_seconds(stamp: Time) -> float:
-    """builtin_interfaces/Time -> seconds."""
-    return float(stamp.sec) + 1e-9 * float(stamp.nanosec)
 
 
 def seconds_stamp(seconds: float) -> Time:

@@ -14,7 +14,7 @@ from geometry_msgs.msg import Point, Pose, PoseStamped
 from hrc_domain.panda import ARM_JOINT_NAMES, FINGER_JOINT_NAMES, Q_MAX, Q_MIN
 from hrc_domain.scene import SceneConfig
 from hrc_domain.skeleton import LAYOUT_BODY_18
-from hrc_domain.types import Block, BlockState, Capsule, CapsuleKind, HumanArmsState, Side
+from hrc_domain.types import Block, BlockState, CapsuleKind, HumanArmsState
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import ColorRGBA, Header
@@ -105,14 +105,6 @@ def human_arms_msg(arms: HumanArmsState, stamp_ns: int, frame_id: str) -> HumanA
         header=header(stamp_ns, frame_id), source=HumanArms.SOURCE_GROUND_TRUTH,
         capsules=[ArmCapsule(side=int(c.side), kind=int(c.kind), start=_point(c.start),
                              end=_point(c.end), radius=float(c.radius)) for c in arms.capsules])
-
-
-def human_arms_from_msg(msg: HumanArms) -> HumanArmsState:
-    """Inverse of human_arms_msg (stamp in seconds). Raises ValueError on bad values."""
-    capsules = tuple(
-        Capsule(Side(c.side), CapsuleKind(c.kind), _vec(c.start), _vec(c.end), c.radius)
-        for c in msg.capsules)
-    return HumanArmsState(time_ns(msg.header.stamp) / NANO, capsules)
 
 
 def skeleton_msg(keypoints: np.ndarray, confidences: np.ndarray, stamp_ns: int,
@@ -228,10 +220,6 @@ def scene_markers(scene: SceneConfig, blocks: list[Block], arms: HumanArmsState,
 # -------------------------------------------------------------------------------- helpers
 def _point(v) -> Point:
     return Point(x=float(v[0]), y=float(v[1]), z=float(v[2]))
-
-
-def _vec(point: Point) -> np.ndarray:
-    return np.array([point.x, point.y, point.z], dtype=float)
 
 
 def _vector3(v):

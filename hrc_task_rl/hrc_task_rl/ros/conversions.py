@@ -1,7 +1,7 @@
 """Message ↔ core conversions of the task planner: pure functions, no node state.
 
-The JointState, HumanArms and TaskObjectArray parsers are hrc_motion's (one validated
-implementation).
+The JointState and TaskObjectArray parsers are hrc_motion's and the HumanArms one is
+hrc_domain.ros's (one validated implementation each).
 """
 
 from __future__ import annotations
@@ -10,11 +10,11 @@ import math
 
 import numpy as np
 from geometry_msgs.msg import Point
+from hrc_domain.ros.conversions import human_arms_from_msg
 from hrc_domain.types import Block, BlockState
 from hrc_motion.ros.conversions import (
     arm_positions_from_joint_state,
     blocks_from_msg,
-    human_arms_from_msg,
     is_robot_fault,
 )
 
