@@ -1,10 +1,11 @@
 """CPU cost of one rclpy executor spin with nothing ready, with and without the default
-QoS-event handlers rclpy gives every publisher and subscription.
+QoS-event handlers rclpy gives every publisher and subscription, and without rclpy's six
+parameter services.
 
 Every spin rebuilds the wait set from all of a node's entities, and each default handler
-(incompatible QoS, incompatible type) is one more waitable in it; the motion server spins about
-11 times per control tick. The node here has motion_server's shape of topics: 8 publishers and
-4 subscriptions (plus rclpy's own parameter services and /rosout).
+(incompatible QoS, incompatible type) is one more waitable in it; a node spins at least once
+per message it takes. The node here has sim_node's shape of topics: 8 publishers and
+4 subscriptions (plus /rosout).
 
     python bench/ros_spin_cost.py [--spins 3000]
 """
@@ -20,9 +21,11 @@ from rclpy.executors import SingleThreadedExecutor
 from std_msgs.msg import Header
 
 
-def spin_cost(context, default_handlers: bool, spins: int) -> float:
+def spin_cost(context, default_handlers: bool, spins: int,
+              parameter_services: bool = True) -> float:
     """Microseconds of process time per empty spin_once."""
-    node = rclpy.create_node(f"spin_cost_{int(default_handlers)}", context=context)
+    node = rclpy.create_node(f"spin_cost_{int(default_handlers)}{int(parameter_services)}",
+                             context=context, start_parameter_services=parameter_services)
     publisher_kw = {} if default_handlers else {
         "event_callbacks": PublisherEventCallbacks(use_default_callbacks=False)}
     subscription_kw = {} if default_handlers else {
@@ -56,11 +59,13 @@ def main() -> None:
     try:
         with_handlers = spin_cost(context, True, args.spins)
         without = spin_cost(context, False, args.spins)
+        bare = spin_cost(context, False, args.spins, parameter_services=False)
     finally:
         context.try_shutdown()
     print(f"empty spin, 8 publishers + 4 subscriptions, {args.spins} spins:")
     print(f"  default QoS-event handlers: {with_handlers:7.1f} us")
     print(f"  none:                       {without:7.1f} us  ({with_handlers / without:.2f}x)")
+    print(f"  none, no parameter services:{bare:7.1f} us  ({with_handlers / bare:.2f}x)")
 
 
 if __name__ == "__main__":

@@ -6,6 +6,7 @@ node can drop the message with a throttled warning (topics) or reject the goal (
 
 from __future__ import annotations
 
+import array
 import math
 
 import numpy as np
@@ -119,6 +120,19 @@ def trajectory_msg(q_target: np.ndarray, time_from_start: float) -> JointTraject
     point = JointTrajectoryPoint(positions=[float(v) for v in q_target],
                                  time_from_start=duration_msg(time_from_start))
     return JointTrajectory(joint_names=list(ARM_JOINT_NAMES), points=[point])
+
+
+class TrajectoryBuffer:
+    """`trajectory_msg` for a fixed ``time_from_start``, refilled per command: the joint names,
+    the point and the Duration are built once (rclpy copies the message when publishing)."""
+
+    def __init__(self, time_from_start: float) -> None:
+        self.msg = trajectory_msg(np.zeros(7), time_from_start)
+        self._point = self.msg.points[0]
+
+    def fill(self, q_target: np.ndarray) -> JointTrajectory:
+        self._point.positions = array.array("d", np.asarray(q_target, dtype=float).tobytes())
+        return self.msg
 
 
 def path_markers(ee_points: np.ndarray, frame_id: str, stamp, replanned: bool) -> MarkerArray:

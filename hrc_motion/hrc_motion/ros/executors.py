@@ -1,14 +1,21 @@
-"""rclpy's MultiThreadedExecutor without its busy loop on an idle machine (rclpy PR #1547).
+"""rclpy's MultiThreadedExecutor without its per-message thread hand-off and without its busy
+loop on an idle machine (rclpy PR #1547).
 
-The Jazzy executor yields every callback task that is "not executing and not done" on each
-spin, and a task it handed to its thread pool is "not executing" until a pool thread starts
-it. So while one waits for a thread, the spinning thread submits it again and again without
-waiting on the wait set: measured here, motion_server spun 123 000 times and re-checked ~180
-queued tasks per spin for six pick-and-drops, 242 CPU-seconds where 7 were needed, and the
-spinning thread starved the workers of the GIL (12 ROS env steps took 245 s on an idle
-machine and 14 s with two busy loops beside it, which take the CPU away from the spinner).
-Fixed upstream after Jazzy; this subclass submits a task once and, while it still waits for a
-pool thread, lets the workers run instead of re-submitting it.
+Two costs of the Jazzy executor, measured on the motion server:
+
+- It hands every ready callback to its thread pool, so each message wakes a pool thread
+  (and contends for the GIL with the spinning one) even when the callback only stores the
+  message. Here a callback of a ready entity — a subscription, service, client, timer, guard
+  condition or waitable (an action server's or client's requests and responses) — runs in the
+  spinning thread; only tasks (entity None: an action's execute callback, future done
+  callbacks, coroutines) go to the pool. Entity callbacks must therefore not block (the
+  project's never do: they store, validate, answer or hand over).
+- It yields every task that is "not executing and not done" on each spin, and a task handed
+  to the pool is "not executing" until a pool thread starts it. So while one waits for a thread,
+  the spinning thread submits it again and again without waiting on the wait set (measured:
+  motion_server spun 123 000 times and re-checked ~180 queued tasks per spin for six
+  pick-and-drops, 242 CPU-seconds where 7 were needed). Fixed upstream after Jazzy; here a task
+  is submitted once and, while it still waits for a pool thread, the spinning thread steps aside.
 """
 
 from __future__ import annotations
@@ -37,9 +44,17 @@ class MultiThreadedExecutor(_RclpyMultiThreadedExecutor):
 
     def _spin_once_impl(self, timeout_sec=None, wait_condition=lambda: False) -> None:
         try:
-            handler, _, _ = self.wait_for_ready_callbacks(timeout_sec, None, wait_condition)
+            handler, entity, _ = self.wait_for_ready_callbacks(timeout_sec, None,
+                                                               wait_condition)
         except (ExternalShutdownException, ShutdownException, TimeoutException,
                 ConditionReachedException):
+            return
+        if entity is not None:
+            handler()
+            if handler.done():
+                handler.result()  # raise any exceptions
+                return
+            self._futures.append(handler)  # a coroutine that awaits: resumed like a task
             return
         if handler in self._queued:
             time.sleep(_QUEUED_BACKOFF)

@@ -37,6 +37,7 @@ import threading
 
 import numpy as np
 import rclpy
+from hrc_domain.ros.entities import lean_publisher, lean_subscription
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
@@ -134,9 +135,9 @@ class MotionServer(Node):
         self.executor_core.on_path = self._publish_path
         self.pick_and_drop = stack.pick_and_drop
 
-        self.marker_pub = self.create_publisher(MarkerArray, "/motion/path_markers", 10)
-        self.create_subscription(TaskObjectArray, "/perception/tasks", self._on_tasks, 10,
-                                 callback_group=self.group)
+        self.marker_pub = lean_publisher(self, MarkerArray, "/motion/path_markers", 10)
+        lean_subscription(self, TaskObjectArray, "/perception/tasks", self._on_tasks, 10,
+                          callback_group=self.group)
         self.action_server = ActionServer(
             self, ExecuteTask, "/motion/execute_task",
             execute_callback=self._gated(self._run_goal),
@@ -174,8 +175,8 @@ class MotionServer(Node):
 
     def _publish_path(self, path: np.ndarray) -> None:
         self._path_calls += 1
-        if self._path_calls % self.marker_every:
-            return
+        if self._path_calls % self.marker_every or not self.marker_pub.get_subscription_count():
+            return  # (nobody shows the path: no forward kinematics, no message)
         points = (forward_kinematics_batch(path[::3])[:, GRASP_FRAME, :3, 3] if len(path)
                   else np.empty((0, 3)))
         self.marker_pub.publish(conversions.path_markers(

@@ -3,9 +3,11 @@
 - joint state: ``/joint_states`` (sensor_msgs/JointState, panda_joint1..7 by name);
 - human arms: ``/perception/human_arms`` (hrc_interfaces/HumanArms; remap to
   ``/sim/human_arms`` for the sim's ground truth);
-- commands: ``/arm_controller/joint_trajectory`` (trajectory_msgs/JointTrajectory), one point per
-  control tick reaching the waypoint after one control period (JointTrajectoryController
-  semantics: each new trajectory replaces the running one);
+- commands: ``/arm_controller/joint_trajectory`` (trajectory_msgs/JointTrajectory), one point
+  reaching the tick's waypoint after one control period, published on each tick whose waypoint
+  differs from the last one sent (JointTrajectoryController semantics: each new trajectory
+  replaces the running one, and the controller holds the end point of the last one, so an
+  unchanged waypoint — a hold — needs no new trajectory);
 - gripper: the ``/gripper/command`` service (hrc_interfaces/GripperCommand);
 - safety truth: ``/sim/safety`` (hrc_interfaces/SimSafety, the simulator's PyBullet contacts and
   separation per tick; node parameter ``safety_topic``, "" = off). While it is published,
@@ -22,8 +24,8 @@ record it), then block until a JointState at least half a period newer arrives, 
 to ``arms_wait`` wall seconds for the human arms of that same instant (the sim publishes
 them right after the joint state). This works unchanged in both sim clock modes: in
 ``realtime`` the sim steps every control period and applies the latest command; in ``sync``
-the sim waits after each state for an acknowledgement, and the JointTrajectory published each
-tick is that acknowledgement (a tick without a command publishes ``/sim/tick_ack`` with the
+the sim waits after each state for an acknowledgement, and the JointTrajectory published on a
+tick is that acknowledgement (a tick without a new waypoint publishes ``/sim/tick_ack`` with the
 state's stamp instead). Gripper calls do not advance a sync sim. Because commands only leave
 in `tick()`, robot time passes exactly as in-process (`InProcessRobot`): same seed, same ticks.
 
@@ -40,6 +42,7 @@ import threading
 
 import numpy as np
 from hrc_domain.ros.conversions import human_arms_from_msg, stamp_seconds
+from hrc_domain.ros.entities import lean_publisher, lean_subscription
 from hrc_domain.types import HumanArmsState
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
@@ -94,15 +97,17 @@ class RosRobot:
         self._states_received = 0
         self._arms: HumanArmsState | None = None
         self._last_command: np.ndarray | None = None
+        self._last_command_stamp = -np.inf  # robot time the last trajectory was published at
         self._pending: np.ndarray | None = None
+        self._trajectory = conversions.TrajectoryBuffer(self._period)
         self.dropped_messages = 0
-        self._trajectory_pub = node.create_publisher(
-            JointTrajectory, "/arm_controller/joint_trajectory", 10)
-        self._ack_pub = node.create_publisher(Header, "/sim/tick_ack", 10)
-        node.create_subscription(JointState, "/joint_states", self._on_joint_state, 10,
-                                 callback_group=callback_group)
-        node.create_subscription(HumanArms, "/perception/human_arms", self._on_human_arms, 10,
-                                 callback_group=callback_group)
+        self._trajectory_pub = lean_publisher(
+            node, JointTrajectory, "/arm_controller/joint_trajectory", 10)
+        self._ack_pub = lean_publisher(node, Header, "/sim/tick_ack", 10)
+        lean_subscription(node, JointState, "/joint_states", self._on_joint_state, 10,
+                          callback_group=callback_group)
+        lean_subscription(node, HumanArms, "/perception/human_arms", self._on_human_arms, 10,
+                          callback_group=callback_group)
         self._gripper_client = node.create_client(GripperCommand, "/gripper/command",
                                                   callback_group=callback_group)
         # Safety truth: (stamp s, tick min distance m, contact during the tick), oldest first.
@@ -114,8 +119,8 @@ class RosRobot:
                             if node.has_parameter("safety_topic") else "/sim/safety")
         self.safety_topic = safety_topic
         if safety_topic:
-            node.create_subscription(SimSafety, safety_topic, self._on_sim_safety, 10,
-                                     callback_group=callback_group)
+            lean_subscription(node, SimSafety, safety_topic, self._on_sim_safety, 10,
+                              callback_group=callback_group)
 
     # ------------------------------------------------------------------ callbacks
     def _on_joint_state(self, msg: JointState) -> None:
@@ -223,6 +228,7 @@ class RosRobot:
 
     def forget_command(self) -> None:
         self._last_command = None
+        self._last_command_stamp = -np.inf
         self._pending = None
         with self._condition:  # a move starts: safety truth counts from the current state on
             self._safety_counted_until = self._stamp
@@ -230,10 +236,14 @@ class RosRobot:
     def tick(self) -> None:
         with self._condition:
             start, start_msg, count = self._stamp, self._stamp_msg, self._states_received
-        if self._pending is not None:
-            self._last_command, self._pending = self._pending, None
-            self._trajectory_pub.publish(
-                conversions.trajectory_msg(self._last_command, self._period))
+        command, self._pending = self._pending, None
+        # An unchanged waypoint is re-sent only if the robot clock went back since it was (a
+        # restarted driver or sim holds its own start pose, not our last trajectory's end).
+        if command is not None and not (
+                self._last_command is not None and start >= self._last_command_stamp
+                and np.array_equal(command, self._last_command)):
+            self._last_command, self._last_command_stamp = command, start
+            self._trajectory_pub.publish(self._trajectory.fill(command))
         elif start_msg is not None:
             self._ack_pub.publish(Header(stamp=start_msg))
         with self._condition:

@@ -6,6 +6,7 @@ points are in the frame ``frame_id`` (the robot base / world frame), metres.
 
 from __future__ import annotations
 
+import array
 import math
 
 import numpy as np
@@ -56,14 +57,24 @@ def clock_msg(stamp_ns: int) -> Clock:
 
 
 # ---------------------------------------------------------------------------------- robot
-def joint_state_msg(stamp_ns: int, q, qd, fingers, finger_velocities) -> JointState:
-    """JointState of panda_joint1..7 and both fingers (rad, rad/s; fingers m, m/s)."""
-    return JointState(
-        header=header(stamp_ns, ""),
-        name=list(ARM_JOINT_NAMES + FINGER_JOINT_NAMES),
-        position=[float(v) for v in (*q, *fingers)],
-        velocity=[float(v) for v in (*qd, *finger_velocities)],
-    )
+class JointStateBuffer:
+    """One JointState of panda_joint1..7 and both fingers, refilled every tick (the names and
+    the message are built once; rclpy copies the message when it is published)."""
+
+    def __init__(self) -> None:
+        self.msg = JointState(name=list(ARM_JOINT_NAMES + FINGER_JOINT_NAMES))
+        self._position = np.zeros(9)
+        self._velocity = np.zeros(9)
+
+    def fill(self, stamp_ns: int, q, qd, fingers, finger_velocities) -> JointState:
+        """The message for this tick (rad, rad/s; fingers m, m/s)."""
+        self._position[:7], self._position[7:] = q, fingers
+        self._velocity[:7], self._velocity[7:] = qd, finger_velocities
+        msg = self.msg
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(stamp_ns), NANO)
+        msg.position = array.array("d", self._position.tobytes())
+        msg.velocity = array.array("d", self._velocity.tobytes())
+        return msg
 
 
 def trajectory_from_msg(msg: JointTrajectory):
@@ -131,6 +142,14 @@ def sim_safety_msg(tick_contacts: int, tick_min_distance: float, episode: Safety
 def task_object(block: Block) -> TaskObject:
     return TaskObject(id=int(block.id), pose=_pose(block.position, _yaw_quaternion(block.yaw)),
                       state=int(block.state))
+
+
+def task_list_key(blocks: list[Block]) -> tuple:
+    """What a task list says that its consumers act on: every block's id and state, and the
+    pose of each block on the table (a held block moves with the hand and a dropped one falls
+    into the bin: their poses are not the task list's news). Equal keys, same news."""
+    return tuple((b.id, int(b.state), tuple(b.position.tolist()), b.yaw)
+                 if b.state == BlockState.ON_TABLE else (b.id, int(b.state)) for b in blocks)
 
 
 def tasks_msg(blocks: list[Block], stamp_ns: int, frame_id: str) -> TaskObjectArray:

@@ -2,9 +2,12 @@
 
 Publishes (all stamped with sim time, the time it publishes on /clock):
   /joint_states (sensor_msgs/JointState, panda_joint1..7 + 2 fingers) and /clock every tick,
-  /sim/human_arms (HumanArms, ground truth), /human/skeleton (Skeleton, ZED_BODY_18),
-  /sim/tasks (TaskObjectArray, every block with its state) and /sim/safety (SimSafety: the
-  PyBullet robot-human contacts and separation of the tick and the episode) every tick,
+  /sim/human_arms (HumanArms, ground truth) and /sim/safety (SimSafety: the PyBullet
+  robot-human contacts and separation of the tick and the episode) every tick,
+  /human/skeleton (Skeleton, ZED_BODY_18) every tick while it has a subscriber,
+  /sim/tasks (TaskObjectArray, every block with its state; transient local) when the task list
+  changes (a block's state, or an on-table block's pose) and at least every
+  TASKS_HEARTBEAT s of sim time,
   /sim/markers (MarkerArray) at ``markers_rate`` and /camera/image_raw (rgb8) +
   /camera/camera_info at ``camera_rate`` (Hz of sim time, 0 = off; in realtime mode rendered by a
   child process unless ``camera_worker`` is false, so the image follows its stamp by the render
@@ -35,6 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped
+from hrc_domain.ros.entities import lean_publisher, lean_subscription
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
@@ -70,6 +74,12 @@ PARAMETERS = {  # name: default (mirrored in config/sim.yaml)
 # metres-to-kilometres sigmas or periods are a caller's unit error, not an experiment.
 MAX_SIGMA = 10.0
 MIN_RESAMPLE_PERIOD, MAX_RESAMPLE_PERIOD = 1e-3, 1e4
+
+# Sim seconds between two /sim/tasks messages when nothing changes: the task list only changes
+# at a grasp, a drop or a knocked block, so a per-tick list would be a dozen poses of resting
+# blocks every tick for every subscriber; transient-local durability serves late joiners that
+# ask for it, this period the others.
+TASKS_HEARTBEAT = 1.0
 
 
 @dataclass(frozen=True)
@@ -141,22 +151,25 @@ class SimNode(Node):
         self._ack_wait_started = 0.0
         self._next_camera = self._next_markers = 0.0
         self._clear_markers = True
+        self._tasks_key = None  # what the last /sim/tasks said (see _tasks_changed)
+        self._next_tasks = 0.0
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._joint_state = cv.JointStateBuffer()
 
         latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self.joint_pub = self.create_publisher(JointState, "/joint_states", 10)
-        self.clock_pub = self.create_publisher(ClockMsg, "/clock", 10)
-        self.arms_pub = self.create_publisher(HumanArms, "/sim/human_arms", 10)
-        self.skeleton_pub = self.create_publisher(Skeleton, "/human/skeleton", 10)
-        self.tasks_pub = self.create_publisher(TaskObjectArray, "/sim/tasks", 10)
-        self.safety_pub = self.create_publisher(SimSafety, "/sim/safety", 10)
-        self.markers_pub = self.create_publisher(MarkerArray, "/sim/markers", 1)
-        self.image_pub = self.create_publisher(Image, "/camera/image_raw", 2)
-        self.info_pub = self.create_publisher(CameraInfo, "/camera/camera_info", 2)
-        self.camera_pose_pub = self.create_publisher(PoseStamped, "/camera/pose", latched)
-        self.create_subscription(JointTrajectory, "/arm_controller/joint_trajectory",
-                                 self._on_trajectory, 10)
-        self.create_subscription(Header, "/sim/tick_ack", self._on_tick_ack, 10)
+        self.joint_pub = lean_publisher(self, JointState, "/joint_states", 10)
+        self.clock_pub = lean_publisher(self, ClockMsg, "/clock", 10)
+        self.arms_pub = lean_publisher(self, HumanArms, "/sim/human_arms", 10)
+        self.skeleton_pub = lean_publisher(self, Skeleton, "/human/skeleton", 10)
+        self.tasks_pub = lean_publisher(self, TaskObjectArray, "/sim/tasks", latched)
+        self.safety_pub = lean_publisher(self, SimSafety, "/sim/safety", 10)
+        self.markers_pub = lean_publisher(self, MarkerArray, "/sim/markers", 1)
+        self.image_pub = lean_publisher(self, Image, "/camera/image_raw", 2)
+        self.info_pub = lean_publisher(self, CameraInfo, "/camera/camera_info", 2)
+        self.camera_pose_pub = lean_publisher(self, PoseStamped, "/camera/pose", latched)
+        lean_subscription(self, JointTrajectory, "/arm_controller/joint_trajectory",
+                          self._on_trajectory, 10)
+        lean_subscription(self, Header, "/sim/tick_ack", self._on_tick_ack, 10)
         self.create_service(GripperCommand, "/gripper/command", self._on_gripper)
         self.create_service(ResetEpisode, "/sim/reset_episode", self._on_reset)
 
@@ -218,29 +231,40 @@ class SimNode(Node):
             self._publish_state(republish=True)
 
     # -------------------------------------------------------------------------- publish
-    def _publish_state(self, republish: bool = False) -> None:
+    def _publish_state(self, republish: bool = False, reset: bool = False) -> None:
         world, cfg, stamp = self.world, self.config, self.stamp_ns
-        self.clock_pub.publish(cv.clock_msg(stamp))
+        # /clock and /human/skeleton only cost something when someone listens (nodes with
+        # use_sim_time, a perception node or a recorder); the control loop's topics are
+        # published every tick regardless.
+        if self.clock_pub.get_subscription_count():
+            self.clock_pub.publish(cv.clock_msg(stamp))
         # Before /joint_states: a controller that wakes on the joint state of a tick then
         # (almost always) already holds that tick's safety truth.
         self.safety_pub.publish(cv.sim_safety_msg(
             world.contacts_this_step(), world.min_human_distance(), world.safety, stamp,
             cfg.frame_id))
-        self.joint_pub.publish(cv.joint_state_msg(
+        self.joint_pub.publish(self._joint_state.fill(
             stamp, world.joint_positions(), world.joint_velocities(), world.finger_positions(),
             world.finger_velocities()))
         arms = world.human_arms()
         self.arms_pub.publish(cv.human_arms_msg(arms, stamp, cfg.frame_id))
-        keypoints, confidences = body18_keypoints(world.arm_poses())
-        self.skeleton_pub.publish(cv.skeleton_msg(keypoints, confidences, stamp, cfg.frame_id))
+        if self.skeleton_pub.get_subscription_count():
+            keypoints, confidences = body18_keypoints(world.arm_poses())
+            self.skeleton_pub.publish(cv.skeleton_msg(keypoints, confidences, stamp,
+                                                      cfg.frame_id))
         blocks = world.all_blocks()
-        self.tasks_pub.publish(cv.tasks_msg(blocks, stamp, cfg.frame_id))
+        key = cv.task_list_key(blocks)
+        if reset or republish or key != self._tasks_key or world.time >= self._next_tasks - 1e-9:
+            self._tasks_key = key
+            self._next_tasks = world.time + TASKS_HEARTBEAT
+            self.tasks_pub.publish(cv.tasks_msg(blocks, stamp, cfg.frame_id))
         if not republish:
             if cfg.markers_rate > 0 and world.time >= self._next_markers - 1e-9:
                 self._next_markers = world.time + 1.0 / cfg.markers_rate
-                self.markers_pub.publish(cv.scene_markers(world.scene, blocks, arms, stamp,
-                                                          cfg.frame_id, self._clear_markers))
-                self._clear_markers = False
+                if self.markers_pub.get_subscription_count():
+                    self.markers_pub.publish(cv.scene_markers(
+                        world.scene, blocks, arms, stamp, cfg.frame_id, self._clear_markers))
+                    self._clear_markers = False
             if cfg.camera_rate > 0 and world.time >= self._next_camera - 1e-9:
                 self._next_camera = world.time + 1.0 / cfg.camera_rate
                 if self._camera_worker is not None:
@@ -344,7 +368,7 @@ class SimNode(Node):
         self._episode_start_tick = self._ticks
         self._next_camera = self._next_markers = 0.0
         self._clear_markers = True
-        self._publish_state()
+        self._publish_state(reset=True)
         response.success = True
         response.message = f"episode seed {request.seed}: {num_blocks} blocks"
         response.tasks = [cv.task_object(b) for b in self.world.blocks()]
