@@ -81,5 +81,6 @@ class HrcRosEnv(HrcEnv):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         observation, info = super().reset(seed=seed, options=options)
         # A sim restart before this reset belongs to the previous episode.
+        self.executor.sim_restarted()  # (reads the newest clock)
         self.executor.restarts_at_episode_start = self.executor.sim_restarts
         return observation, info

@@ -19,7 +19,7 @@ from hrc_interfaces.action import ExecuteTask, StandBy
 from ..core.types import TaskOutcome
 from . import conversions
 from .ros_world import RosTaskWorld
-from .waiting import Latest, ServerLost, wait_future
+from .waiting import Latest, PolledTopic, ServerLost, wait_future
 
 
 class RosTaskExecutor:
@@ -63,8 +63,8 @@ class RosTaskExecutor:
         self.sim_restarts = 0
         self.last_hold = None  # StandBy.Result of the latest successful hold
         self.restarts_at_episode_start = 0
-        node.create_subscription(JointState, joint_states_topic, self._on_joint_state, 10,
-                                 callback_group=callback_group)
+        # Read when a restart is checked (before and after each goal), not on every tick.
+        self._joint_states = PolledTopic(node, JointState, joint_states_topic, "joint_states")
 
     def _issue_requests(self) -> None:
         while not self._requests.empty():
@@ -211,6 +211,16 @@ class RosTaskExecutor:
             self.sim_restarts += 1
         self._state.put((seconds, stamp))
 
+    def close(self) -> None:
+        """Release the polled joint-state subscription (the node itself is the caller's)."""
+        self._joint_states.destroy()
+
     def sim_restarted(self) -> bool:
-        """True when the sim restarted since the episode began (its scene is not this one's)."""
+        """True when the sim restarted since the episode began (its scene is not this one's).
+
+        Compares the newest /joint_states stamp with the one seen at the previous check: a sim
+        restarted in between starts its clock from zero again."""
+        msg = self._joint_states.take()
+        if msg is not None:
+            self._on_joint_state(msg)
         return self.sim_restarts != self.restarts_at_episode_start

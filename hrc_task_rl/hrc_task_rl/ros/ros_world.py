@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 
+from hrc_domain.ros.entities import lean_subscription
 from hrc_domain.types import Block, HumanArmsState
 from rclpy.node import Node
 from std_srvs.srv import Trigger
@@ -12,7 +13,7 @@ from hrc_interfaces.msg import HumanArms, TaskObjectArray
 from hrc_interfaces.srv import ResetEpisode
 
 from . import conversions
-from .waiting import Latest, wait_future
+from .waiting import Latest, PolledTopic, wait_future
 
 RESET_RETRY = 5.0  # wall s before an unanswered reset request is sent again
 
@@ -45,11 +46,10 @@ class RosTaskWorld:
         self._perception_reset_client = (
             node.create_client(Trigger, perception_reset_service, callback_group=callback_group)
             if perception_reset_service else None)
-        node.create_subscription(TaskObjectArray, tasks_topic, self._on_tasks, 10,
-                                 callback_group=callback_group)
-        node.create_subscription(HumanArms, arms_topic, self._on_arms, 10,
-                                 callback_group=callback_group)
-        self._arms_topic = arms_topic
+        lean_subscription(node, TaskObjectArray, tasks_topic, self._on_tasks, 10,
+                          callback_group=callback_group)
+        # The arms are read once per RL step (when the env decides), not on every tick.
+        self._arms_topic = PolledTopic(node, HumanArms, arms_topic, "arms")
 
     def _on_tasks(self, msg: TaskObjectArray) -> None:
         try:
@@ -57,7 +57,9 @@ class RosTaskWorld:
         except ValueError as exc:
             self.node.get_logger().warn(f"dropping task list: {exc}", throttle_duration_sec=5.0)
 
-    def _on_arms(self, msg: HumanArms) -> None:
+    def _on_arms(self, msg: HumanArms | None) -> None:
+        if msg is None:
+            return
         try:
             self._arms.put(conversions.human_arms_from_msg(msg))
         except ValueError as exc:
@@ -76,7 +78,7 @@ class RosTaskWorld:
                                "is sim_node running on this ROS_DOMAIN_ID?")
         request = conversions.reset_request(seed, self.num_blocks, self.num_to_pick,
                                             self.human_model, self.human_params)
-        arms_before = self._arms.count
+        self._arms_topic.take()  # the previous episode's
         response = self._call_reset(request)
         if not response.success:
             raise RuntimeError(f"{name} refused the episode: {response.message}")
@@ -84,9 +86,11 @@ class RosTaskWorld:
         self._reset_perception()
         self._tasks_at_reset = self._tasks.count
         self.picked = set()
-        if not self._arms.wait_newer(arms_before, self.timeout):
-            raise TimeoutError(f"no human arms on {self._arms_topic} within "
+        arms = self._arms_topic.wait(self.timeout)
+        if arms is None:
+            raise TimeoutError(f"no human arms on {self._arms_topic.topic} within "
                                f"{self.timeout:.0f} s after the reset")
+        self._on_arms(arms)
 
     def _call_reset(self, request: ResetEpisode.Request) -> ResetEpisode.Response:
         """Call the reset service, re-sending an unanswered request every RESET_RETRY s.
@@ -124,8 +128,13 @@ class RosTaskWorld:
             blocks = self._tasks.value if fresh else self._reset_blocks
         return tuple(b for b in blocks if b.id not in self.picked)
 
+    def close(self) -> None:
+        """Release the polled arms subscription (the node itself is the caller's)."""
+        self._arms_topic.destroy()
+
     def human_arms(self) -> HumanArmsState:
+        self._on_arms(self._arms_topic.take())
         with self._arms.condition:
             if self._arms.value is None:
-                raise RuntimeError(f"no human arms received on {self._arms_topic} yet")
+                raise RuntimeError(f"no human arms received on {self._arms_topic.topic} yet")
             return self._arms.value
