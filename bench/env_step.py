@@ -4,9 +4,14 @@
     python bench/env_step.py --full     # 60 steps, plus a cProfile breakdown
     python bench/env_step.py --env-kwargs '{"motion": {"planner": "RRTConnect"}}'
     python bench/env_step.py --backend ros   # the same through sim_node + motion_server (DDS)
+    python bench/env_step.py --backend both  # both, in one run: ratios of steps/s and CPU
+    python bench/env_step.py --backend ros --executor single --motion-executor rclpy
 
 Prints a table: steps, wall seconds, steps/s, step time percentiles, reset time, and (with
---profile or --full) where the time goes by function (cumulative seconds).
+--profile or --full) where the time goes by function (cumulative seconds). Through ROS it also
+prints each node process's CPU seconds; ``--backend both`` then compares the CPU of all
+processes with the in-process env's. ``--executor`` is the executor spinning the env's node,
+``--motion-executor`` the motion server's (started with that executor in place of its own).
 """
 
 from __future__ import annotations
@@ -21,9 +26,39 @@ import time
 
 import numpy as np
 
+# Executors for the env's node: the project's MultiThreadedExecutor (hrc_motion.ros.executors),
+# rclpy's, rclpy's SingleThreadedExecutor and rclpy's experimental EventsExecutor.
+ENV_EXECUTORS = ("project", "rclpy", "single", "events")
+# The motion server's execute callback blocks for a whole task: only multi-threaded ones fit.
+MOTION_EXECUTORS = ("project", "rclpy")
+
+# motion_server's main() with rclpy's MultiThreadedExecutor in place of the project's.
+_MOTION_WITH_RCLPY_EXECUTOR = (
+    "import sys, rclpy.executors, hrc_motion.ros.motion_server as m; "
+    "m.MultiThreadedExecutor = rclpy.executors.MultiThreadedExecutor; sys.exit(m.main())")
+
+
+def make_executor(name: str, context):
+    from rclpy import executors
+
+    if name == "project":
+        from hrc_motion.ros.executors import MultiThreadedExecutor
+
+        return MultiThreadedExecutor(num_threads=4, context=context)
+    if name == "rclpy":
+        return executors.MultiThreadedExecutor(num_threads=4, context=context)
+    if name == "single":
+        return executors.SingleThreadedExecutor(context=context)
+    if name == "events":
+        from rclpy.experimental import EventsExecutor
+
+        return EventsExecutor(context=context)
+    raise ValueError(f"unknown executor {name!r} (one of {ENV_EXECUTORS})")
+
 
 @contextlib.contextmanager
-def ros_env(env_kwargs: dict, process_cpu: dict | None = None):
+def ros_env(env_kwargs: dict, process_cpu: dict | None = None, executor_name: str = "project",
+            motion_executor: str = "project"):
     """HrcRosEnv against a sim_node (sync clock) + motion_server graph of its own.
 
     ``process_cpu`` (if given) receives each node process's CPU seconds at the end."""
@@ -34,24 +69,31 @@ def ros_env(env_kwargs: dict, process_cpu: dict | None = None):
     from pathlib import Path
 
     import rclpy
-    from hrc_motion.ros.executors import MultiThreadedExecutor
     from hrc_task_rl.ros.ros_env import HrcRosEnv
 
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "launch_scripts"))
-    from hrc_graph import Graph
+    from hrc_graph import Graph, ros_args
 
     domain = 150 + os.getpid() % 40
     with tempfile.TemporaryDirectory() as logs, Graph(logs, domain_id=domain) as graph:
         processes = {"sim_node": graph.start("hrc_sim", "sim_node", params={
             "clock_mode": "sync", "camera_rate": 0.0,
             "markers_rate": 0.0})}
-        processes["motion_server"] = graph.start("hrc_motion", "motion_server",
-                    remaps={"/perception/human_arms": "/sim/human_arms",
-                            "/perception/tasks": "/sim/tasks"})
+        motion_remaps = {"/perception/human_arms": "/sim/human_arms",
+                         "/perception/tasks": "/sim/tasks"}
+        if motion_executor == "project":
+            processes["motion_server"] = graph.start("hrc_motion", "motion_server",
+                                                     remaps=motion_remaps)
+        elif motion_executor == "rclpy":
+            processes["motion_server"] = graph.start_command("motion_server", [
+                sys.executable, "-c", _MOTION_WITH_RCLPY_EXECUTOR,
+                *ros_args(remaps=motion_remaps)])
+        else:
+            raise ValueError(f"unknown motion executor {motion_executor!r}")
         context = rclpy.Context()
         rclpy.init(context=context, domain_id=domain)
         node = rclpy.create_node("bench_env_step", context=context)
-        executor = MultiThreadedExecutor(num_threads=4, context=context)
+        executor = make_executor(executor_name, context)
         executor.add_node(node)
         spinner = threading.Thread(target=executor.spin, daemon=True)
         spinner.start()
@@ -79,13 +121,14 @@ def cpu_seconds(pid: int) -> float:
 
 
 def run(env_id: str, env_kwargs: dict, steps: int, seed: int, strategy_name: str,
-        backend: str = "inproc", process_cpu: dict | None = None):
+        backend: str = "inproc", process_cpu: dict | None = None,
+        executor_name: str = "project", motion_executor: str = "project"):
     import gymnasium as gym
 
     import hrc_task_rl  # noqa: F401  (registers the ids)
 
     if backend == "ros":
-        with ros_env(env_kwargs, process_cpu) as env:
+        with ros_env(env_kwargs, process_cpu, executor_name, motion_executor) as env:
             return timed_steps(env, steps, seed, strategy_name)
     return timed_steps(gym.make(env_id, **env_kwargs).unwrapped, steps, seed, strategy_name)
 
@@ -129,22 +172,44 @@ def main() -> None:
     parser.add_argument("--strategy", default="random")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--profile", action="store_true")
-    parser.add_argument("--backend", choices=("inproc", "ros"), default="inproc")
+    parser.add_argument("--backend", choices=("inproc", "ros", "both"), default="inproc")
+    parser.add_argument("--executor", choices=ENV_EXECUTORS, default="project",
+                        help="executor of the env's node (ROS backend)")
+    parser.add_argument("--motion-executor", choices=MOTION_EXECUTORS, default="project",
+                        help="executor of the motion server (ROS backend)")
     args = parser.parse_args()
     steps = args.steps or (60 if args.full else 12)
     profile = args.profile or args.full
+    backends = ("inproc", "ros") if args.backend == "both" else (args.backend,)
 
-    profiler = cProfile.Profile() if profile else None
-    if profiler:
-        profiler.enable()
-    process_cpu: dict = {}
-    wall, cpu, step_times, reset_times, executed = run(args.env_id, args.env_kwargs, steps,
-                                                       args.seed, args.strategy, args.backend,
-                                                       process_cpu)
-    if profiler:
-        profiler.disable()
+    rows = {}
+    for backend in backends:
+        profiler = cProfile.Profile() if profile else None
+        if profiler:
+            profiler.enable()
+        process_cpu: dict = {}
+        rows[backend] = (run(args.env_id, args.env_kwargs, steps, args.seed, args.strategy,
+                             backend, process_cpu, args.executor, args.motion_executor),
+                         process_cpu)
+        if profiler:
+            profiler.disable()
+        print_row(backend, args, *rows[backend])
+        if profiler:
+            print_profile(profiler)
+    if len(rows) == 2:
+        (inproc, _), (ros, ros_cpu) = rows["inproc"], rows["ros"]
+        inproc_rate, ros_rate = len(inproc[2]) / inproc[0], len(ros[2]) / ros[0]
+        ros_total = ros[1] + sum(ros_cpu.values())
+        print(f"through ROS / in-process: steps/s {ros_rate:.2f} / {inproc_rate:.2f} = "
+              f"{ros_rate / inproc_rate:.2f}x; CPU of all processes {ros_total:.2f} s / "
+              f"{inproc[1]:.2f} s = {ros_total / inproc[1]:.2f}x")
 
-    env_name = args.env_id if args.backend == "inproc" else "HrcRosEnv (sim sync mode)"
+
+def print_row(backend: str, args, result, process_cpu: dict) -> None:
+    wall, cpu, step_times, reset_times, executed = result
+    env_name = (args.env_id if backend == "inproc" else
+                f"HrcRosEnv (sim sync mode; executors: env {args.executor}, "
+                f"motion_server {args.motion_executor})")
     print(f"env {env_name} {args.env_kwargs or ''}  strategy {args.strategy}  seed {args.seed}")
     # Steps per CPU-second of this process: the per-core figure, robust to a shared machine
     # (wall-clock steps/s drops when other processes take the cores).
@@ -158,14 +223,17 @@ def main() -> None:
     if process_cpu:
         # Node processes: from the env's construction (graph up) to the end of the run.
         print("CPU seconds by process: this env process "
-              f"{cpu:.2f}, " + ", ".join(f"{k} {v:.2f}" for k, v in process_cpu.items()))
-    if profiler:
-        stream = io.StringIO()
-        stats = pstats.Stats(profiler, stream=stream).sort_stats("cumulative")
-        stats.print_stats(r"hrc_|ompl|pybullet|fcl", 25)
-        print("\nwhere the time goes (cumulative seconds, top 25 of the project's functions):")
-        print("\n".join(line for line in stream.getvalue().splitlines()
-                        if line.strip() and not line.startswith(("   Ordered", "   List"))))
+              f"{cpu:.2f}, " + ", ".join(f"{k} {v:.2f}" for k, v in process_cpu.items())
+              + f"; all {cpu + sum(process_cpu.values()):.2f}")
+
+
+def print_profile(profiler) -> None:
+    stream = io.StringIO()
+    stats = pstats.Stats(profiler, stream=stream).sort_stats("cumulative")
+    stats.print_stats(r"hrc_|ompl|pybullet|fcl", 25)
+    print("\nwhere the time goes (cumulative seconds, top 25 of the project's functions):")
+    print("\n".join(line for line in stream.getvalue().splitlines()
+                    if line.strip() and not line.startswith(("   Ordered", "   List"))))
 
 
 if __name__ == "__main__":
