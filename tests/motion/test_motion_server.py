@@ -250,7 +250,7 @@ class _SimReplyingToAcks:
 
     def __init__(self, robot, node, period_ns: int) -> None:
         self.robot, self.period_ns, self.now_ns = robot, period_ns, 0
-        self.subscribed = "/sim/safety" in [sub.topic_name for sub in node.subscriptions]
+        self.subscribed = "/sim/safety" in robot.subscribed_topics
         self.replies: list = []  # per ack: [(tick_contacts, tick_min_distance), ...]
 
     def publish(self, _msg) -> None:

@@ -154,6 +154,10 @@ class MotionServer(Node):
             f"{self.stack_config.planner}, m={executor_config.lookahead}, "
             f"{value['control_rate']} Hz")
 
+    def destroy_node(self) -> None:
+        self.robot.close()
+        super().destroy_node()
+
     def _on_set_parameters(self, params) -> SetParametersResult:
         # The executor is built once from the parameters; changing them live is refused.
         names = ", ".join(p.name for p in params)
@@ -235,7 +239,8 @@ class MotionServer(Node):
     def _robot_ready(self) -> str:
         """Wait for the robot's state and catch up with it ("" when ready, else why not)."""
         if not self.robot.wait_for_state(timeout=5.0):
-            return "no /joint_states received: is the robot (or sim) running?"
+            return ("no /joint_states received: is the robot (or sim) running? ("
+                    f"{self.robot.publishers_of(self.robot.subscribed_topics[0])})")
         self.robot.synchronise(timeout=SYNCHRONISE_WAIT)
         return ""
 

@@ -29,21 +29,32 @@ tick is that acknowledgement (a tick without a new waypoint publishes ``/sim/tic
 state's stamp instead). Gripper calls do not advance a sync sim. Because commands only leave
 in `tick()`, robot time passes exactly as in-process (`InProcessRobot`): same seed, same ticks.
 
-Callbacks run in the given callback group; the executor's loop must run in another thread of
-a MultiThreadedExecutor (the motion server's action callback) — `tick()` and `gripper()` wait on
-events set by those callbacks, never spin themselves.
+The per-tick topics (joint state, human arms, safety truth) are read by the thread running
+the executor's loop (the motion server's action callback), not by the node's executor: their
+subscriptions belong to a private node (``<node>_robot_io``, topic names resolved — remapped —
+by ``node``) that no executor spins, and `tick()`, `wait_for_state()` and `synchronise()` wait
+on exactly those three and take what arrived. A tick so costs its three messages and no
+executor wake-ups or thread hand-offs. Between those calls the robot's state is the one read
+last (a realtime robot's newer states wait in the subscriptions' queues; the safety truth's
+holds ``SAFETY_HISTORY`` ticks). The gripper's service client stays on ``node``, in the given
+callback group: `gripper()` waits for the response that the node's executor receives.
 """
 
 from __future__ import annotations
 
 import collections
+import contextlib
 import math
 import threading
+import time
 
 import numpy as np
+import rclpy
 from hrc_domain.ros.conversions import human_arms_from_msg, stamp_seconds
 from hrc_domain.ros.entities import lean_publisher, lean_subscription
 from hrc_domain.types import HumanArmsState
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory
@@ -65,7 +76,7 @@ class RosRobot:
     Args:
         node: the owning rclpy Node (this object never spins it).
         control_period: seconds per control tick (the sim's control period).
-        callback_group: group of the subscriptions and the gripper client.
+        callback_group: group of the gripper client.
         state_timeout: wall seconds `tick()` waits for a newer JointState before raising.
         gripper_timeout: wall seconds a gripper call may take before raising.
         arms_wait: wall seconds `tick()` waits for human arms (and, once the safety topic
@@ -77,6 +88,7 @@ class RosRobot:
     """
 
     SAFETY_HISTORY = 256  # SimSafety ticks kept (8.5 s at 30 Hz): covers any single tick()
+    _WAIT_SLICE = 0.1  # wall s per wait on the subscriptions (a shutdown is noticed within it)
 
     def __init__(self, node, control_period: float, callback_group=None,
                  state_timeout: float = 5.0, gripper_timeout: float = 15.0,
@@ -104,10 +116,13 @@ class RosRobot:
         self._trajectory_pub = lean_publisher(
             node, JointTrajectory, "/arm_controller/joint_trajectory", 10)
         self._ack_pub = lean_publisher(node, Header, "/sim/tick_ack", 10)
-        lean_subscription(node, JointState, "/joint_states", self._on_joint_state, 10,
-                          callback_group=callback_group)
-        lean_subscription(node, HumanArms, "/perception/human_arms", self._on_human_arms, 10,
-                          callback_group=callback_group)
+        self._io_node = rclpy.create_node(
+            f"{node.get_name()}_robot_io", namespace=node.get_namespace(), context=node.context,
+            use_global_arguments=False, start_parameter_services=False, enable_rosout=False)
+        self._io_lock = threading.Lock()
+        self._subscriptions = [
+            (self._subscribe(JointState, "/joint_states", 10), self._on_joint_state),
+            (self._subscribe(HumanArms, "/perception/human_arms", 10), self._on_human_arms)]
         self._gripper_client = node.create_client(GripperCommand, "/gripper/command",
                                                   callback_group=callback_group)
         # Safety truth: (stamp s, tick min distance m, contact during the tick), oldest first.
@@ -119,8 +134,66 @@ class RosRobot:
                             if node.has_parameter("safety_topic") else "/sim/safety")
         self.safety_topic = safety_topic
         if safety_topic:
-            lean_subscription(node, SimSafety, safety_topic, self._on_sim_safety, 10,
-                              callback_group=callback_group)
+            self._subscriptions.append((self._subscribe(SimSafety, safety_topic,
+                                                        self.SAFETY_HISTORY),
+                                        self._on_sim_safety))
+        self._wait_set = _rclpy.WaitSet(len(self._subscriptions), 0, 0, 0, 0, 0,
+                                        node.context.handle)
+
+    def _subscribe(self, msg_type, topic: str, depth: int):
+        """A subscription of the private node to ``topic`` as ``node`` resolves it."""
+        return lean_subscription(self._io_node, msg_type, self._node.resolve_topic_name(topic),
+                                 lambda _: None, QoSProfile(depth=depth))
+
+    @property
+    def subscribed_topics(self) -> list[str]:
+        """The per-tick topics this robot reads (resolved names)."""
+        return [subscription.topic_name for subscription, _ in self._subscriptions]
+
+    def publishers_of(self, topic: str) -> str:
+        """Who publishes ``topic``, with their QoS: the subscriptions here have no QoS-event
+        handlers (nothing spins them), so a driver whose QoS does not match is named this way
+        when its messages do not arrive."""
+        infos = self._node.get_publishers_info_by_topic(topic)
+        if not infos:
+            return f"no publisher of {topic}"
+        offered = ", ".join(f"{info.node_name}: {info.qos_profile.reliability.name.lower()}/"
+                            f"{info.qos_profile.durability.name.lower()}" for info in infos)
+        return (f"publishers of {topic} offer (reliability/durability; this robot subscribes "
+                f"reliable/volatile): {offered}")
+
+    def close(self) -> None:
+        """Destroy the private node of the per-tick subscriptions."""
+        self._io_node.destroy_node()
+
+    # ------------------------------------------------------------------ reading
+    def _take_all(self) -> None:
+        """Hand every message that arrived to its callback, oldest first, per topic."""
+        with self._io_lock:
+            for subscription, callback in self._subscriptions:
+                with subscription.handle:
+                    while (taken := subscription.handle.take_message(
+                            subscription.msg_type, subscription.raw)) is not None:
+                        callback(taken[0])
+
+    def _read_until(self, predicate, timeout: float) -> bool:
+        """Take messages until ``predicate()`` (evaluated under the lock) holds; False if it
+        still does not after ``timeout`` wall seconds."""
+        deadline = time.monotonic() + timeout
+        while True:
+            self._take_all()
+            with self._condition:
+                if predicate():
+                    return True
+            remaining = deadline - time.monotonic()
+            if remaining <= 0 or not self._node.context.ok():
+                return False
+            with self._io_lock, contextlib.ExitStack() as handles:
+                self._wait_set.clear_entities()
+                for subscription, _ in self._subscriptions:
+                    handles.enter_context(subscription.handle)
+                    self._wait_set.add_subscription(subscription.handle)
+                self._wait_set.wait(int(min(remaining, self._WAIT_SLICE) * 1e9))
 
     # ------------------------------------------------------------------ callbacks
     def _on_joint_state(self, msg: JointState) -> None:
@@ -176,13 +249,13 @@ class RosRobot:
 
     def has_state(self) -> bool:
         """True once a valid JointState has arrived."""
+        self._take_all()
         with self._condition:
             return self._q is not None
 
     def wait_for_state(self, timeout: float) -> bool:
         """Block up to ``timeout`` wall seconds for a first JointState."""
-        with self._condition:
-            return self._condition.wait_for(lambda: self._q is not None, timeout)
+        return self._read_until(lambda: self._q is not None, timeout)
 
     def synchronise(self, timeout: float) -> bool:
         """Wait up to ``timeout`` for a JointState newer than this call, then (``arms_wait``)
@@ -195,14 +268,15 @@ class RosRobot:
         tick late, so the same seed would not give the same run. A realtime robot publishes
         every period anyway.
         """
+        self._take_all()
         with self._condition:
             received = self._states_received
-            if not self._condition.wait_for(lambda: self._states_received > received,
-                                            timeout):
-                return False
+        if not self._read_until(lambda: self._states_received > received, timeout):
+            return False
+        with self._condition:
             target = self._stamp - 0.5 * self._period
-            self._condition.wait_for(
-                lambda: self._arms is not None and self._arms.stamp >= target, self._arms_wait)
+        self._read_until(lambda: self._arms is not None and self._arms.stamp >= target,
+                         self._arms_wait)
         return True
 
     def now(self) -> float:
@@ -230,6 +304,7 @@ class RosRobot:
         self._last_command = None
         self._last_command_stamp = -np.inf
         self._pending = None
+        self._take_all()
         with self._condition:  # a move starts: safety truth counts from the current state on
             self._safety_counted_until = self._stamp
 
@@ -246,23 +321,24 @@ class RosRobot:
             self._trajectory_pub.publish(self._trajectory.fill(command))
         elif start_msg is not None:
             self._ack_pub.publish(Header(stamp=start_msg))
+        # Half a period of slack: stamps are rounded to the sim's physics step.
+        # A state from a clock that went back (the sim reset or restarted while this tick
+        # began) is the next state too: waiting for one newer than ``start`` would wait for
+        # ever (seen: the first task after a reset on a restarted sim timed out).
+        newer = self._read_until(
+            lambda: self._stamp >= start + 0.5 * self._period or (
+                self._states_received > count and self._stamp < start - 0.5 * self._period),
+            self._state_timeout)
+        if not newer:
+            raise RobotTimeout(f"no new /joint_states for {self._state_timeout:.1f} s "
+                               f"({self.publishers_of(self._subscriptions[0][0].topic_name)})")
         with self._condition:
-            # Half a period of slack: stamps are rounded to the sim's physics step.
-            # A state from a clock that went back (the sim reset or restarted while this tick
-            # began) is the next state too: waiting for one newer than ``start`` would wait for
-            # ever (seen: the first task after a reset on a restarted sim timed out).
-            newer = self._condition.wait_for(
-                lambda: self._stamp >= start + 0.5 * self._period or (
-                    self._states_received > count and self._stamp < start - 0.5 * self._period),
-                self._state_timeout)
-            if not newer:
-                raise RobotTimeout(f"no new /joint_states for {self._state_timeout:.1f} s")
             target = self._stamp - 0.5 * self._period
-            self._condition.wait_for(
-                lambda: self._arms is not None and self._arms.stamp >= target, self._arms_wait)
-            if self._safety_ticks:  # the sim publishes safety truth: wait for this tick's
-                self._condition.wait_for(
-                    lambda: self._safety_ticks[-1][0] >= target, self._arms_wait)
+        self._read_until(lambda: self._arms is not None and self._arms.stamp >= target,
+                         self._arms_wait)
+        if self._safety_ticks:  # the sim publishes safety truth: wait for this tick's
+            self._read_until(lambda: self._safety_ticks[-1][0] >= target, self._arms_wait)
+        with self._condition:
             self._last_safety = self._collect_safety(start)
 
     def _collect_safety(self, start: float) -> SafetySample | None:
