@@ -6,12 +6,14 @@
     python bench/env_step.py --backend ros   # the same through sim_node + motion_server (DDS)
     python bench/env_step.py --backend both  # both, in one run: ratios of steps/s and CPU
     python bench/env_step.py --backend ros --executor single --motion-executor rclpy
+    python bench/env_step.py --backend ros --sim-executor events
 
 Prints a table: steps, wall seconds, steps/s, step time percentiles, reset time, and (with
 --profile or --full) where the time goes by function (cumulative seconds). Through ROS it also
 prints each node process's CPU seconds; ``--backend both`` then compares the CPU of all
 processes with the in-process env's. ``--executor`` is the executor spinning the env's node,
-``--motion-executor`` the motion server's (started with that executor in place of its own).
+``--motion-executor`` the motion server's and ``--sim-executor`` sim_node's (each started with
+that executor in place of its own).
 """
 
 from __future__ import annotations
@@ -31,11 +33,25 @@ import numpy as np
 ENV_EXECUTORS = ("project", "rclpy", "single", "events")
 # The motion server's execute callback blocks for a whole task: only multi-threaded ones fit.
 MOTION_EXECUTORS = ("project", "rclpy")
+# sim_node spins with rclpy.spin (a SingleThreadedExecutor); "events": rclpy's EventsExecutor.
+SIM_EXECUTORS = ("single", "events")
 
 # motion_server's main() with rclpy's MultiThreadedExecutor in place of the project's.
 _MOTION_WITH_RCLPY_EXECUTOR = (
     "import sys, rclpy.executors, hrc_motion.ros.motion_server as m; "
     "m.MultiThreadedExecutor = rclpy.executors.MultiThreadedExecutor; sys.exit(m.main())")
+
+
+# sim_node's main() spinning with rclpy's experimental EventsExecutor.
+_SIM_WITH_EVENTS_EXECUTOR = "\n".join([
+    "import sys, rclpy, hrc_sim.ros.sim_node as m",
+    "from rclpy.experimental import EventsExecutor",
+    "def spin(node):",
+    "    executor = EventsExecutor(context=node.context)",
+    "    executor.add_node(node)",
+    "    executor.spin()",
+    "rclpy.spin = spin",
+    "sys.exit(m.main())"])
 
 
 def make_executor(name: str, context):
@@ -58,7 +74,7 @@ def make_executor(name: str, context):
 
 @contextlib.contextmanager
 def ros_env(env_kwargs: dict, process_cpu: dict | None = None, executor_name: str = "project",
-            motion_executor: str = "project"):
+            motion_executor: str = "project", sim_executor: str = "single"):
     """HrcRosEnv against a sim_node (sync clock) + motion_server graph of its own.
 
     ``process_cpu`` (if given) receives each node process's CPU seconds at the end."""
@@ -76,9 +92,15 @@ def ros_env(env_kwargs: dict, process_cpu: dict | None = None, executor_name: st
 
     domain = 150 + os.getpid() % 40
     with tempfile.TemporaryDirectory() as logs, Graph(logs, domain_id=domain) as graph:
-        processes = {"sim_node": graph.start("hrc_sim", "sim_node", params={
-            "clock_mode": "sync", "camera_rate": 0.0,
-            "markers_rate": 0.0})}
+        sim_params = {"clock_mode": "sync", "camera_rate": 0.0, "markers_rate": 0.0}
+        if sim_executor == "single":
+            processes = {"sim_node": graph.start("hrc_sim", "sim_node", params=sim_params)}
+        elif sim_executor == "events":
+            processes = {"sim_node": graph.start_command("sim_node", [
+                sys.executable, "-c", _SIM_WITH_EVENTS_EXECUTOR,
+                *ros_args(params=sim_params)])}
+        else:
+            raise ValueError(f"unknown sim executor {sim_executor!r}")
         motion_remaps = {"/perception/human_arms": "/sim/human_arms",
                          "/perception/tasks": "/sim/tasks"}
         if motion_executor == "project":
@@ -122,13 +144,15 @@ def cpu_seconds(pid: int) -> float:
 
 def run(env_id: str, env_kwargs: dict, steps: int, seed: int, strategy_name: str,
         backend: str = "inproc", process_cpu: dict | None = None,
-        executor_name: str = "project", motion_executor: str = "project"):
+        executor_name: str = "project", motion_executor: str = "project",
+        sim_executor: str = "single"):
     import gymnasium as gym
 
     import hrc_task_rl  # noqa: F401  (registers the ids)
 
     if backend == "ros":
-        with ros_env(env_kwargs, process_cpu, executor_name, motion_executor) as env:
+        with ros_env(env_kwargs, process_cpu, executor_name, motion_executor,
+                     sim_executor) as env:
             return timed_steps(env, steps, seed, strategy_name)
     return timed_steps(gym.make(env_id, **env_kwargs).unwrapped, steps, seed, strategy_name)
 
@@ -177,6 +201,8 @@ def main() -> None:
                         help="executor of the env's node (ROS backend)")
     parser.add_argument("--motion-executor", choices=MOTION_EXECUTORS, default="project",
                         help="executor of the motion server (ROS backend)")
+    parser.add_argument("--sim-executor", choices=SIM_EXECUTORS, default="single",
+                        help="executor of sim_node (ROS backend)")
     args = parser.parse_args()
     steps = args.steps or (60 if args.full else 12)
     profile = args.profile or args.full
@@ -189,7 +215,8 @@ def main() -> None:
             profiler.enable()
         process_cpu: dict = {}
         rows[backend] = (run(args.env_id, args.env_kwargs, steps, args.seed, args.strategy,
-                             backend, process_cpu, args.executor, args.motion_executor),
+                             backend, process_cpu, args.executor, args.motion_executor,
+                             args.sim_executor),
                          process_cpu)
         if profiler:
             profiler.disable()
@@ -209,7 +236,7 @@ def print_row(backend: str, args, result, process_cpu: dict) -> None:
     wall, cpu, step_times, reset_times, executed = result
     env_name = (args.env_id if backend == "inproc" else
                 f"HrcRosEnv (sim sync mode; executors: env {args.executor}, "
-                f"motion_server {args.motion_executor})")
+                f"motion_server {args.motion_executor}, sim_node {args.sim_executor})")
     print(f"env {env_name} {args.env_kwargs or ''}  strategy {args.strategy}  seed {args.seed}")
     # Steps per CPU-second of this process: the per-core figure, robust to a shared machine
     # (wall-clock steps/s drops when other processes take the cores).
