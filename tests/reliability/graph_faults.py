@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 from hrc_task_rl.ros.ros_env import HrcRosEnv
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory
 
 from hrc_interfaces.msg import HumanArms
@@ -71,7 +72,11 @@ def action_for(env: HrcRosEnv, block) -> np.ndarray:
 
 class RobotRecorder:
     """Every /joint_states (stamp s, (7,) arm positions) and commanded (7,) target, in order;
-    ``command_stamps``: the latest state's stamp when each command arrived (sim s)."""
+    ``command_stamps``: the latest state's stamp when each command arrived (sim s).
+
+    A tick acknowledged on /sim/tick_ack after a trajectory (the motion server sends one only
+    when its waypoint changes) commands that trajectory's target again: it is recorded as such,
+    so ``commands`` has one entry per commanded tick."""
 
     def __init__(self, peer) -> None:
         self.states: list[tuple[float, np.ndarray]] = []
@@ -79,6 +84,7 @@ class RobotRecorder:
         self.command_stamps: list[float] = []
         peer.node.create_subscription(JointState, "/joint_states", self._on_state, 100)
         peer.node.create_subscription(JointTrajectory, TRAJECTORY_TOPIC, self._on_command, 100)
+        peer.node.create_subscription(Header, "/sim/tick_ack", self._on_ack, 100)
 
     def _on_state(self, msg: JointState) -> None:
         stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
@@ -89,6 +95,11 @@ class RobotRecorder:
     def _on_command(self, msg: JointTrajectory) -> None:
         self.command_stamps.append(self.now())
         self.commands.append(np.array(msg.points[-1].positions, dtype=float))
+
+    def _on_ack(self, _msg: Header) -> None:
+        if self.commands:  # (before the first trajectory there is no commanded target)
+            self.command_stamps.append(self.now())
+            self.commands.append(self.commands[-1].copy())
 
     def now(self) -> float:
         return self.states[-1][0] if self.states else -np.inf
