@@ -6,6 +6,7 @@ points are in the frame ``frame_id`` (the robot base / world frame), metres.
 
 from __future__ import annotations
 
+import array
 import math
 
 import numpy as np
@@ -14,7 +15,7 @@ from geometry_msgs.msg import Point, Pose, PoseStamped
 from hrc_domain.panda import ARM_JOINT_NAMES, FINGER_JOINT_NAMES, Q_MAX, Q_MIN
 from hrc_domain.scene import SceneConfig
 from hrc_domain.skeleton import LAYOUT_BODY_18
-from hrc_domain.types import Block, BlockState, Capsule, CapsuleKind, HumanArmsState, Side
+from hrc_domain.types import Block, BlockState, CapsuleKind, HumanArmsState
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import ColorRGBA, Header
@@ -56,14 +57,24 @@ def clock_msg(stamp_ns: int) -> Clock:
 
 
 # ---------------------------------------------------------------------------------- robot
-def joint_state_msg(stamp_ns: int, q, qd, fingers, finger_velocities) -> JointState:
-    """JointState of panda_joint1..7 and both fingers (rad, rad/s; fingers m, m/s)."""
-    return JointState(
-        header=header(stamp_ns, ""),
-        name=list(ARM_JOINT_NAMES + FINGER_JOINT_NAMES),
-        position=[float(v) for v in (*q, *fingers)],
-        velocity=[float(v) for v in (*qd, *finger_velocities)],
-    )
+class JointStateBuffer:
+    """One JointState of panda_joint1..7 and both fingers, refilled every tick (the names and
+    the message are built once; rclpy copies the message when it is published)."""
+
+    def __init__(self) -> None:
+        self.msg = JointState(name=list(ARM_JOINT_NAMES + FINGER_JOINT_NAMES))
+        self._position = np.zeros(9)
+        self._velocity = np.zeros(9)
+
+    def fill(self, stamp_ns: int, q, qd, fingers, finger_velocities) -> JointState:
+        """The message for this tick (rad, rad/s; fingers m, m/s)."""
+        self._position[:7], self._position[7:] = q, fingers
+        self._velocity[:7], self._velocity[7:] = qd, finger_velocities
+        msg = self.msg
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(stamp_ns), NANO)
+        msg.position = array.array("d", self._position.tobytes())
+        msg.velocity = array.array("d", self._velocity.tobytes())
+        return msg
 
 
 def trajectory_from_msg(msg: JointTrajectory):
@@ -107,14 +118,6 @@ def human_arms_msg(arms: HumanArmsState, stamp_ns: int, frame_id: str) -> HumanA
                              end=_point(c.end), radius=float(c.radius)) for c in arms.capsules])
 
 
-def human_arms_from_msg(msg: HumanArms) -> HumanArmsState:
-    """Inverse of human_arms_msg (stamp in seconds). Raises ValueError on bad values."""
-    capsules = tuple(
-        Capsule(Side(c.side), CapsuleKind(c.kind), _vec(c.start), _vec(c.end), c.radius)
-        for c in msg.capsules)
-    return HumanArmsState(time_ns(msg.header.stamp) / NANO, capsules)
-
-
 def skeleton_msg(keypoints: np.ndarray, confidences: np.ndarray, stamp_ns: int,
                  frame_id: str) -> Skeleton:
     """ZED BODY_18 Skeleton from (18, 3) keypoints (m) and (18,) confidences in [0, 1]."""
@@ -139,6 +142,14 @@ def sim_safety_msg(tick_contacts: int, tick_min_distance: float, episode: Safety
 def task_object(block: Block) -> TaskObject:
     return TaskObject(id=int(block.id), pose=_pose(block.position, _yaw_quaternion(block.yaw)),
                       state=int(block.state))
+
+
+def task_list_key(blocks: list[Block]) -> tuple:
+    """What a task list says that its consumers act on: every block's id and state, and the
+    pose of each block on the table (a held block moves with the hand and a dropped one falls
+    into the bin: their poses are not the task list's news). Equal keys, same news."""
+    return tuple((b.id, int(b.state), tuple(b.position.tolist()), b.yaw)
+                 if b.state == BlockState.ON_TABLE else (b.id, int(b.state)) for b in blocks)
 
 
 def tasks_msg(blocks: list[Block], stamp_ns: int, frame_id: str) -> TaskObjectArray:
@@ -228,10 +239,6 @@ def scene_markers(scene: SceneConfig, blocks: list[Block], arms: HumanArmsState,
 # -------------------------------------------------------------------------------- helpers
 def _point(v) -> Point:
     return Point(x=float(v[0]), y=float(v[1]), z=float(v[2]))
-
-
-def _vec(point: Point) -> np.ndarray:
-    return np.array([point.x, point.y, point.z], dtype=float)
 
 
 def _vector3(v):
