@@ -93,3 +93,23 @@ def test_compare_cli_writes_rows_and_a_table(tmp_path, capsys):
         rows = list(csv.DictReader(handle))
     assert [r["strategy"] for r in rows] == ["random", "logical"]
     assert all(r["seed"] == "3" and 1 <= int(r["steps"]) <= 2 for r in rows)
+
+
+def test_verdict_layer_is_the_goal_check_on_the_real_twin():
+    env = gym.make("HrcTaskVerdictHistory-v0", **FAST).unwrapped
+    try:
+        obs, info = env.reset(seed=7)
+        assert obs.shape == (5, 10, 10) and info["sim_time"] == 0.0
+        obs, _, _, _, info = env.step(np.zeros(2, dtype=np.float32))
+        view = env.planner_view()
+        assert np.array_equal(view.observation, obs) and info["sim_time"] > 0.0
+        for block in view.blocks:
+            cell = env.grid.cell_of(block.position[:2])
+            free = not env.goal_check(block, view.arms)
+            # free: +1; occupied: -1 unless a free block shares the cell
+            assert obs[3][cell] == 1.0 if free else obs[3][cell] in (-1.0, 1.0)
+        arm_cells = (obs[1] < 0) | (obs[2] < 0)
+        assert np.all(obs[4][arm_cells] == -1.0)  # the history holds the arms now
+        assert np.all(obs[4] <= 0.0) and np.count_nonzero(obs[4]) >= np.count_nonzero(arm_cells)
+    finally:
+        env.close()

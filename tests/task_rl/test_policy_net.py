@@ -90,3 +90,12 @@ def test_wall_clock_limit_stops_training_early_and_still_saves(tmp_path):
     assert 1 <= model.num_timesteps < 400
     with pytest.raises(ValueError):
         TrainConfig(out_dir=tmp_path, max_wall_minutes=-1.0)
+
+
+def test_spatial_policy_reads_extra_layers():
+    space = spaces.Box(-1.0, 1.0, (5, 10, 10), dtype=np.float32)
+    extractor = SoftArgmaxExtractor(space)
+    features = extractor(torch.zeros((2, 5, 10, 10)))
+    assert features.shape == (2, extractor.features_dim)
+    with pytest.raises(ValueError, match="layers"):
+        SoftArgmaxExtractor(spaces.Box(-1.0, 1.0, (2, 10, 10), dtype=np.float32))

@@ -10,6 +10,7 @@ from hrc_domain.types import Block
 
 from .goal_check import GripperColumnCheck
 from .grid import ActionMap, WorkspaceGrid
+from .observation import DEFAULT_HISTORY_TAU, ExtraLayers
 from .strategies import PlannerView
 from .task import PickTask, RewardWeights
 from .types import GoalCheck, StepResult, TaskExecutor, TaskWorld
@@ -41,7 +42,10 @@ class HrcEnv(gym.Env):
         ``Box(-1, 1, (3, 10, 10), float32)``, the paper's feature grid over the workspace
         (row = x cell, column = y cell, see :mod:`hrc_task_rl.core.grid`):
         layer 0 is +1 where a remaining block's centre lies, layer 1 / 2 is -1 in the cells
-        the left / right human arm covers (``arm_marking``), 0 elsewhere.
+        the left / right human arm covers (``arm_marking``), 0 elsewhere. With
+        ``observation`` naming extra layers the shape is ``(3 + len(observation), 10, 10)``,
+        the extra layers stacked after the paper's three in the order given
+        (:mod:`hrc_task_rl.core.observation`: meaning, units, how each is computed).
 
     Rewards:
         Eq. (1): ``α0·achieved − α1·goal_collision − α2·replans − α3·distance`` with distance
@@ -63,7 +67,9 @@ class HrcEnv(gym.Env):
         ``distance``, and the episode counters ``episode_steps``, ``picked``, ``failures``
         (steps not achieved: the paper's task failure count), ``goal_collisions``,
         ``replans_total``, ``contacts_total``, ``min_separation``; plus ``episode_seed``,
-        ``executor_fault`` (this step) and ``executor_faults`` (this episode).
+        ``executor_fault`` (this step), ``executor_faults`` (this episode) and ``sim_time``
+        (seconds of scene time since the reset, from the human arms' stamps: the time the
+        episode has taken so far).
 
     Args:
         world: the :class:`~hrc_task_rl.core.types.TaskWorld`.
@@ -78,6 +84,9 @@ class HrcEnv(gym.Env):
         arm_marking: ``"footprint"`` or ``"hand"``.
         occupied_hold: simulated seconds the robot holds when a step's goal is occupied (by
             the pre-check or the executor), so the human moves on before the next decision.
+        observation: names of extra observation layers (``"verdict"``, ``"history"``,
+            ``"steps_left"``; a tuple or a comma-separated string); empty: the paper's grid.
+        history_tau: decay time constant of the ``"history"`` layer, seconds.
     """
 
     metadata = {"render_modes": []}
@@ -86,7 +95,8 @@ class HrcEnv(gym.Env):
                  goal_check: GoalCheck | None = None, scene: SceneConfig | None = None,
                  num_to_pick: int = 6, max_steps: int = 20,
                  weights: RewardWeights | None = None, arm_marking: str = "footprint",
-                 occupied_hold: float = 1.0) -> None:
+                 occupied_hold: float = 1.0, observation=(),
+                 history_tau: float = DEFAULT_HISTORY_TAU) -> None:
         super().__init__()
         if occupied_hold < 0 or not np.isfinite(occupied_hold):
             raise ValueError(f"occupied_hold must be finite and >= 0, got {occupied_hold}")
@@ -98,11 +108,17 @@ class HrcEnv(gym.Env):
         self.task = PickTask(ActionMap(self.scene), num_to_pick=num_to_pick,
                              max_steps=max_steps, weights=weights)
         self.occupied_hold = float(occupied_hold)
-        self.observation_space = spaces.Box(-1.0, 1.0, self.grid.shape, dtype=np.float32)
+        self.extra_layers = ExtraLayers(self.grid, observation, self.goal_check, max_steps,
+                                        history_tau)
+        rows, cols = self.grid.shape[1:]
+        self.observation_space = spaces.Box(
+            -1.0, 1.0, (self.grid.shape[0] + len(self.extra_layers), rows, cols),
+            dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
         self.episode_seed: int | None = None
         self.last_result: StepResult | None = None
         self.faults = 0
+        self._start_stamp = 0.0
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         if seed is not None and not 0 <= seed <= SEED_LIMIT:
@@ -114,7 +130,10 @@ class HrcEnv(gym.Env):
         self.task.start()
         self.last_result = None
         self.faults = 0
-        return self._observe(), self._info(None)
+        arms = self.world.human_arms()
+        self._start_stamp = float(arms.stamp)
+        self.extra_layers.reset(arms)
+        return self._observe(arms), self._info(None, arms)
 
     def step(self, action):
         if self.episode_seed is None:
@@ -139,9 +158,11 @@ class HrcEnv(gym.Env):
         terminated = self.task.terminated(len(self._tasks()))
         # A faulted executor cannot be trusted until the next reset: end the episode here.
         truncated = not terminated and (self.task.truncated() or fault)
-        info = self._info(result)
+        arms = self.world.human_arms()
+        self.extra_layers.update(arms)
+        info = self._info(result, arms)
         info["executor_fault"] = fault
-        return self._observe(), result.reward, terminated, truncated, info
+        return self._observe(arms), result.reward, terminated, truncated, info
 
     def close(self) -> None:
         """Close the collaborators that own resources (a World's PyBullet client, ...)."""
@@ -151,9 +172,13 @@ class HrcEnv(gym.Env):
                 close()
 
     def planner_view(self) -> PlannerView:
-        """What a strategy needs for the next decision (observation, blocks, arms)."""
-        return PlannerView(self._observe(), self._tasks(),
-                           self.world.human_arms())
+        """What a strategy needs for the next decision (observation, blocks, arms; and the
+        future arms when the world is a twin that offers ``human_forecast()``, for the oracle
+        yardstick only)."""
+        arms = self.world.human_arms()
+        forecast = getattr(self.world, "human_forecast", None)
+        return PlannerView(self._observe(arms), self._tasks(), arms,
+                           forecast() if callable(forecast) else None)
 
     def _tasks(self) -> tuple[Block, ...]:
         """The remaining blocks the robot may be sent to: those whose centre lies in the
@@ -164,11 +189,17 @@ class HrcEnv(gym.Env):
         return tuple(b for b in self.world.remaining_blocks()
                      if self.scene.in_workspace(b.position[:2]))
 
-    def _observe(self) -> np.ndarray:
-        return self.grid.encode(self._tasks(), self.world.human_arms())
+    def _observe(self, arms) -> np.ndarray:
+        tasks = self._tasks()
+        grid = self.grid.encode(tasks, arms)
+        if not len(self.extra_layers):
+            return grid
+        return np.concatenate(
+            [grid, self.extra_layers.encode(tasks, arms, self.task.stats.steps)])
 
-    def _info(self, result: StepResult | None) -> dict:
+    def _info(self, result: StepResult | None, arms) -> dict:
         info = self.task.info(result)
         info["episode_seed"] = self.episode_seed
         info["executor_faults"] = self.faults
+        info["sim_time"] = float(arms.stamp) - self._start_stamp
         return info

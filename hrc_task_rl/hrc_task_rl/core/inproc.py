@@ -6,7 +6,9 @@ executor), called directly: no DDS, one process per env, for fast vectorised tra
 
 from __future__ import annotations
 
+import copy
 import logging
+from collections.abc import Sequence
 
 import numpy as np
 from hrc_domain.scene import SceneConfig, default_cell
@@ -14,6 +16,7 @@ from hrc_domain.types import Block, BlockState, HumanArmsState
 
 from .env import HrcEnv
 from .goal_check import make_goal_check
+from .observation import DEFAULT_HISTORY_TAU
 from .task import RewardWeights
 from .types import TaskOutcome
 
@@ -49,8 +52,45 @@ class WorldTaskView:
     def human_arms(self) -> HumanArmsState:
         return self.world.human_arms()
 
+    def human_forecast(self) -> WorldHumanForecast:
+        """The future arms of this episode from now (the oracle yardstick's input)."""
+        return WorldHumanForecast(self.world)
+
     def close(self) -> None:
         self.world.close()
+
+
+class WorldHumanForecast:
+    """A ``core.oracle.HumanForecast`` from a copy of the World's human-motion model.
+
+    The World advances its model by one control period per tick and the model never sees the
+    robot, so the copy, advanced tick by tick, gives the arms the World will show at those
+    ticks (checked by tests/task_rl/test_oracle.py). Offsets are rounded to whole ticks.
+    """
+
+    def __init__(self, world) -> None:
+        from hrc_sim.core.arms import arms_state
+
+        self._arms_state = arms_state
+        self.world = world
+        self.model = copy.deepcopy(world.human_model)
+        self.start = float(world.time)
+        self.hands = world.hand_positions()
+
+    def arms_at(self, offsets: Sequence[float]) -> list[HumanArmsState]:
+        world, model, hands, ticks = self.world, copy.deepcopy(self.model), self.hands, 0
+        period = world.control_period
+        out = []
+        for offset in offsets:
+            target = int(round(float(offset) / period))
+            if target < ticks:
+                raise ValueError(f"offsets must be ascending and >= 0, got {list(offsets)}")
+            for _ in range(target - ticks):
+                hands = model.advance(period)
+            ticks = target
+            out.append(self._arms_state(hands, world.scene, self.start + ticks * period,
+                                        world.hand_offset))
+        return out
 
 
 class PickAndDropTaskExecutor:
@@ -111,7 +151,8 @@ def make_inproc_env(human_model: str = "gaussian", num_blocks: int = 12, num_to_
                     max_steps: int = 20, arm_marking: str = "footprint",
                     weights: dict | None = None, human_params: dict | None = None,
                     motion: dict | None = None, occupied_hold: float = 1.0,
-                    goal_check: str = "motion", scene: SceneConfig | None = None) -> HrcEnv:
+                    goal_check: str = "motion", scene: SceneConfig | None = None,
+                    observation=(), history_tau: float = DEFAULT_HISTORY_TAU) -> HrcEnv:
     """Build the in-process HrcEnv (the entry point of the registered ``HrcTask*`` ids).
 
     Args:
@@ -123,6 +164,7 @@ def make_inproc_env(human_model: str = "gaussian", num_blocks: int = 12, num_to_
         goal_check: ``"motion"`` (hrc_motion's model on the pick-and-drop goals, with the
             stack's inflation) or ``"column"`` (see :mod:`hrc_task_rl.core.goal_check`).
         scene: geometry (default ``default_cell()``).
+        observation, history_tau: extra observation layers (see :class:`HrcEnv`).
     """
     from hrc_motion.core.stack import build_inprocess_stack
     from hrc_sim.core.world import World
@@ -136,4 +178,4 @@ def make_inproc_env(human_model: str = "gaussian", num_blocks: int = 12, num_to_
         executor=PickAndDropTaskExecutor(stack.pick_and_drop, scene.block_size),
         scene=scene, num_to_pick=num_to_pick, max_steps=max_steps,
         weights=RewardWeights(**(weights or {})), arm_marking=arm_marking,
-        occupied_hold=occupied_hold)
+        occupied_hold=occupied_hold, observation=observation, history_tau=history_tau)

@@ -41,14 +41,16 @@ def cell_centres(rows: int, cols: int) -> torch.Tensor:
 
 
 class SoftArgmaxExtractor(BaseFeaturesExtractor):
-    """Conv features of the (3, rows, cols) grid: the soft-argmax point, then pooled features.
+    """Conv features of the (layers, rows, cols) grid (the paper's 3 layers first, layer 0
+    the blocks; extra layers of :mod:`hrc_task_rl.core.observation` after them): the
+    soft-argmax point, then pooled features.
 
     Output (B, 2 + 2 · channels): ``[mean_x, mean_y]`` (action units, the score map's
     softmax-expected cell centre), then the global average and max of the last hidden conv
     layer (for the value head).
 
     Args:
-        observation_space: Box of shape (3, rows, cols).
+        observation_space: Box of shape (layers, rows, cols), layers >= 3.
         channels: hidden conv channels.
         block_bias: initial weight of the block layer added to the scores (a prior that the
             policy should point at a cell with a block; learnable). 5 rather than 2: fewer
@@ -59,12 +61,13 @@ class SoftArgmaxExtractor(BaseFeaturesExtractor):
     def __init__(self, observation_space: gym.spaces.Box, channels: int = 16,
                  block_bias: float = 5.0) -> None:
         shape = observation_space.shape
-        if shape is None or len(shape) != 3 or shape[0] != 3:
-            raise ValueError(f"expected a (3, rows, cols) observation space, got {shape}")
+        if shape is None or len(shape) != 3 or shape[0] < 3:
+            raise ValueError(f"expected a (layers >= 3, rows, cols) observation space, got "
+                             f"{shape}")
         super().__init__(observation_space, features_dim=2 + 2 * channels)
-        _, rows, cols = shape
+        layers, rows, cols = shape
         self.hidden = nn.Sequential(
-            nn.Conv2d(3, channels, 3, padding=1), nn.ReLU(),
+            nn.Conv2d(layers, channels, 3, padding=1), nn.ReLU(),
             nn.Conv2d(channels, channels, 3, padding=1), nn.ReLU())
         self.score = nn.Conv2d(channels, 1, 1)
         self.block_bias = nn.Parameter(torch.tensor(float(block_bias)))

@@ -8,7 +8,10 @@ Algorithm 2's nearest-block assignment gives it that block.
 - ``logical``: a block that is accessible now (its grasp goal is not occupied by an arm),
   uniformly among those; any remaining block when none is accessible.
 - ``sequential``: the fixed order of ascending block id; a failed block is tried again.
-- ``ppo``: a Stable-Baselines3 model acting on the 3×10×10 observation (deterministic).
+- ``ppo``: a Stable-Baselines3 model acting on the env's observation (deterministic).
+
+Yardsticks (:data:`YARDSTICK_NAMES`, not for the live graph): ``oracle``
+(:mod:`hrc_task_rl.core.oracle`) knows the twin's future human motion.
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ from .grid import ActionMap
 from .types import GoalCheck
 
 STRATEGY_NAMES = ("ppo", "random", "logical", "sequential")
+YARDSTICK_NAMES = ("oracle",)
 
 
 @dataclass(frozen=True)
@@ -31,14 +35,17 @@ class PlannerView:
     """What a strategy sees at one decision.
 
     Attributes:
-        observation: (3, 10, 10) float32, the env observation.
+        observation: (layers, 10, 10) float32, the env observation.
         blocks: remaining blocks, ascending id.
         arms: the human arms now.
+        forecast: the twin's future human arms (a ``core.oracle.HumanForecast``), only
+            in-process and only for the oracle yardstick; None elsewhere.
     """
 
     observation: np.ndarray
     blocks: tuple[Block, ...]
     arms: HumanArmsState
+    forecast: object | None = None
 
 
 class Strategy(Protocol):
@@ -144,7 +151,8 @@ class PpoStrategy:
 
 def make_strategy(name: str, actions: ActionMap, goal_check: GoalCheck,
                   seed: int | None = None, model=None) -> Strategy:
-    """Build a strategy by name (one of :data:`STRATEGY_NAMES`); ``model`` for ``ppo``."""
+    """Build a strategy by name (:data:`STRATEGY_NAMES` or :data:`YARDSTICK_NAMES`);
+    ``model`` for ``ppo``."""
     if name == "random":
         return RandomStrategy(actions, seed)
     if name == "logical":
@@ -155,4 +163,9 @@ def make_strategy(name: str, actions: ActionMap, goal_check: GoalCheck,
         if model is None:
             raise ValueError("strategy 'ppo' needs a model (an SB3 model or a .zip path)")
         return PpoStrategy(model)
-    raise ValueError(f"unknown strategy {name!r}; choose one of {STRATEGY_NAMES}")
+    if name == "oracle":
+        from .oracle import OracleStrategy
+
+        return OracleStrategy(actions, goal_check)
+    raise ValueError(f"unknown strategy {name!r}; choose one of "
+                     f"{STRATEGY_NAMES + YARDSTICK_NAMES}")

@@ -23,6 +23,7 @@ from rclpy.node import Node
 
 from ..core.env import HrcEnv
 from ..core.goal_check import make_goal_check
+from ..core.observation import DEFAULT_HISTORY_TAU
 from ..core.task import RewardWeights
 from .ros_executor import RosTaskExecutor
 from .ros_world import RosTaskWorld
@@ -49,7 +50,9 @@ class HrcRosEnv(HrcEnv):
         task_timeout: wall seconds one pick-and-drop may take.
         goal_check, inflation: the goal check by name (``"motion"`` or ``"column"``) and its
             arm inflation, metres (keep it equal to the motion server's ``inflation``).
-        num_to_pick, max_steps, arm_marking, weights (dict), occupied_hold, scene: as HrcEnv.
+        num_to_pick, max_steps, arm_marking, weights (dict), occupied_hold, scene,
+            observation, history_tau: as HrcEnv (the extra layers use only the task list and
+            the arms topic, so they are the same over ``"perception"``).
     """
 
     def __init__(self, node: Node, source: str = "sim", tasks_topic: str | None = None,
@@ -60,7 +63,8 @@ class HrcRosEnv(HrcEnv):
                  weights: dict | None = None, occupied_hold: float = 1.0,
                  timeout: float = 30.0, task_timeout: float = 300.0,
                  goal_check: str = "motion", inflation: float = 0.02,
-                 scene: SceneConfig | None = None) -> None:
+                 scene: SceneConfig | None = None, observation=(),
+                 history_tau: float = DEFAULT_HISTORY_TAU) -> None:
         if source not in SOURCES:
             raise ValueError(f"source must be one of {sorted(SOURCES)}, got {source!r}")
         scene = scene or default_cell()
@@ -74,7 +78,8 @@ class HrcRosEnv(HrcEnv):
         super().__init__(world, executor, make_goal_check(goal_check, scene, inflation),
                          scene=scene, num_to_pick=num_to_pick,
                          max_steps=max_steps, weights=RewardWeights(**(weights or {})),
-                         arm_marking=arm_marking, occupied_hold=occupied_hold)
+                         arm_marking=arm_marking, occupied_hold=occupied_hold,
+                         observation=observation, history_tau=history_tau)
         self.node = node
         self.human_model = human_model
 
