@@ -11,6 +11,7 @@ from hrc_domain.types import Block
 from .goal_check import GripperColumnCheck
 from .grid import ActionMap, WorkspaceGrid
 from .observation import DEFAULT_HISTORY_TAU, ExtraLayers
+from .seeds import TRAIN_SEED_START
 from .strategies import PlannerView
 from .task import PickTask, RewardWeights
 from .types import GoalCheck, StepResult, TaskExecutor, TaskWorld
@@ -55,7 +56,8 @@ class HrcEnv(gym.Env):
     Starting state:
         ``world.reset(seed)``: a seeded block layout (default 12 blocks) and human-arm motion.
         ``reset(seed=s)`` uses ``s``; later ``reset()`` calls draw the episode seed from the
-        env's generator, so a seeded env yields a reproducible sequence of episodes.
+        env's generator, so a seeded env yields a reproducible sequence of episodes; drawn
+        seeds are >= ``core.seeds.TRAIN_SEED_START`` (below it: the evaluation seed sets).
 
     Episode end:
         terminated when ``num_to_pick`` blocks are in the bin (paper: 6 of 12) or none is left;
@@ -125,7 +127,7 @@ class HrcEnv(gym.Env):
             raise ValueError(f"seed must be in [0, {SEED_LIMIT}], got {seed}")
         super().reset(seed=seed)
         self.episode_seed = (int(seed) if seed is not None
-                             else int(self.np_random.integers(SEED_LIMIT)))
+                             else int(self.np_random.integers(TRAIN_SEED_START, SEED_LIMIT)))
         self.world.reset(self.episode_seed)
         self.task.start()
         self.last_result = None

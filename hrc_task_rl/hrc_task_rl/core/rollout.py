@@ -27,6 +27,7 @@ class EpisodeSummary:
         reward: undiscounted return.
         terminated: ended by picking enough blocks (False: truncated at the step limit).
         faults: executor faults (a fault truncates the episode; see HrcEnv).
+        sim_time: scene seconds the episode took (``info["sim_time"]``; nan if not given).
     """
 
     strategy: str
@@ -41,6 +42,7 @@ class EpisodeSummary:
     reward: float
     terminated: bool
     faults: int = 0
+    sim_time: float = math.nan
 
     def as_row(self) -> dict:
         return asdict(self)
@@ -70,7 +72,8 @@ def run_episode(env: HrcEnv, strategy: Strategy, seed: int,
         picked=info["picked"], failures=info["failures"],
         goal_collisions=info["goal_collisions"], replans=info["replans_total"],
         contacts=info["contacts_total"], min_separation=float(info["min_separation"]),
-        reward=total, terminated=bool(terminated), faults=int(info.get("executor_faults", 0)))
+        reward=total, terminated=bool(terminated), faults=int(info.get("executor_faults", 0)),
+        sim_time=float(info.get("sim_time", math.nan)))
 
 
 def summarise(episodes: Iterable[EpisodeSummary]) -> dict:

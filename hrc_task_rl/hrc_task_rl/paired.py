@@ -1,0 +1,234 @@
+"""`paired`: the claims protocol — every strategy on the same seeds, paired against a reference.
+
+Each strategy runs the same in-process episodes (same seed: same blocks, same human motion,
+whatever the robot does) per human model. Printed per human model and strategy: means of task
+failures, replanning requests, contacts, picks and **blocks per minute** of scene time (blocks
+in the bin over the episode's sim time: a planner that waits longer to fail less shows it);
+and against the reference strategy, per metric, the mean paired difference (strategy −
+reference, per seed) with its 95 % confidence interval (Student t on the paired differences),
+the relative change of the mean, and the two-sided Wilcoxon signed-rank p (scipy; zero
+differences dropped, p = 1 when all are zero). ``--csv`` writes one row per episode; ``--from-csv``
+recomputes the tables from such files (runs done in parts).
+
+    python -m hrc_task_rl.paired --strategies logical,oracle,random --seeds test:30 \\
+        --human gaussian --jobs 2 --csv runs/paired.csv
+    python -m hrc_task_rl.paired --strategies logical,ppo:runs/ppo/model.zip --seeds validation
+
+Seeds: a named set of :mod:`hrc_task_rl.core.seeds` (``validation``, ``test``, ``test:N``) or
+``A-B``. ``ppo:PATH`` takes the observation layers of the model's run (``config.json`` beside
+the zip or its ``checkpoints/`` folder; none: the paper's grid). ``--env-kwargs`` are passed to
+every env (e.g. ``'{"physics": "kinematic"}'`` once the twin has it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from .compare import evaluate_strategy, worker_pool
+from .core.seeds import parse_seeds
+from .core.strategies import STRATEGY_NAMES, YARDSTICK_NAMES
+
+METRICS = ("failures", "replans", "blocks_per_minute")
+HUMAN_MODELS = ("gaussian", "uniform")
+
+
+def model_observation(path: str) -> tuple[str, ...]:
+    """Extra observation layers a PPO zip was trained with (from its run's config.json)."""
+    import hrc_task_rl
+
+    model = Path(path)
+    for folder in (model.parent, model.parent.parent):
+        config = folder / "config.json"
+        if config.is_file():
+            run = json.loads(config.read_text())
+            layers = run.get("env_kwargs", {}).get("observation")
+            if layers is None:
+                layers = hrc_task_rl.OBSERVATIONS.get(run.get("env_id"), ())
+            return tuple(layers.split(",") if isinstance(layers, str) else layers)
+    return ()
+
+
+def parse_strategy(label: str) -> tuple[str, str | None]:
+    """``"logical"`` → (logical, None); ``"ppo:PATH"`` → (ppo, PATH)."""
+    name, _, model = label.partition(":")
+    if name not in STRATEGY_NAMES + YARDSTICK_NAMES:
+        raise ValueError(f"unknown strategy {name!r}; choose from "
+                         f"{STRATEGY_NAMES + YARDSTICK_NAMES} (ppo as ppo:PATH)")
+    if name == "ppo":
+        if not model:
+            from .policies import default_policy_path
+
+            model = str(default_policy_path())
+        if not Path(model).is_file():
+            raise ValueError(f"no PPO model at {model}")
+    elif model:
+        raise ValueError(f"only ppo takes a model path, got {label!r}")
+    return name, model or None
+
+
+def _run(label: str, human: str, seeds: list[int], env_kwargs: dict) -> list[dict]:
+    """Episodes of one strategy label on one human model (a pool job)."""
+    name, model = parse_strategy(label)
+    kwargs = {**env_kwargs, "human_model": human}
+    if model is not None:
+        layers = model_observation(model)
+        if layers:
+            kwargs["observation"] = layers
+    rows = []
+    for episode in evaluate_strategy(name, seeds, kwargs, model):
+        row = episode.as_row()
+        row.update(strategy=label, human=human, blocks_per_minute=blocks_per_minute(row))
+        rows.append(row)
+    return rows
+
+
+def blocks_per_minute(row: dict) -> float:
+    """Blocks in the bin per minute of the episode's scene time (nan without a sim time)."""
+    sim_time = float(row["sim_time"])
+    return 60.0 * float(row["picked"]) / sim_time if sim_time > 0 else math.nan
+
+
+def paired_difference(values: np.ndarray, reference: np.ndarray) -> dict:
+    """Mean of ``values - reference`` with its 95 % t interval, and the Wilcoxon p."""
+    from scipy import stats
+
+    difference = np.asarray(values, float) - np.asarray(reference, float)
+    n = len(difference)
+    mean = float(difference.mean())
+    if n > 1 and difference.std(ddof=1) > 0:
+        half = float(stats.t.ppf(0.975, n - 1) * difference.std(ddof=1) / math.sqrt(n))
+    else:
+        half = 0.0
+    if np.any(difference != 0):
+        p = float(stats.wilcoxon(difference, zero_method="wilcox",
+                                 alternative="two-sided").pvalue)
+    else:
+        p = 1.0
+    ref_mean = float(np.mean(reference))
+    relative = mean / ref_mean if ref_mean else math.nan
+    return {"n": n, "mean_difference": mean, "ci_low": mean - half, "ci_high": mean + half,
+            "relative": relative, "wilcoxon_p": p}
+
+
+def tables(rows: list[dict], reference: str) -> str:
+    """Per human model: per-strategy means, then each strategy paired against ``reference``."""
+    by_group: dict = defaultdict(lambda: defaultdict(dict))
+    order: list[str] = []
+    for row in rows:
+        by_group[row["human"]][row["strategy"]][int(row["seed"])] = row
+        if row["strategy"] not in order:
+            order.append(row["strategy"])
+    out = []
+    for human, strategies in by_group.items():
+        common = sorted(set.intersection(*(set(s) for s in strategies.values())))
+        if not common:
+            out.append(f"\nhuman {human}: no seed common to every strategy")
+            continue
+        out.append(f"\nhuman {human}: {len(common)} seeds common to every strategy "
+                   f"({common[0]}..{common[-1]})")
+        out.append(f"{'strategy':<28}{'failures':>10}{'replans':>9}{'contacts':>9}"
+                   f"{'picked':>8}{'sim s':>8}{'blocks/min':>11}{'faulted':>8}")
+        series = {}
+        for label in (s for s in order if s in strategies):
+            episodes = [strategies[label][seed] for seed in common]
+            values = {m: np.array([float(e[m]) for e in episodes]) for m in
+                      (*METRICS, "contacts", "picked", "sim_time", "faults")}
+            series[label] = values
+            out.append(f"{label:<28}{values['failures'].mean():>10.2f}"
+                       f"{values['replans'].mean():>9.2f}{values['contacts'].sum():>9.0f}"
+                       f"{values['picked'].mean():>8.2f}{values['sim_time'].mean():>8.1f}"
+                       f"{np.nanmean(values['blocks_per_minute']):>11.2f}"
+                       f"{int((values['faults'] > 0).sum()):>8}")
+        if reference not in series:
+            out.append(f"(reference {reference!r} not run: no paired comparison)")
+            continue
+        out.append(f"paired vs {reference} (strategy - {reference}; 95 % CI: Student t on the "
+                   "paired differences; p: Wilcoxon signed-rank, two-sided)")
+        out.append(f"{'strategy':<28}{'metric':<19}{'mean diff':>10}{'95 % CI':>19}"
+                   f"{'change':>9}{'p':>10}")
+        for label, values in series.items():
+            if label == reference:
+                continue
+            for metric in METRICS:
+                d = paired_difference(values[metric], series[reference][metric])
+                out.append(f"{label:<28}{metric:<19}{d['mean_difference']:>10.2f}"
+                           f"  [{d['ci_low']:>6.2f}, {d['ci_high']:>6.2f}]"
+                           f"{100 * d['relative']:>8.1f}%{d['wilcoxon_p']:>10.2g}")
+    return "\n".join(out)
+
+
+def chunks(seeds: list[int], parts: int) -> list[list[int]]:
+    """``seeds`` cut into at most ``parts`` contiguous, non-empty pieces."""
+    parts = max(1, min(parts, len(seeds)))
+    return [[int(s) for s in piece] for piece in np.array_split(seeds, parts) if len(piece)]
+
+
+def read_rows(paths: list[Path]) -> list[dict]:
+    rows = []
+    for path in paths:
+        with path.open() as handle:
+            rows.extend(csv.DictReader(handle))
+    return rows
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="paired", description=__doc__.split("\n")[0])
+    parser.add_argument("--strategies", default="logical,oracle,random",
+                        help="comma-separated: random, logical, sequential, oracle, ppo:PATH")
+    parser.add_argument("--reference", default="logical", help="the strategy paired against")
+    parser.add_argument("--seeds", default="test", help="validation | test[:N] | A-B | a,b")
+    parser.add_argument("--human", default="gaussian",
+                        help=f"comma-separated human models ({', '.join(HUMAN_MODELS)})")
+    parser.add_argument("--env-kwargs", type=json.loads, default={},
+                        help="in-process env keywords as JSON (every strategy)")
+    parser.add_argument("--jobs", type=int, default=1, help="worker processes")
+    parser.add_argument("--csv", type=Path, default=None, help="write one row per episode")
+    parser.add_argument("--from-csv", type=Path, nargs="+", default=None,
+                        help="no episodes: print the tables of these per-episode files")
+    args = parser.parse_args(argv)
+    if args.from_csv:
+        print(tables(read_rows(args.from_csv), args.reference))
+        return 0
+    try:
+        labels = [s for s in args.strategies.split(",") if s]
+        for label in labels:
+            parse_strategy(label)
+        seeds = parse_seeds(args.seeds)
+        humans = [h for h in args.human.split(",") if h]
+        if not humans or any(h not in HUMAN_MODELS for h in humans):
+            raise ValueError(f"--human must list models from {HUMAN_MODELS}, got {args.human!r}")
+        if "human_model" in args.env_kwargs:
+            raise ValueError("set the human model with --human, not --env-kwargs")
+    except ValueError as exc:
+        parser.error(str(exc))
+    # Jobs: (strategy, human, piece of the seeds), enough pieces to keep every worker busy.
+    pieces = chunks(seeds, max(1, args.jobs // max(1, len(labels) * len(humans))) * 2
+                    if args.jobs > 1 else 1)
+    jobs = [(label, human, piece, args.env_kwargs)
+            for human in humans for label in labels for piece in pieces]
+    if args.jobs > 1:
+        with worker_pool(args.jobs) as pool:
+            results = list(pool.map(_run, *zip(*jobs)))
+    else:
+        results = [_run(*job) for job in jobs]
+    rows = [row for result in results for row in result]
+    if args.csv is not None:
+        args.csv.parent.mkdir(parents=True, exist_ok=True)
+        with args.csv.open("w", newline="") as handle:
+            writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+            writer.writeheader()
+            writer.writerows(rows)
+    print(tables(rows, args.reference))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
