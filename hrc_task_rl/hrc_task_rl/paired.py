@@ -15,9 +15,10 @@ recomputes the tables from such files (runs done in parts).
     python -m hrc_task_rl.paired --strategies logical,ppo:runs/ppo/model.zip --seeds validation
 
 Seeds: a named set of :mod:`hrc_task_rl.core.seeds` (``validation``, ``test``, ``test:N``) or
-``A-B``. ``ppo:PATH`` takes the observation layers of the model's run (``config.json`` beside
-the zip or its ``checkpoints/`` folder; none: the paper's grid). ``--env-kwargs`` are passed to
-every env (e.g. ``'{"physics": "kinematic"}'`` once the twin has it).
+``A-B``. ``ppo:PATH`` acts on the observation layers the model was trained with
+(``hrc_task_rl.policies.model_observation``); ``ppo`` alone is the shipped zip.
+``--env-kwargs`` are passed to every env (e.g. ``'{"physics": "kinematic"}'`` once the twin
+has it).
 """
 
 from __future__ import annotations
@@ -35,25 +36,10 @@ import numpy as np
 from .compare import evaluate_strategy, worker_pool
 from .core.seeds import parse_seeds
 from .core.strategies import STRATEGY_NAMES, YARDSTICK_NAMES
+from .policies import default_policy_path, model_observation
 
 METRICS = ("failures", "replans", "blocks_per_minute")
 HUMAN_MODELS = ("gaussian", "uniform")
-
-
-def model_observation(path: str) -> tuple[str, ...]:
-    """Extra observation layers a PPO zip was trained with (from its run's config.json)."""
-    import hrc_task_rl
-
-    model = Path(path)
-    for folder in (model.parent, model.parent.parent):
-        config = folder / "config.json"
-        if config.is_file():
-            run = json.loads(config.read_text())
-            layers = run.get("env_kwargs", {}).get("observation")
-            if layers is None:
-                layers = hrc_task_rl.OBSERVATIONS.get(run.get("env_id"), ())
-            return tuple(layers.split(",") if isinstance(layers, str) else layers)
-    return ()
 
 
 def parse_strategy(label: str) -> tuple[str, str | None]:
@@ -64,8 +50,6 @@ def parse_strategy(label: str) -> tuple[str, str | None]:
                          f"{STRATEGY_NAMES + YARDSTICK_NAMES} (ppo as ppo:PATH)")
     if name == "ppo":
         if not model:
-            from .policies import default_policy_path
-
             model = str(default_policy_path())
         if not Path(model).is_file():
             raise ValueError(f"no PPO model at {model}")

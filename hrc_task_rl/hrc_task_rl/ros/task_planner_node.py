@@ -23,9 +23,10 @@ from rclpy.task import Future
 
 from hrc_interfaces.msg import StepRecord
 
+from ..core.observation import validate_layers
 from ..core.rollout import run_episode, summarise
 from ..core.strategies import STRATEGY_NAMES, make_strategy
-from ..policies import default_policy_path
+from ..policies import default_policy_path, model_observation
 from . import conversions
 from .ros_env import SOURCES, HrcRosEnv
 
@@ -50,6 +51,9 @@ class TaskPlannerNode(Node):
         self.declare_parameter("arm_marking", "footprint")
         self.declare_parameter("goal_check", "motion")
         self.declare_parameter("inflation", 0.02)
+        # Extra observation layers (core/observation.py), comma-separated; "auto": those the
+        # PPO model was trained with (none for a baseline).
+        self.declare_parameter("observation", "auto")
         self.declare_parameter("startup_timeout", 60.0)
         self.declare_parameter("timeout", 30.0)
         self.declare_parameter("task_timeout", 300.0)
@@ -57,7 +61,7 @@ class TaskPlannerNode(Node):
             "strategy", "model_path", "episodes", "seed", "source", "num_blocks", "num_to_pick",
             "max_steps", "human_model", "sigma", "resample_period", "occupied_hold",
             "arm_marking", "goal_check", "inflation", "startup_timeout", "timeout",
-            "task_timeout")}
+            "task_timeout", "observation")}
         if params["strategy"] not in STRATEGY_NAMES:
             raise ValueError(f"strategy must be one of {STRATEGY_NAMES}, got "
                              f"{params['strategy']!r}")
@@ -68,6 +72,12 @@ class TaskPlannerNode(Node):
         self.params = params
         self.add_on_set_parameters_callback(self._on_set_parameters)
         human_params = {k: params[k] for k in ("sigma", "resample_period") if params[k] > 0}
+        model = None
+        if params["strategy"] == "ppo":
+            model = params["model_path"] or str(default_policy_path())
+        observation = (model_observation(model) if model is not None else ()
+                       ) if params["observation"] == "auto" else validate_layers(
+                           params["observation"])
 
         self.env = HrcRosEnv(
             self, source=params["source"], num_blocks=params["num_blocks"],
@@ -75,10 +85,8 @@ class TaskPlannerNode(Node):
             num_to_pick=params["num_to_pick"], max_steps=params["max_steps"],
             arm_marking=params["arm_marking"], occupied_hold=params["occupied_hold"],
             timeout=params["timeout"], task_timeout=params["task_timeout"],
-            goal_check=params["goal_check"], inflation=params["inflation"])
-        model = None
-        if params["strategy"] == "ppo":
-            model = params["model_path"] or str(default_policy_path())
+            goal_check=params["goal_check"], inflation=params["inflation"],
+            observation=observation)
         self.strategy = make_strategy(params["strategy"], self.env.task.actions,
                                       self.env.goal_check, seed=params["seed"], model=model)
         self.finished = Future()
