@@ -18,7 +18,8 @@ Seeds: a named set of :mod:`hrc_task_rl.core.seeds` (``validation``, ``test``, `
 ``A-B``. ``ppo:PATH`` acts on the observation layers the model was trained with
 (``hrc_task_rl.policies.model_observation``); ``ppo`` alone is the shipped zip.
 ``--env-kwargs`` are passed to every env (e.g. ``'{"physics": "kinematic"}'`` once the twin
-has it).
+has it); the motion stack runs :data:`PROTOCOL_MOTION` (bit-repeatable) unless ``"motion"``
+there overrides its keys.
 """
 
 from __future__ import annotations
@@ -39,6 +40,10 @@ from .core.strategies import STRATEGY_NAMES, YARDSTICK_NAMES
 from .policies import default_policy_path, model_observation
 
 METRICS = ("failures", "replans", "blocks_per_minute")
+# The motion stack plans with an iteration budget and charges a fixed latency, so an episode
+# does not depend on the machine's load and a seed gives the same run every time (the graph
+# evaluation's settings, launch_scripts/hrc_graph_run.DETERMINISTIC_MOTION).
+PROTOCOL_MOTION = {"planning_iterations": 3000, "latency_charge": "fixed"}
 HUMAN_MODELS = ("gaussian", "uniform")
 
 
@@ -62,6 +67,7 @@ def _run(label: str, human: str, seeds: list[int], env_kwargs: dict) -> list[dic
     """Episodes of one strategy label on one human model (a pool job)."""
     name, model = parse_strategy(label)
     kwargs = {**env_kwargs, "human_model": human}
+    kwargs["motion"] = {**PROTOCOL_MOTION, **env_kwargs.get("motion", {})}
     if model is not None:
         layers = model_observation(model)
         if layers:

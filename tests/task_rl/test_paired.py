@@ -42,6 +42,13 @@ def test_seed_sets_are_disjoint_and_below_the_training_seeds():
     assert min(drawn) >= TRAIN_SEED_START
 
 
+def test_protocol_motion_is_the_graph_evaluations():
+    from hrc_graph_run import DETERMINISTIC_MOTION
+    from hrc_task_rl.paired import PROTOCOL_MOTION
+
+    assert PROTOCOL_MOTION == DETERMINISTIC_MOTION
+
+
 def test_blocks_per_minute():
     assert blocks_per_minute({"picked": 3, "sim_time": 90.0}) == pytest.approx(2.0)
     assert math.isnan(blocks_per_minute({"picked": 0, "sim_time": 0.0}))
