@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -40,6 +41,11 @@ def test_seed_sets_are_disjoint_and_below_the_training_seeds():
         env.reset()
         drawn.append(env.episode_seed)
     assert min(drawn) >= TRAIN_SEED_START
+    from hrc_task_rl.core.training import TrainConfig
+
+    with pytest.raises(ValueError, match="test seeds"):
+        TrainConfig(out_dir=Path("unused"), seed=5098, n_envs=2, n_steps=200)
+    TrainConfig(out_dir=Path("unused"), seed=0, n_envs=2, n_steps=200)
 
 
 def test_protocol_motion_is_the_graph_evaluations():

@@ -2,10 +2,10 @@
 
 - ``validation``: seeds 4000-4099 — choosing setups, hyper-parameters and checkpoints;
 - ``test``: seeds 5000-5199 — the held-out claims (never used to train or choose anything);
-- ``train``: what training episodes draw: seeds >= :data:`TRAIN_SEED_START` only
-  (``HrcEnv.reset()`` without a seed draws from there), so no training episode ever replays a
-  validation or test episode. Seeds below it are reserved for evaluation (the earlier protocol's
-  1000-1019 and 2000-2019 included).
+- ``train``: what training episodes use: env i's first episode has seed ``--seed + i``
+  (SB3's ``make_vec_env``; ``TrainConfig`` refuses one in the sets above), every later one a
+  seed drawn >= :data:`TRAIN_SEED_START` (``HrcEnv.reset()`` without a seed), so no training
+  episode replays a validation or test episode.
 """
 
 from __future__ import annotations

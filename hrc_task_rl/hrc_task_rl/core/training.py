@@ -102,6 +102,13 @@ class TrainConfig:
             raise ValueError(f"batch_size must be in [2, n_steps], got {self.batch_size}")
         if self.resume is not None and not Path(self.resume).is_file():
             raise ValueError(f"resume model {self.resume} does not exist")
+        from .seeds import SEED_SETS
+
+        first_seeds = set(range(self.seed, self.seed + self.n_envs))
+        for name, seeds in SEED_SETS.items():
+            if first_seeds & set(seeds):
+                raise ValueError(f"seed {self.seed}: env i's first episode (seed + i) would be "
+                                 f"one of the {name} seeds {seeds.start}-{seeds.stop - 1}")
         reserved = set(self.ppo_kwargs) & RESERVED_PPO_KWARGS
         if reserved:
             raise ValueError(f"ppo_kwargs may not set {sorted(reserved)}: they have their own "
