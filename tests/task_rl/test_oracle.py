@@ -72,6 +72,20 @@ def test_oracle_without_a_free_window_takes_the_block_free_longest():
     assert oracle_choice(rule) == 1
 
 
+def test_oracle_does_not_repeat_a_block_that_failed_while_free():
+    # Block 2 is contested (covered from 5 s on) and first choice; it stays on the table (a
+    # failure the forecast does not explain): the next choice is another free block.
+    def rule(t):
+        return arms_over((0.65, 0.30) if t >= 5.0 else (0.80, -0.45))
+    oracle = OracleStrategy(ACTIONS, GripperColumnCheck(SCENE))
+    view = PlannerView(WorkspaceGrid(SCENE).encode(BLOCKS, rule(0.0)), BLOCKS, rule(0.0),
+                       ScriptedFuture(rule))
+    chosen = [nearest_block(ACTIONS.to_xy(oracle.act(view)), BLOCKS)[0].id for _ in range(3)]
+    assert chosen[0] == 2 and 2 not in chosen[1:]
+    oracle.reset(0)
+    assert nearest_block(ACTIONS.to_xy(oracle.act(view)), BLOCKS)[0].id == 2
+
+
 def test_oracle_needs_a_forecast():
     oracle = make_strategy("oracle", ACTIONS, GripperColumnCheck(SCENE))
     view = PlannerView(WorkspaceGrid(SCENE).encode(BLOCKS, arms_over((0.8, 0.0))), BLOCKS,

@@ -18,7 +18,11 @@ on the pick-and-drop's goal configurations):
 3. among those, the block the human takes most over the horizon (largest occupied fraction;
    ties: lowest id) — the easy blocks stay easy, a contested one is free now and maybe not
    later; when no block is free over the window, the one free longest from now (ties: lowest
-   id), as nothing else is likely to succeed.
+   id), as nothing else is likely to succeed;
+4. a block it chose as free over the window that is still on the table at the next decision
+   failed for a reason the human motion does not explain (a missed grasp, a block pushed
+   aside, a move that did not converge): for the rest of the episode it is chosen only when no
+   other block is free over the window — a deterministic rule would otherwise repeat it.
 """
 
 from __future__ import annotations
@@ -65,9 +69,12 @@ class OracleStrategy:
         coarse = np.arange(fine[-1] + coarse_step, horizon + 1e-9, coarse_step)
         self.offsets = np.concatenate([fine, coarse])
         self._in_window = self.offsets <= window + 1e-9
+        self._unexplained: set[int] = set()
+        self._last_free: int | None = None  # id of the last choice, if free over the window
 
     def reset(self, seed: int | None = None) -> None:
-        pass
+        self._unexplained.clear()
+        self._last_free = None
 
     def act(self, view) -> np.ndarray:
         if view.forecast is None:
@@ -75,6 +82,8 @@ class OracleStrategy:
                                "(PlannerView.forecast); it runs in-process only")
         if not view.blocks:
             return np.zeros(2, dtype=np.float32)
+        if self._last_free is not None and any(b.id == self._last_free for b in view.blocks):
+            self._unexplained.add(self._last_free)
         block = view.blocks[self.choose(view.blocks, view.forecast)]
         return self.actions.to_action(block.position[:2])
 
@@ -84,10 +93,16 @@ class OracleStrategy:
         occupied = np.array([[bool(self.goal_check(block, state)) for state in arms]
                              for block in blocks])
         free_window = ~occupied[:, self._in_window].any(axis=1)
+        self._last_free = None
         if free_window.any():
+            explained = np.array([block.id not in self._unexplained for block in blocks])
+            if (free_window & explained).any():
+                free_window &= explained
             contested = occupied.mean(axis=1)
             contested[~free_window] = -1.0
-            return int(np.argmax(contested))  # first maximum: the lowest id
+            index = int(np.argmax(contested))  # first maximum: the lowest id
+            self._last_free = blocks[index].id
+            return index
         # np.argmax of a row finds its first occupied offset; a free row counts as the horizon.
         first_occupied = np.where(occupied.any(axis=1), occupied.argmax(axis=1), len(arms))
         return int(np.argmax(first_occupied))
