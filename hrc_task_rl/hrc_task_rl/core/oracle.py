@@ -14,7 +14,9 @@ on the pick-and-drop's goal configurations):
    to ``horizon`` seconds;
 2. *free over the window*: the block's goal check passes at every offset ≤ ``window`` — the time
    its approach, descend, grasp and lift take (their goals are what the executor checks every
-   tick; median ≈ 2.1 s plus planning, bench/ppo_surrogate.py's timeline);
+   tick). 5 s: a whole pick-and-drop takes 5.5-9.5 s of scene time with the protocol's motion
+   settings (docs/results/planner/README.md), of which transfer and release are the last
+   ≈ 1.5 s; a 3 s window let the executor find the goal taken 7 s into the task;
 3. among those, the block the human takes most over the horizon (largest occupied fraction;
    ties: lowest id) — the easy blocks stay easy, a contested one is free now and maybe not
    later; when no block is free over the window, the one free longest from now (ties: lowest
@@ -58,7 +60,7 @@ class OracleStrategy:
 
     name = "oracle"
 
-    def __init__(self, actions: ActionMap, goal_check: GoalCheck, window: float = 3.0,
+    def __init__(self, actions: ActionMap, goal_check: GoalCheck, window: float = 5.0,
                  horizon: float = 20.0, step: float = 0.1, coarse_step: float = 0.5) -> None:
         if not 0 < step <= window <= horizon or coarse_step <= 0:
             raise ValueError("need 0 < step <= window <= horizon and coarse_step > 0, got "
