@@ -56,9 +56,9 @@ def test_oracle_skips_a_block_the_arm_reaches_within_the_window():
 
 
 def test_oracle_takes_the_contested_block_while_it_is_free():
-    # Block 2 is free for the next 5 s, then the arm settles on it: take it now.
+    # Block 2 is free for the next 8 s, then the arm settles on it: take it now.
     def rule(t):
-        return arms_over((0.65, 0.30) if t >= 5.0 else (0.80, -0.45))
+        return arms_over((0.65, 0.30) if t >= 8.0 else (0.80, -0.45))
     assert oracle_choice(rule) == 2
 
 
@@ -73,10 +73,10 @@ def test_oracle_without_a_free_window_takes_the_block_free_longest():
 
 
 def test_oracle_does_not_repeat_a_block_that_failed_while_free():
-    # Block 2 is contested (covered from 5 s on) and first choice; it stays on the table (a
+    # Block 2 is contested (covered from 8 s on) and first choice; it stays on the table (a
     # failure the forecast does not explain): the next choice is another free block.
     def rule(t):
-        return arms_over((0.65, 0.30) if t >= 5.0 else (0.80, -0.45))
+        return arms_over((0.65, 0.30) if t >= 8.0 else (0.80, -0.45))
     oracle = OracleStrategy(ACTIONS, GripperColumnCheck(SCENE))
     view = PlannerView(WorkspaceGrid(SCENE).encode(BLOCKS, rule(0.0)), BLOCKS, rule(0.0),
                        ScriptedFuture(rule))
