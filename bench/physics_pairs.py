@@ -1,8 +1,8 @@
 """Kinematic vs dynamic World on the same seeds: paired per-episode differences with 95 % CIs.
 
-    python launch_scripts/hrc_evaluate.py --mode inprocess --runs 20 --jobs 2 --seed 1000 \\
+    python launch_scripts/hrc_evaluate.py --mode inprocess --runs 20 --workers 2 --seed 1000 \\
         --human-models gaussian --out out/dynamic
-    python launch_scripts/hrc_evaluate.py --mode inprocess --runs 20 --jobs 2 --seed 1000 \\
+    python launch_scripts/hrc_evaluate.py --mode inprocess --runs 20 --workers 2 --seed 1000 \\
         --human-models gaussian --param physics=kinematic --out out/kinematic
     python bench/physics_pairs.py out/dynamic/episodes.csv out/kinematic/episodes.csv
 
