@@ -10,7 +10,7 @@ Public API (imported lazily, so ``import hrc_sim`` does not load PyBullet):
 from importlib import import_module
 
 _EXPORTS = {
-    "World": "core.world", "SafetyStats": "core.safety", "VisualState": "core.render_worker",
+    "World": "core.world", "SafetyStats": "core.safety", "VisualState": "core.world",
     "CameraWorker": "core.render_worker", "CameraConfig": "core.camera",
     "SceneConfig": "core.scene", "make_human_model": "core.human_motion",
     "GaussianModel": "core.human_motion", "UniformModel": "core.human_motion",

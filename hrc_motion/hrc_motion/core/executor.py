@@ -192,7 +192,6 @@ class Executor:
                     self.robot.joint_positions()):
                 # A human arm reached into the (inflated) robot: no plan can start here and
                 # moving is unsafe, so hold until it withdraws (not a replanning request).
-                state.engulfed_ticks += 1
                 self._hold_tick(state, fresh=True)
                 continue
             if state.path is None:

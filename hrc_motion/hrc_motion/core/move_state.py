@@ -38,5 +38,4 @@ class MoveState:
         self.path: np.ndarray | None = None
         self.ticks_since_plan = 0
         self.settle_ticks = 0
-        self.engulfed_ticks = 0
         self.in_contact = False

@@ -168,11 +168,6 @@ class RosRobot:
     def control_period(self) -> float:
         return self._period
 
-    def has_state(self) -> bool:
-        """True once a valid JointState has arrived."""
-        with self._condition:
-            return self._q is not None
-
     def wait_for_state(self, timeout: float) -> bool:
         """Block up to ``timeout`` wall seconds for a first JointState."""
         with self._condition:

@@ -11,31 +11,12 @@ from __future__ import annotations
 
 import contextlib
 import multiprocessing
-from dataclasses import dataclass
 
-import numpy as np
-
-
-@dataclass(frozen=True)
-class VisualState:
-    """What a camera sees of a World at one instant.
-
-    Attributes:
-        joint_positions: (7,) rad; finger_positions: (2,) m.
-        block_poses: {block id: ((3,) position m, (4,) quaternion xyzw)}.
-        hands: (2, 2) hand-sphere centres (left, right), metres.
-    """
-
-    joint_positions: np.ndarray
-    finger_positions: np.ndarray
-    block_poses: dict
-    hands: np.ndarray
+from .world import VisualState, World
 
 
 def _serve(connection, world_kwargs: dict) -> None:
     """Child process: reset / render requests until "close" or the pipe closes."""
-    from .world import World
-
     world = World(**world_kwargs)
     try:
         _loop(connection, world)

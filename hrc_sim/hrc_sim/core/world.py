@@ -54,6 +54,7 @@ import contextlib
 import logging
 import shutil
 import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -78,7 +79,6 @@ from .human_motion import (
 )
 from .layout import scatter_blocks
 from .markers import aruco_dictionary, write_block_assets
-from .render_worker import VisualState
 from .safety import (
     CONTACT_MARGIN,
     DISTANCE_HORIZON,
@@ -101,6 +101,22 @@ FINGER_FORCE = 20.0  # N
 MAX_SEED = 2**32 - 1
 _BOUND_JOINTS = ARM_JOINTS + FINGER_JOINTS
 _ZERO_VELOCITY = (0.0,) * 7
+
+
+@dataclass(frozen=True)
+class VisualState:
+    """What a camera sees of a World at one instant.
+
+    Attributes:
+        joint_positions: (7,) rad; finger_positions: (2,) m.
+        block_poses: {block id: ((3,) position m, (4,) quaternion xyzw)}.
+        hands: (2, 2) hand-sphere centres (left, right), metres.
+    """
+
+    joint_positions: np.ndarray
+    finger_positions: np.ndarray
+    block_poses: dict
+    hands: np.ndarray
 
 
 class World:
