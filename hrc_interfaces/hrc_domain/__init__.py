@@ -4,4 +4,5 @@
 - :mod:`hrc_domain.types`: value types passed between layers (Capsule, HumanArmsState, Block, ...).
 - :mod:`hrc_domain.scene`: the cell's geometry (SceneConfig), loaded from a YAML cell file.
 - :mod:`hrc_domain.skeleton`: the ZED BODY_18 keypoint layout and the hand convention.
+- :mod:`hrc_domain.startup`: a node's start-up: exit code 2 naming the key of a bad configuration.
 """

@@ -27,6 +27,7 @@ class CellError(ValueError):
     def __init__(self, key: str, message: str) -> None:
         super().__init__(f"cell key '{key}': {message}")
         self.key = key
+        self.detail = message
 
 
 # (field, number of components or 0 for a scalar, must be > 0)
@@ -85,6 +86,12 @@ class SceneConfig:
                 f"{self.workspace_high} must exceed workspace_low {self.workspace_low}",
             )
 
+    @property
+    def workspace_center(self) -> tuple[float, float]:
+        """(x, y) centre of the workspace rectangle."""
+        return (0.5 * (self.workspace_low[0] + self.workspace_high[0]),
+                0.5 * (self.workspace_low[1] + self.workspace_high[1]))
+
     def in_workspace(self, xy) -> bool:
         """True when the (2,) point lies inside the workspace rectangle (bounds included)."""
         xy = np.asarray(xy, dtype=float)
@@ -93,6 +100,20 @@ class SceneConfig:
             and np.all(xy >= self.workspace_low)
             and np.all(xy <= self.workspace_high)
         )
+
+
+# The cell's overhead camera: this high above the workspace centre, looking straight down with
+# the image top towards the human (+x). The sim renders from it; perception assumes it unless
+# given another extrinsic.
+OVERHEAD_CAMERA_HEIGHT = 1.0
+_DOWN_IMAGE_TOP_PLUS_X = (-math.sqrt(0.5), math.sqrt(0.5), 0.0, 0.0)  # (qx, qy, qz, qw)
+
+
+def overhead_camera_pose(scene: SceneConfig) -> list[float]:
+    """[x, y, z, qx, qy, qz, qw] of the overhead camera's optical frame (x right, y down,
+    z forward) in the robot base frame."""
+    x, y = scene.workspace_center
+    return [x, y, OVERHEAD_CAMERA_HEIGHT, *_DOWN_IMAGE_TOP_PLUS_X]
 
 
 def _checked(name: str, value, size: int, positive: bool):
@@ -157,4 +178,9 @@ def _load(path: str) -> SceneConfig:
         values = yaml.safe_load(text)
     except yaml.YAMLError as error:
         raise CellError("<file>", f"{path} is not valid YAML: {error}") from None
-    return cell_from_dict(values, source=path)
+    try:
+        return cell_from_dict(values, source=path)
+    except CellError as error:
+        if path in str(error):
+            raise
+        raise CellError(error.key, f"{error.detail} (in {path})") from None

@@ -28,3 +28,4 @@ motion_server:
     task_wait: 2.0            # wall s a goal waits for its task id on /perception/tasks
     marker_every: 5           # publish the path marker every this many control ticks
     safety_topic: /sim/safety # SimSafety truth for result contacts / min distance; "" = off
+    cell_file: ""             # cell YAML (hrc_interfaces/cells); "" = the paper's table

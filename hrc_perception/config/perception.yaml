@@ -1,13 +1,16 @@
 # perception_node parameters (defaults mirrored in ros/perception_node.py PARAMETERS).
 # Transforms are [x, y, z, qx, qy, qz, qw] (metres, unit quaternion) or 16 values (row-major 4x4).
+# camera.extrinsic and tasks.region_low / region_high follow the cell unless set here (see
+# cell_parameters in ros/perception_node.py): the overhead camera 1 m above the workspace centre,
+# image top towards +x, and the workspace grown by 5 cm.
 perception_node:
   ros__parameters:
+    cell_file: ""                   # cell YAML (hrc_interfaces/cells); "" = the paper's table
     frame_id: world                 # robot base frame of the published tasks and arms
     warn_period: 2.0                # s, throttle of each kind of warning
     camera:
-      # T_robot_camera of the optical frame (x right, y down, z forward): the sim's overhead
-      # camera, 1 m above (0.5, 0, 0), image top towards +x.
-      extrinsic: [0.5, 0.0, 1.0, -0.7071067811865476, 0.7071067811865476, 0.0, 0.0]
+      # extrinsic: [x, y, z, qx, qy, qz, qw]   T_robot_camera of the optical frame (x right,
+      #                                         y down, z forward); default: the cell's
       max_info_age: 5.0             # s; images are dropped when CameraInfo stopped arriving
       pose_topic: ""                # PoseStamped overriding extrinsic (the sim: /camera/pose)
     markers:
@@ -21,8 +24,8 @@ perception_node:
     table:
       pose: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]   # T_robot_table, z = 0 the table top
     tasks:
-      region_low: [0.25, -0.40]     # m, robot-frame xy where blocks count as tasks
-      region_high: [0.75, 0.40]
+      # region_low: [x, y], region_high: [x, y]   m, robot-frame xy where blocks count as
+      #                                           tasks; default: the cell's workspace + 5 cm
       gone_after: 1.0               # s of unexplained misses before a block is gone (picked)
       gone_after_frames: 3
       hidden_max_age: 0.0           # s a block hidden under an arm is kept; 0 = forever

@@ -9,7 +9,7 @@ sim_node:
     gui: false
     seed: 0                       # first episode at start-up
     num_blocks: 12
-    num_to_pick: 6
+    cell_file: ""                 # cell YAML (hrc_interfaces/cells); "" = the paper's table
     human:
       model: gaussian             # gaussian | uniform | static
       sigma: 0.08                 # m

@@ -19,3 +19,4 @@ task_planner:
     startup_timeout: 60.0    # seconds to wait for sim_node and motion_server
     timeout: 30.0            # seconds per service call / goal acceptance / first message
     task_timeout: 300.0      # seconds one pick-and-drop may take
+    cell_file: ""            # cell YAML (hrc_interfaces/cells); "" = the paper's table

@@ -37,9 +37,11 @@ import threading
 
 import numpy as np
 import rclpy
+from hrc_domain.startup import cell_from_parameter, exit_on_bad_configuration
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from visualization_msgs.msg import MarkerArray
@@ -86,7 +88,24 @@ PARAMETERS: dict[str, object] = {
     # SimSafety truth (hrc_sim's /sim/safety) for result contacts/min distance; "" = off
     # (a real robot: the collision model's distance is used).
     "safety_topic": "/sim/safety",
+    "cell_file": "",  # the cell YAML (hrc_interfaces/cells); "" = the paper's table
 }
+
+
+def node_settings_error(value: dict) -> str:
+    """Why the node's own parameters (those not checked by the motion stack's configs) are
+    invalid, naming the parameter; "" when they are valid."""
+    for name in ("control_rate", "state_timeout"):
+        if not (math.isfinite(value[name]) and value[name] > 0):
+            return f"{name} must be finite and > 0, got {value[name]}"
+    for name in ("max_stand_by", "arms_wait", "task_wait"):
+        if not (math.isfinite(value[name]) and value[name] >= 0):
+            return f"{name} must be finite and >= 0, got {value[name]}"
+    if value["marker_every"] < 1:
+        return f"marker_every must be >= 1 control tick, got {value['marker_every']}"
+    if not value["frame_id"]:
+        return "frame_id must name the robot base frame, got ''"
+    return ""
 
 
 # Wall seconds a task waits for a state newer than the one held (RosRobot.synchronise): long
@@ -104,16 +123,16 @@ class MotionServer(Node):
             self.declare_parameter(name, default)
         value = {name: self.get_parameter(name).value for name in PARAMETERS}
         self.add_on_set_parameters_callback(self._on_set_parameters)
+        error = node_settings_error(value)
+        if error:
+            raise ValueError(error)
         self.stack_config = conversions.stack_config_from_parameters(value)
+        scene = cell_from_parameter(value["cell_file"])
         executor_config = self.stack_config.executor
-        if not float(value["control_rate"]) > 0:
-            raise ValueError("control_rate must be > 0 Hz")
         self.frame_id = str(value["frame_id"])
-        self.marker_every = max(1, int(value["marker_every"]))
-        self.task_wait = max(0.0, float(value["task_wait"]))
+        self.marker_every = int(value["marker_every"])
+        self.task_wait = float(value["task_wait"])
         self.max_stand_by = float(value["max_stand_by"])
-        if not (math.isfinite(self.max_stand_by) and self.max_stand_by >= 0):
-            raise ValueError("max_stand_by must be finite and >= 0 s")
 
         self.group = ReentrantCallbackGroup()
         self.robot = RosRobot(self, 1.0 / float(value["control_rate"]), self.group,
@@ -128,7 +147,7 @@ class MotionServer(Node):
         self._blocks: dict = {}
         self._blocks_changed = threading.Condition()
         self._path_calls = 0
-        stack = build_stack(self.robot, self.stack_config,
+        stack = build_stack(self.robot, self.stack_config, scene,
                             should_stop=self._should_stop)
         self.executor_core = stack.executor
         self.executor_core.on_path = self._publish_path
@@ -314,16 +333,19 @@ class MotionServer(Node):
 
 def main(args=None) -> None:
     rclpy.init(args=args)
-    node = MotionServer()
+    node = None
     executor = MultiThreadedExecutor(num_threads=4)
-    executor.add_node(node)
     try:
+        with exit_on_bad_configuration("motion_server", ParameterException):
+            node = MotionServer()
+        executor.add_node(node)
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
         executor.shutdown()
-        node.destroy_node()
+        if node is not None:
+            node.destroy_node()
         rclpy.try_shutdown()
 
 

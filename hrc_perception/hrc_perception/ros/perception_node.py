@@ -8,20 +8,24 @@ for each image) and ``/human/skeleton`` (hrc_interfaces/Skeleton, ZED_BODY_18). 
 ``debug_image.enabled``,
 ``/perception/debug_image``. Bad input is dropped with a throttled warning; nothing is
 published for it, so consumers see their data age instead of stale data stamped as new.
-Parameters: see config/perception.yaml (every one declared here with the same default).
+Parameters: see config/perception.yaml (every one declared here with the same default; the
+camera extrinsic and the task region default to the cell's, see ``cell_parameters``).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import sys
+import math
 import time
 
 import cv2
 import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped
+from hrc_domain.scene import SceneConfig, overhead_camera_pose
+from hrc_domain.startup import cell_from_parameter, exit_on_bad_configuration
 from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -38,14 +42,15 @@ from ..core.pipeline import BlockPerception
 from ..core.tasks import TaskListConfig, TrackStatus
 from . import conversions
 
-# The sim's overhead camera (hrc_sim CameraConfig): 1 m above (0.5, 0), image top towards +x.
-SIM_CAMERA_POSE = [0.5, 0.0, 1.0, -0.7071067811865476, 0.7071067811865476, 0.0, 0.0]
 IDENTITY_POSE = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
+# metres the task region extends beyond the cell's workspace (a block pushed just over its
+# edge is still a task the robot can reach)
+TASK_REGION_MARGIN = 0.05
 
 PARAMETERS = {
+    "cell_file": "",
     "frame_id": "world",
     "warn_period": 2.0,
-    "camera.extrinsic": SIM_CAMERA_POSE,
     "camera.max_info_age": 5.0,
     "camera.pose_topic": "",
     "markers.dictionary": "DICT_4X4_50",
@@ -56,8 +61,6 @@ PARAMETERS = {
     "markers.max_tilt_deg": 25.0,
     "markers.max_height_error": 0.06,
     "table.pose": IDENTITY_POSE,
-    "tasks.region_low": [0.25, -0.40],
-    "tasks.region_high": [0.75, 0.40],
     "tasks.gone_after": 1.0,
     "tasks.gone_after_frames": 3,
     "tasks.hidden_max_age": 0.0,
@@ -77,6 +80,37 @@ PARAMETERS = {
 }
 
 
+
+
+def cell_parameters(scene: SceneConfig) -> dict[str, list[float]]:
+    """Parameters whose defaults follow the cell (``cell_file``): the overhead camera the sim
+    renders from (hrc_domain.scene.overhead_camera_pose) and the workspace grown by
+    TASK_REGION_MARGIN. Set them to override (config/perception.yaml lists them)."""
+    low = [v - TASK_REGION_MARGIN for v in scene.workspace_low]
+    high = [v + TASK_REGION_MARGIN for v in scene.workspace_high]
+    return {"camera.extrinsic": overhead_camera_pose(scene), "tasks.region_low": low,
+            "tasks.region_high": high}
+
+
+def node_settings_error(p: dict) -> str:
+    """Why parameters not checked by the perception cores are invalid (naming the
+    parameter), "" when they are valid."""
+    if not p["frame_id"]:
+        return "frame_id must name the robot base frame, got ''"
+    for name in ("warn_period", "camera.max_info_age"):
+        if not (math.isfinite(p[name]) and p[name] > 0):
+            return f"{name} must be finite and > 0, got {p[name]}"
+    for name in ("tasks.hidden_max_age", "tasks.occlusion_margin", "tasks.republish_period"):
+        if not (math.isfinite(p[name]) and p[name] >= 0):
+            return f"{name} must be finite and >= 0 (0 = off/forever), got {p[name]}"
+    if not 0.0 <= p["markers.max_tilt_deg"] <= 90.0:
+        return f"markers.max_tilt_deg must be in [0, 90], got {p['markers.max_tilt_deg']}"
+    for name in ("tasks.region_low", "tasks.region_high"):
+        if len(p[name]) != 2 or not all(math.isfinite(v) for v in p[name]):
+            return f"{name} must be 2 finite numbers (x, y metres), got {list(p[name])}"
+    return ""
+
+
 class PerceptionNode(Node):
     """Block task list from ArUco markers and arm capsules from a body skeleton."""
 
@@ -85,6 +119,11 @@ class PerceptionNode(Node):
         for name, default in PARAMETERS.items():
             self.declare_parameter(name, default)
         p = {name: self.get_parameter(name).value for name in PARAMETERS}
+        for name, default in cell_parameters(cell_from_parameter(p["cell_file"])).items():
+            p[name] = self.declare_parameter(name, default).value
+        error = node_settings_error(p)
+        if error:
+            raise ValueError(error)
         self.frame_id: str = p["frame_id"]
         self.warn_period = float(p["warn_period"])
         self.max_info_age = float(p["camera.max_info_age"])
@@ -316,20 +355,16 @@ class PerceptionNode(Node):
 def main(args=None) -> None:
     rclpy.init(args=args)
     node = None
-    code = 0
     try:
-        node = PerceptionNode()
+        with exit_on_bad_configuration("perception_node", ParameterException):
+            node = PerceptionNode()
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except ValueError as exc:  # a bad parameter: say which and how to fix it
-        print(f"perception_node: {exc}", file=sys.stderr)
-        code = 2
     finally:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
-    sys.exit(code)
 
 
 if __name__ == "__main__":

@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from hrc_domain.scene import OVERHEAD_CAMERA_HEIGHT, SceneConfig
 
 
 @dataclass(frozen=True)
@@ -37,6 +38,14 @@ class CameraConfig:
             raise ValueError(f"camera fov_y {self.fov_y} must be in (1, 170) degrees")
         if not 0 < self.near < self.far:
             raise ValueError("camera needs 0 < near < far")
+
+    @classmethod
+    def overhead(cls, scene: SceneConfig, **kwargs) -> CameraConfig:
+        """The cell's overhead camera (hrc_domain.scene.overhead_camera_pose): above the
+        workspace centre, image top towards +x."""
+        x, y = scene.workspace_center
+        return cls(eye=(x, y, OVERHEAD_CAMERA_HEIGHT), target=(x, y, 0.0), up=(1.0, 0.0, 0.0),
+                   **kwargs)
 
     def intrinsics(self) -> np.ndarray:
         """(3, 3) K in pixels."""

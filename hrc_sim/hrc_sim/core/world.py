@@ -127,7 +127,7 @@ class World:
         control_period: seconds per ``step_control_period``; a multiple of 1/physics_hz.
         gui: open the PyBullet GUI instead of DIRECT.
         physics_hz: physics steps per second.
-        camera: the overhead camera (default CameraConfig()).
+        camera: the overhead camera (default CameraConfig.overhead(scene)).
         aruco_dictionary_name: cv2.aruco dictionary name for the block markers.
         hand_offset: wrist -> hand-sphere centre distance (metres, core/skeleton.py).
         human_speed: bound on the human hand speed (m/s) for the sampling models.
@@ -153,7 +153,7 @@ class World:
             raise ValueError(f"control_period {control_period} s must be a positive multiple "
                              f"of the physics step 1/{physics_hz} s")
         self.scene = scene or default_cell()
-        self.camera = camera or CameraConfig()
+        self.camera = camera or CameraConfig.overhead(self.scene)
         self.physics_dt = 1.0 / physics_hz
         self.substeps = int(round(substeps))
         self.control_period = self.substeps * self.physics_dt

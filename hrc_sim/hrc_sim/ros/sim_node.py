@@ -29,14 +29,15 @@ Sim time is monotonic across episodes: a reset starts the new episode one tick l
 
 from __future__ import annotations
 
-import sys
 from dataclasses import dataclass
 
 import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped
+from hrc_domain.startup import cell_from_parameter, exit_on_bad_configuration
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile
@@ -58,7 +59,7 @@ from . import conversions as cv
 PARAMETERS = {  # name: default (mirrored in config/sim.yaml)
     "clock_mode": "realtime", "real_time_factor": 1.0, "control_period": 1.0 / 30.0,
     "frame_id": "world", "camera_frame_id": "camera_optical", "gui": False,
-    "seed": 0, "num_blocks": 12, "num_to_pick": 6,
+    "seed": 0, "num_blocks": 12, "cell_file": "",
     "human.model": "gaussian", "human.sigma": 0.08, "human.resample_period": 2.0,
     "human.speed": 0.3, "human.static_positions": [0.9, -0.2, 0.9, 0.2],
     "camera_rate": 1.0, "camera_worker": True, "markers_rate": 5.0,
@@ -84,7 +85,7 @@ class SimNodeConfig:
     gui: bool
     seed: int
     num_blocks: int
-    num_to_pick: int
+    cell_file: str
     human_model: str
     sigma: float
     resample_period: float
@@ -102,7 +103,7 @@ class SimNodeConfig:
         config = cls(
             v["clock_mode"], float(v["real_time_factor"]), float(v["control_period"]),
             v["frame_id"], v["camera_frame_id"], bool(v["gui"]), int(v["seed"]),
-            int(v["num_blocks"]), int(v["num_to_pick"]), v["human.model"],
+            int(v["num_blocks"]), str(v["cell_file"]), v["human.model"],
             float(v["human.sigma"]), float(v["human.resample_period"]), float(v["human.speed"]),
             tuple(float(x) for x in v["human.static_positions"]), float(v["camera_rate"]),
             bool(v["camera_worker"]), float(v["markers_rate"]), float(v["sync.republish_period"]),
@@ -129,7 +130,8 @@ class SimNode(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         cfg = self.config
-        world_kwargs = {"control_period": cfg.control_period, "human_speed": cfg.human_speed}
+        world_kwargs = {"scene": cell_from_parameter(cfg.cell_file),
+                        "control_period": cfg.control_period, "human_speed": cfg.human_speed}
         self.world = World(gui=cfg.gui, **world_kwargs)
         # Realtime mode renders in a mirror World in a child process so ticks never stall.
         self._camera_worker = (CameraWorker(world_kwargs) if cfg.clock_mode == "realtime"
@@ -367,13 +369,11 @@ def main(args=None) -> None:
     rclpy.init(args=args)
     node = None
     try:
-        node = SimNode()
+        with exit_on_bad_configuration("sim_node", ParameterException):
+            node = SimNode()
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except ValueError as exc:  # a bad parameter: say which, exit 2 like a CLI usage error
-        rclpy.logging.get_logger("sim_node").fatal(f"bad configuration: {exc}")
-        sys.exit(2)
     finally:
         if node is not None:
             node.destroy_node()

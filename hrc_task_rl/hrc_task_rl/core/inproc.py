@@ -9,7 +9,7 @@ from __future__ import annotations
 import logging
 
 import numpy as np
-from hrc_domain.scene import SceneConfig, default_cell
+from hrc_domain.scene import SceneConfig, load_cell
 from hrc_domain.types import Block, BlockState, HumanArmsState
 
 from .env import HrcEnv
@@ -111,7 +111,8 @@ def make_inproc_env(human_model: str = "gaussian", num_blocks: int = 12, num_to_
                     max_steps: int = 20, arm_marking: str = "footprint",
                     weights: dict | None = None, human_params: dict | None = None,
                     motion: dict | None = None, occupied_hold: float = 1.0,
-                    goal_check: str = "motion", scene: SceneConfig | None = None) -> HrcEnv:
+                    goal_check: str = "motion", scene: SceneConfig | None = None,
+                    cell_file: str = "") -> HrcEnv:
     """Build the in-process HrcEnv (the entry point of the registered ``HrcTask*`` ids).
 
     Args:
@@ -122,12 +123,13 @@ def make_inproc_env(human_model: str = "gaussian", num_blocks: int = 12, num_to_
             parameters), passed to ``hrc_motion``'s in-process stack builder.
         goal_check: ``"motion"`` (hrc_motion's model on the pick-and-drop goals, with the
             stack's inflation) or ``"column"`` (see :mod:`hrc_task_rl.core.goal_check`).
-        scene: geometry (default ``default_cell()``).
+        scene: geometry; when None, the cell of ``cell_file`` (a cell YAML path, "" = the
+            default cell: hrc_domain.scene.load_cell).
     """
     from hrc_motion.core.stack import build_inprocess_stack
     from hrc_sim.core.world import World
 
-    scene = scene or default_cell()
+    scene = scene or load_cell(cell_file)
     world = World(scene=scene)
     stack = build_inprocess_stack(world, scene=scene, **(motion or {}))
     return HrcEnv(

@@ -17,7 +17,7 @@ task/reward core is :class:`~hrc_task_rl.core.env.HrcEnv`'s; only the collaborat
 
 from __future__ import annotations
 
-from hrc_domain.scene import SceneConfig, default_cell
+from hrc_domain.scene import SceneConfig, load_cell
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 
@@ -50,6 +50,8 @@ class HrcRosEnv(HrcEnv):
         goal_check, inflation: the goal check by name (``"motion"`` or ``"column"``) and its
             arm inflation, metres (keep it equal to the motion server's ``inflation``).
         num_to_pick, max_steps, arm_marking, weights (dict), occupied_hold, scene: as HrcEnv.
+        cell_file: the cell YAML (hrc_domain.scene.load_cell; "" = the default cell) when no
+            ``scene`` is given; keep it the one sim_node and motion_server were given.
     """
 
     def __init__(self, node: Node, source: str = "sim", tasks_topic: str | None = None,
@@ -60,10 +62,10 @@ class HrcRosEnv(HrcEnv):
                  weights: dict | None = None, occupied_hold: float = 1.0,
                  timeout: float = 30.0, task_timeout: float = 300.0,
                  goal_check: str = "motion", inflation: float = 0.02,
-                 scene: SceneConfig | None = None) -> None:
+                 scene: SceneConfig | None = None, cell_file: str = "") -> None:
         if source not in SOURCES:
             raise ValueError(f"source must be one of {sorted(SOURCES)}, got {source!r}")
-        scene = scene or default_cell()
+        scene = scene or load_cell(cell_file)
         group = ReentrantCallbackGroup()
         default_tasks, default_arms = SOURCES[source]
         world = RosTaskWorld(node, tasks_topic or default_tasks, arms_topic or default_arms,

@@ -15,8 +15,10 @@ import sys
 import threading
 
 import rclpy
+from hrc_domain.startup import cell_from_parameter, exit_on_bad_configuration
 from hrc_motion.ros.executors import MultiThreadedExecutor
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.task import Future
@@ -53,11 +55,12 @@ class TaskPlannerNode(Node):
         self.declare_parameter("startup_timeout", 60.0)
         self.declare_parameter("timeout", 30.0)
         self.declare_parameter("task_timeout", 300.0)
+        self.declare_parameter("cell_file", "")
         params = {name: self.get_parameter(name).value for name in (
             "strategy", "model_path", "episodes", "seed", "source", "num_blocks", "num_to_pick",
             "max_steps", "human_model", "sigma", "resample_period", "occupied_hold",
             "arm_marking", "goal_check", "inflation", "startup_timeout", "timeout",
-            "task_timeout")}
+            "task_timeout", "cell_file")}
         if params["strategy"] not in STRATEGY_NAMES:
             raise ValueError(f"strategy must be one of {STRATEGY_NAMES}, got "
                              f"{params['strategy']!r}")
@@ -75,7 +78,8 @@ class TaskPlannerNode(Node):
             num_to_pick=params["num_to_pick"], max_steps=params["max_steps"],
             arm_marking=params["arm_marking"], occupied_hold=params["occupied_hold"],
             timeout=params["timeout"], task_timeout=params["task_timeout"],
-            goal_check=params["goal_check"], inflation=params["inflation"])
+            goal_check=params["goal_check"], inflation=params["inflation"],
+            scene=cell_from_parameter(params["cell_file"]))
         model = None
         if params["strategy"] == "ppo":
             model = params["model_path"] or str(default_policy_path())
@@ -169,7 +173,8 @@ def main(args=None) -> None:
     node = None
     executor = MultiThreadedExecutor(num_threads=4)
     try:
-        node = TaskPlannerNode()
+        with exit_on_bad_configuration("task_planner", ParameterException, FileNotFoundError):
+            node = TaskPlannerNode()
         executor.add_node(node)
         node.start()
         # Not spin_until_future_complete: each of its spin_once calls adds a done-callback to
@@ -179,9 +184,6 @@ def main(args=None) -> None:
         code = node.exit_code
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except (ValueError, FileNotFoundError) as exc:  # bad parameters, missing model
-        print(f"task_planner: {exc}", file=sys.stderr)
-        code = 2
     finally:
         executor.shutdown(timeout_sec=1.0)
         if node is not None:
