@@ -8,10 +8,11 @@ import pytest
 import yaml
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point
+from hrc_domain.scene import CELLS_DIR, default_cell, load_cell
 from hrc_domain.types import Capsule, CapsuleKind, HumanArmsState, Side
 from hrc_perception.core.tasks import TrackedBlock, TrackStatus
 from hrc_perception.ros import conversions
-from hrc_perception.ros.perception_node import PARAMETERS
+from hrc_perception.ros.perception_node import PARAMETERS, cell_parameters
 from sensor_msgs.msg import CameraInfo, Image
 
 from hrc_interfaces.msg import HumanArms, Skeleton
@@ -101,6 +102,21 @@ def test_parameter_file_mirrors_node_defaults():
                 yield f"{prefix}{key}", value
 
     assert dict(flatten(tree)) == PARAMETERS
+    assert not set(cell_parameters(default_cell())) & set(PARAMETERS)  # they follow the cell
+
+
+@pytest.mark.parametrize("cell_name", ["panda_table.yaml", "narrow_table.yaml"])
+def test_default_extrinsic_and_task_region_follow_the_cell(cell_name):
+    from hrc_perception.core.frames import parse_transform
+    from hrc_sim.core.camera import CameraConfig
+
+    cell = load_cell(CELLS_DIR / cell_name)
+    derived = cell_parameters(cell)
+    np.testing.assert_allclose(parse_transform(derived["camera.extrinsic"], "camera.extrinsic"),
+                               CameraConfig.overhead(cell).world_from_camera(), atol=1e-12)
+    np.testing.assert_allclose(derived["tasks.region_low"], np.array(cell.workspace_low) - 0.05)
+    np.testing.assert_allclose(derived["tasks.region_high"],
+                               np.array(cell.workspace_high) + 0.05)
 
 
 def test_core_does_not_import_ros():

@@ -93,3 +93,23 @@ def test_compare_cli_writes_rows_and_a_table(tmp_path, capsys):
         rows = list(csv.DictReader(handle))
     assert [r["strategy"] for r in rows] == ["random", "logical"]
     assert all(r["seed"] == "3" and 1 <= int(r["steps"]) <= 2 for r in rows)
+
+
+def test_the_env_follows_its_cell_file():
+    from hrc_domain.scene import CELLS_DIR, load_cell
+
+    cell_file = str(CELLS_DIR / "narrow_table.yaml")
+    cell = load_cell(cell_file)
+    env = make_inproc_env(cell_file=cell_file, num_blocks=6, **FAST)
+    try:
+        assert env.scene == env.world.world.scene == cell
+        np.testing.assert_allclose(env.task.actions.to_xy([-1, -1]), cell.workspace_low)
+        np.testing.assert_allclose(env.task.actions.to_xy([1, 1]), cell.workspace_high)
+        np.testing.assert_allclose(env.grid.low, cell.workspace_low)
+        np.testing.assert_allclose(env.grid.high, cell.workspace_high)
+        obs, _ = env.reset(seed=2)
+        blocks = env.planner_view().blocks
+        assert len(blocks) == 6 and all(cell.in_workspace(b.position[:2]) for b in blocks)
+        assert obs[0].sum() == 6  # every block lies in a cell of this cell's grid
+    finally:
+        env.close()

@@ -79,3 +79,16 @@ def test_ros_env_passes_the_env_checkers(ros_graph, ros_peer):
     env.spec = None
     check_env(env, skip_render_check=True)
     sb3_check_env(env, warn=False)
+
+
+def test_the_ros_env_follows_its_cell_file(ros_peer):
+    from hrc_domain.scene import CELLS_DIR, load_cell
+
+    cell_file = str(CELLS_DIR / "narrow_table.yaml")
+    cell = load_cell(cell_file)
+    env = HrcRosEnv(ros_peer.node, goal_check="motion", cell_file=cell_file)
+    assert env.scene == env.goal_check.scene == cell
+    np.testing.assert_allclose(env.task.actions.to_xy([1, -1]),
+                               (cell.workspace_high[0], cell.workspace_low[1]))
+    np.testing.assert_allclose((env.grid.low, env.grid.high),
+                               (cell.workspace_low, cell.workspace_high))
