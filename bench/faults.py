@@ -28,10 +28,8 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path[:0] = [str(ROOT / "launch_scripts"), str(ROOT / "tests"),
-                str(ROOT / "tests" / "reliability")]
+sys.path[:0] = [str(ROOT / "launch_scripts"), str(ROOT / "tests" / "reliability")]
 
-from conftest import RosPeer, claimed_domain  # noqa: E402
 from graph_faults import (  # noqa: E402
     MOVING,
     ArmsRelay,
@@ -43,7 +41,7 @@ from graph_faults import (  # noqa: E402
     start_sim,
     use_short_lease,
 )
-from hrc_graph import Graph  # noqa: E402
+from hrc_graph import Graph, RosPeer, claimed_domain  # noqa: E402
 
 TIMEOUT = 120.0
 

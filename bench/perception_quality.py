@@ -165,9 +165,7 @@ def run_loop(source: str, seed: int, num_to_pick: int, camera_rate: float,
              domain_id: int, strategy: str, clock_mode: str) -> list:
     """One task_planner episode in a fresh sync-mode graph; its StepRecords."""
     sys.path.insert(0, str(ROOT / "launch_scripts"))
-    sys.path.insert(0, str(ROOT / "tests"))
-    from conftest import RosPeer
-    from hrc_graph import Graph
+    from hrc_graph import Graph, RosPeer
 
     from hrc_interfaces.msg import StepRecord, TaskObjectArray
 

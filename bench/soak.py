@@ -32,10 +32,16 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path[:0] = [str(ROOT / "launch_scripts"), str(ROOT / "tests")]
+sys.path.insert(0, str(ROOT / "launch_scripts"))
 
-from conftest import RosPeer, claimed_domain  # noqa: E402
-from hrc_graph import Graph, NodeProcess, dead_fastdds_segments, fastdds_segments  # noqa: E402
+from hrc_graph import (  # noqa: E402
+    Graph,
+    NodeProcess,
+    RosPeer,
+    claimed_domain,
+    dead_fastdds_segments,
+    fastdds_segments,
+)
 
 from hrc_interfaces.msg import StepRecord  # noqa: E402
 

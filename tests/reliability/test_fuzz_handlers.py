@@ -12,9 +12,7 @@ accepted, but never raise. The DDS path is proven with smaller samples in test_f
 
 from __future__ import annotations
 
-import importlib.util
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -42,6 +40,7 @@ from fuzz_inputs import (
 from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion
 from hrc_domain.panda import ARM_JOINT_NAMES, Q_HOME
 from hrc_domain.skeleton import BODY_18_NAMES
+from hrc_graph import claimed_domain
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from rclpy.parameter import Parameter
@@ -58,16 +57,6 @@ FUZZ = settings(max_examples=EXAMPLES, deadline=None, database=None, derandomize
 TALLY = Tally()
 
 
-def _claimed_domain():
-    """tests/conftest.py's domain claim. Loaded by path: in a whole-suite run the module named
-    ``conftest`` is whichever directory's conftest pytest imported last."""
-    path = Path(__file__).resolve().parents[1] / "conftest.py"
-    spec = importlib.util.spec_from_file_location("hrc_tests_root_conftest", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module.claimed_domain()
-
-
 @pytest.fixture(scope="module", autouse=True)
 def ros_context():
     """The default rclpy context on a claimed test domain (the node classes use it).
@@ -75,7 +64,7 @@ def ros_context():
     ``task_wait:=0``: the motion server answers an unknown task id at once instead of waiting
     for a task list that might still bring it (what makes hundreds of examples affordable).
     """
-    with _claimed_domain() as domain:
+    with claimed_domain() as domain:
         rclpy.init(args=["--ros-args", "-p", "task_wait:=0.0"], domain_id=domain)
         try:
             yield
