@@ -3,6 +3,8 @@ fast (numpy / float) checkers agree with the exact FCL checker."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pybullet
 import pybullet_data
@@ -43,9 +45,16 @@ def human_arm_near_robot(q, rng, gap_low=-0.02, gap_high=0.06) -> tuple[Capsule,
     )
 
 
+def mesh_vertices(mesh: str) -> np.ndarray:
+    """(V, 3) vertices of pybullet_data's franka_panda/meshes/collision/<mesh>.obj, metres."""
+    path = Path(pybullet_data.getDataPath()) / "franka_panda" / "meshes" / "collision"
+    lines = (path / f"{mesh}.obj").read_text().splitlines()
+    return np.array([[float(x) for x in line.split()[1:4]] for line in lines if line[:2] == "v "])
+
+
 @pytest.mark.parametrize("capsule", capsules.PANDA_CAPSULES, ids=lambda c: str(c.frame))
 def test_capsule_encloses_every_mesh_vertex_with_padding(capsule):
-    vertices = capsules.mesh_vertices(capsule.mesh)
+    vertices = mesh_vertices(capsule.mesh)
     if kinematics.FRAME_NAMES[capsule.frame] == "panda_rightfinger":
         vertices = vertices * np.array([-1.0, -1.0, 1.0])  # URDF turns this mesh by pi about z
     start, end = np.array(capsule.start), np.array(capsule.end)

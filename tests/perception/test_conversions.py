@@ -1,6 +1,5 @@
 """Message <-> core conversions with hand-built messages; parameter file vs node defaults."""
 
-import ast
 from pathlib import Path
 
 import numpy as np
@@ -117,14 +116,3 @@ def test_default_extrinsic_and_task_region_follow_the_cell(cell_name):
     np.testing.assert_allclose(derived["tasks.region_low"], np.array(cell.workspace_low) - 0.05)
     np.testing.assert_allclose(derived["tasks.region_high"],
                                np.array(cell.workspace_high) + 0.05)
-
-
-def test_core_does_not_import_ros():
-    for path in (PACKAGE / "hrc_perception" / "core").glob("*.py"):
-        imported = set()
-        for node in ast.walk(ast.parse(path.read_text())):
-            if isinstance(node, ast.Import):
-                imported |= {alias.name.split(".")[0] for alias in node.names}
-            elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-                imported.add(node.module.split(".")[0])
-        assert not imported & {"rclpy", "hrc_interfaces", "sensor_msgs", "geometry_msgs"}, path

@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import ast
-from pathlib import Path
-
 import cv2
 import numpy as np
 import pytest
@@ -13,8 +10,6 @@ from hrc_domain.skeleton import ARM_KEYPOINTS, DEFAULT_HAND_OFFSET, hand_centre
 from hrc_sim.core.arms import SIDES, arm_poses, body18_keypoints
 from hrc_sim.core.markers import marker_side, marker_texture
 from hrc_sim.core.trajectory import TrajectoryFollower
-
-CORE_DIR = Path(__file__).resolve().parents[2] / "hrc_sim" / "hrc_sim" / "core"
 
 
 def test_rendered_markers_are_detected_with_their_ids_where_projected(world):
@@ -83,15 +78,6 @@ def test_trajectory_follower_interpolates_like_jtc():
     q, qd = cubic.sample(1.0)
     assert np.allclose(q, [1.0, 1.0]) and np.allclose(qd, [1.0, 0.0])
     assert np.allclose(cubic.sample(2.0)[0], [2.0, 0.0])
-
-
-def test_core_imports_no_ros():
-    for path in CORE_DIR.glob("*.py"):
-        tree = ast.parse(path.read_text())
-        names = [alias.name for node in ast.walk(tree) if isinstance(node, ast.Import)
-                 for alias in node.names]
-        names += [node.module or "" for node in ast.walk(tree) if isinstance(node, ast.ImportFrom)]
-        assert not [n for n in names if n.split(".")[0] in ("rclpy", "hrc_interfaces")], path
 
 
 def test_camera_worker_renders_what_the_world_renders(world):

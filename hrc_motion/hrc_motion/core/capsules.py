@@ -3,8 +3,8 @@
 ``PANDA_CAPSULES`` holds one capsule per collision mesh of the pybullet_data Panda URDF
 (link0..link7, hand, two fingers), each enclosing every vertex of its mesh (hence its convex
 hull, which is what pybullet collides) plus ``MESH_PADDING``. They were fitted with
-``fit_capsule`` (minimum-volume search over axis directions) on the meshes from
-``mesh_vertices``; the tests re-check enclosure and that they never miss a pybullet mesh
+``fit_capsule`` (minimum-volume search over axis directions) on the meshes' vertices;
+tests/motion/test_collision.py re-checks enclosure and that they never miss a pybullet mesh
 contact.
 
 Distances here are between segments (capsule axes) or a segment and an axis-aligned box; a
@@ -14,7 +14,6 @@ broadcast over leading dimensions: points are (..., 3) float64 metres.
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
@@ -45,7 +44,7 @@ def _capsule(frame: str, start, end, fitted_radius: float, mesh: str) -> LinkCap
     return LinkCapsule(FRAME_INDEX[frame], start, end, fitted_radius + MESH_PADDING, mesh)
 
 
-# Fitted by fit_capsule on mesh_vertices(mesh); the right finger's mesh is turned by pi about
+# Fitted by fit_capsule on the mesh's vertices; the right finger's mesh is turned by pi about
 # z in the URDF, so its capsule is the left one's with x and y negated.
 PANDA_CAPSULES: tuple[LinkCapsule, ...] = (
     _capsule("panda_link0", (-0.0002, 0.0, 0.0511), (-0.0569, -0.0001, 0.0177), 0.1047, "link0"),
@@ -68,15 +67,6 @@ PANDA_CAPSULES: tuple[LinkCapsule, ...] = (
 )
 # The base sits on the table: it is checked against the human arms only.
 BASE_CAPSULE_INDEX = 0
-
-
-def mesh_vertices(mesh: str) -> np.ndarray:
-    """(V, 3) vertices of pybullet_data's franka_panda/meshes/collision/<mesh>.obj, metres."""
-    import pybullet_data  # data files only; imported lazily so run time never needs it
-
-    path = Path(pybullet_data.getDataPath()) / "franka_panda" / "meshes" / "collision"
-    lines = (path / f"{mesh}.obj").read_text().splitlines()
-    return np.array([[float(x) for x in line.split()[1:4]] for line in lines if line[:2] == "v "])
 
 
 def _fit_along(
