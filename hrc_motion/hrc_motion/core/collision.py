@@ -197,7 +197,7 @@ class CollisionModel:
         else:
             start = end = np.zeros((0, 3))
             radius = np.zeros(0)
-        scalar = [(tuple(c.start), tuple(c.end), c.radius) for c in capsules]
+        human_tuples = [(tuple(c.start), tuple(c.end), c.radius) for c in capsules]
         # Bounding box of all human primitives grown by radius + inflation (empty: inverted).
         if capsules:
             grow = (radius + self.inflation)[:, None]
@@ -208,7 +208,7 @@ class CollisionModel:
             box = (np.inf, np.inf, np.inf, -np.inf, -np.inf, -np.inf)
         centre = 0.5 * (start + end)
         reach = 0.5 * np.linalg.norm(end - start, axis=-1) + radius
-        return capsules, start, end, radius, scalar, box, centre, reach
+        return capsules, start, end, radius, human_tuples, box, centre, reach
 
     def _restore_human(self, fields: tuple) -> None:
         (self.human_capsules, self._human_start, self._human_end, self._human_radius,

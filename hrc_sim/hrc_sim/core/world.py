@@ -403,7 +403,7 @@ class World:
         previous_poses = self._poses
         self._hands = self.human_model.advance(self.control_period)
         self._place_arms()
-        bodies = self._safety_bodies()
+        safety_bodies = self._safety_bodies()
         # Separation bounds (core/safety.py): the last tick's distance, less how far the arms
         # moved, is a lower bound on the distance at the start of this tick.
         bounded = self.separation_bound and self._separation_known
@@ -429,12 +429,12 @@ class World:
                 moved = self._robot_displacement(start)
                 if lower - moved > CONTACT_MARGIN:
                     continue  # no contact possible at this step: the query would find none
-            self._monitor.collect_contacts(bodies)
+            self._monitor.collect_contacts(safety_bodies)
         if self._follower is not None and self.time >= self._follower.end_time:
             self._follower = None  # the hold target already equals its last waypoint
         self._update_bin_states()
         upper = (self._monitor.tick_min_distance + shift + moved) if bounded else np.inf
-        self._monitor.end_tick(bodies, upper_bound=upper)
+        self._monitor.end_tick(safety_bodies, upper_bound=upper)
         self._separation_known = True
 
     def _command_arm(self, q_des, qd_des) -> None:
