@@ -64,6 +64,7 @@ import contextlib
 import logging
 import shutil
 import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -88,7 +89,6 @@ from .human_motion import (
 )
 from .layout import scatter_blocks
 from .markers import aruco_dictionary, write_block_assets
-from .render_worker import VisualState
 from .safety import (
     CONTACT_MARGIN,
     DISTANCE_HORIZON,
@@ -114,6 +114,22 @@ _BOUND_JOINTS = ARM_JOINTS + FINGER_JOINTS
 _ZERO_VELOCITY = (0.0,) * 7
 
 
+@dataclass(frozen=True)
+class VisualState:
+    """What a camera sees of a World at one instant.
+
+    Attributes:
+        joint_positions: (7,) rad; finger_positions: (2,) m.
+        block_poses: {block id: ((3,) position m, (4,) quaternion xyzw)}.
+        hands: (2, 2) hand-sphere centres (left, right), metres.
+    """
+
+    joint_positions: np.ndarray
+    finger_positions: np.ndarray
+    block_poses: dict
+    hands: np.ndarray
+
+
 class World:
     """One simulated HRC cell in its own PyBullet client (see the module docstring).
 
@@ -122,7 +138,7 @@ class World:
         control_period: seconds per ``step_control_period``; a multiple of 1/physics_hz.
         gui: open the PyBullet GUI instead of DIRECT.
         physics_hz: physics steps per second.
-        camera: the overhead camera (default CameraConfig()).
+        camera: the overhead camera (default CameraConfig.overhead(scene)).
         aruco_dictionary_name: cv2.aruco dictionary name for the block markers.
         hand_offset: wrist -> hand-sphere centre distance (metres, core/skeleton.py).
         human_speed: bound on the human hand speed (m/s) for the sampling models.
@@ -153,7 +169,7 @@ class World:
             raise ValueError(f"control_period {control_period} s must be a positive multiple "
                              f"of the physics step 1/{physics_hz} s")
         self.scene = scene or default_cell()
-        self.camera = camera or CameraConfig()
+        self.camera = camera or CameraConfig.overhead(self.scene)
         self.physics_dt = 1.0 / physics_hz
         self.substeps = int(round(substeps))
         self.control_period = self.substeps * self.physics_dt
@@ -420,7 +436,7 @@ class World:
         previous_poses = self._poses
         self._hands = self.human_model.advance(self.control_period)
         self._place_arms()
-        bodies = self._safety_bodies()
+        safety_bodies = self._safety_bodies()
         # Separation bounds (core/safety.py): the last tick's distance, less how far the arms
         # moved, is a lower bound on the distance at the start of this tick.
         bounded = self.separation_bound and self._separation_known
@@ -446,12 +462,12 @@ class World:
                 moved = self._robot_displacement(start)
                 if lower - moved > CONTACT_MARGIN:
                     continue  # no contact possible at this step: the query would find none
-            self._monitor.collect_contacts(bodies)
+            self._monitor.collect_contacts(safety_bodies)
         if self._follower is not None and self.time >= self._follower.end_time:
             self._follower = None  # the hold target already equals its last waypoint
         self._update_bin_states()
         upper = (self._monitor.tick_min_distance + shift + moved) if bounded else np.inf
-        self._monitor.end_tick(bodies, upper_bound=upper)
+        self._monitor.end_tick(safety_bodies, upper_bound=upper)
         self._separation_known = True
 
     def _step_kinematic(self) -> None:

@@ -11,7 +11,7 @@ import logging
 from collections.abc import Sequence
 
 import numpy as np
-from hrc_domain.scene import SceneConfig, default_cell
+from hrc_domain.scene import SceneConfig, load_cell
 from hrc_domain.types import Block, BlockState, HumanArmsState
 
 from .env import HrcEnv
@@ -153,7 +153,7 @@ def make_inproc_env(human_model: str = "gaussian", num_blocks: int = 12, num_to_
                     motion: dict | None = None, occupied_hold: float = 1.0,
                     goal_check: str = "motion", scene: SceneConfig | None = None,
                     physics: str = "dynamic", observation=(),
-                    history_tau: float = DEFAULT_HISTORY_TAU) -> HrcEnv:
+                    history_tau: float = DEFAULT_HISTORY_TAU, cell_file: str = "") -> HrcEnv:
     """Build the in-process HrcEnv (the entry point of the registered ``HrcTask*`` ids).
 
     Args:
@@ -164,7 +164,8 @@ def make_inproc_env(human_model: str = "gaussian", num_blocks: int = 12, num_to_
             parameters), passed to ``hrc_motion``'s in-process stack builder.
         goal_check: ``"motion"`` (hrc_motion's model on the pick-and-drop goals, with the
             stack's inflation) or ``"column"`` (see :mod:`hrc_task_rl.core.goal_check`).
-        scene: geometry (default ``default_cell()``).
+        scene: geometry; when None, the cell of ``cell_file`` (a cell YAML path, "" = the
+            default cell: hrc_domain.scene.load_cell).
         physics: the World's fidelity, ``"dynamic"`` (PyBullet dynamics: evaluation) or
             ``"kinematic"`` (the commanded trajectory followed exactly: fast, for training).
         observation, history_tau: extra observation layers (see :class:`HrcEnv`).
@@ -172,7 +173,7 @@ def make_inproc_env(human_model: str = "gaussian", num_blocks: int = 12, num_to_
     from hrc_motion.core.stack import build_inprocess_stack
     from hrc_sim.core.world import World
 
-    scene = scene or default_cell()
+    scene = scene or load_cell(cell_file)
     world = World(scene=scene, physics=physics)
     stack = build_inprocess_stack(world, scene=scene, **(motion or {}))
     return HrcEnv(

@@ -17,7 +17,7 @@ task/reward core is :class:`~hrc_task_rl.core.env.HrcEnv`'s; only the collaborat
 
 from __future__ import annotations
 
-from hrc_domain.scene import SceneConfig, default_cell
+from hrc_domain.scene import SceneConfig, load_cell
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 
@@ -53,6 +53,8 @@ class HrcRosEnv(HrcEnv):
         num_to_pick, max_steps, arm_marking, weights (dict), occupied_hold, scene,
             observation, history_tau: as HrcEnv (the extra layers use only the task list and
             the arms topic, so they are the same over ``"perception"``).
+        cell_file: the cell YAML (hrc_domain.scene.load_cell; "" = the default cell) when no
+            ``scene`` is given; keep it the one sim_node and motion_server were given.
     """
 
     def __init__(self, node: Node, source: str = "sim", tasks_topic: str | None = None,
@@ -64,10 +66,10 @@ class HrcRosEnv(HrcEnv):
                  timeout: float = 30.0, task_timeout: float = 300.0,
                  goal_check: str = "motion", inflation: float = 0.02,
                  scene: SceneConfig | None = None, observation=(),
-                 history_tau: float = DEFAULT_HISTORY_TAU) -> None:
+                 history_tau: float = DEFAULT_HISTORY_TAU, cell_file: str = "") -> None:
         if source not in SOURCES:
             raise ValueError(f"source must be one of {sorted(SOURCES)}, got {source!r}")
-        scene = scene or default_cell()
+        scene = scene or load_cell(cell_file)
         group = ReentrantCallbackGroup()
         default_tasks, default_arms = SOURCES[source]
         world = RosTaskWorld(node, tasks_topic or default_tasks, arms_topic or default_arms,
