@@ -1,4 +1,4 @@
-"""Layering: every core/ (and hrc_domain) imports no ROS, nothing but hrc_sim imports pybullet,
+"""Layering: every core/ (and hrc_domain outside its ros/ shell) imports no ROS, nothing but hrc_sim imports pybullet,
 and the robot-side nodes import and construct with pybullet unimportable."""
 
 from __future__ import annotations
@@ -42,7 +42,10 @@ def python_files(directory: Path) -> list[Path]:
 def test_no_core_and_not_the_domain_contract_imports_ros():
     offenders = []
     for directory in PURE_DIRS:
-        for path in python_files(directory):
+        # hrc_domain/ros/ is the contract's ROS shell (message conversions, lean entities),
+        # as each package's ros/ is its own; nothing in the pure part imports it.
+        for path in (p for p in python_files(directory)
+                     if "ros" not in p.relative_to(directory).parts):
             for name in imports(path):
                 top = name.split(".")[0]
                 relative_shell = name.startswith(".") and name.lstrip(".").split(".")[0] == "ros"
