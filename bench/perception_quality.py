@@ -1,4 +1,4 @@
-"""Perception quality on images rendered by hrc_sim's PyBullet World (issue 6 figures).
+"""Perception quality on images rendered by hrc_sim's PyBullet World (docs/perception.md).
 
 Per scene (seeded): a World episode with 4-12 blocks and gaussian human motion advanced a random
 number of ticks, one 640x480 ER_TINY_RENDERER image, then:

@@ -10,7 +10,7 @@ Strategies: ``re-rrt`` (replan only when one of the next m waypoints is occupied
 paper's Fig. 3 runs it (``blind-k``: its path is not checked between replans, so a low rate
 is unsafe) and with our per-tick check of the next waypoint (``fixed-k``: holds instead of
 sending a rejected one). The last lines name, for each, the cheapest rate with no more
-contacts than re-RRT* and its replans as a multiple of re-RRT*'s (the issue's target). The robot
+contacts than re-RRT* and its replans as a multiple of re-RRT*'s (docs/replanning.md). The robot
 holds while planning; the latency is charged in sim time (measured planner wall time by
 default; ``--deterministic``: an iteration budget and a fixed charge).
 
@@ -105,7 +105,7 @@ def label(strategy: str, k: int) -> str:
 
 
 def equal_safety_ratio(results: list[dict]) -> str:
-    """The issue's figure: replans of the cheapest fixed-rate setting with no more contacts
+    """The headline figure: replans of the cheapest fixed-rate setting with no more contacts
     than re-RRT*, divided by re-RRT*'s, for the blind (paper) and the checked fixed-k."""
     ours = next((r for r in results if r["strategy"] == "re-RRT*"), None)
     if ours is None:

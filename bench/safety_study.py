@@ -1,4 +1,4 @@
-"""Safety study (issue 8): robot-human-arm contacts over many seeded in-process episodes.
+"""Safety study (docs/safety.md): robot-human-arm contacts over many seeded in-process episodes.
 
 Every (strategy, human model) cell runs the same seeds (episode k: ``--seed + k``) on the
 in-process twin (hrc_sim World + hrc_motion re-RRT* executor + the task planner env). The

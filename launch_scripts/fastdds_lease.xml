@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8" ?>
 <!-- The bring-up's DDS participant lease: 4 s instead of FastDDS's 20 s, announced every 0.5 s
-     (also what fastdds_discovery.xml is for: late joiners found within ~0.8 s),
+     (as fastdds_discovery.xml, so late joiners are found quickly),
      so the rest of the graph notices a crashed node (e.g. motion_server, which restart-on-death
      then replaces) within ~4 s. Loaded through FASTRTPS_DEFAULT_PROFILES_FILE by
      hrc_bringup.py unless that variable is already set; rmw_fastrtps honours these discovery

@@ -23,7 +23,7 @@ from hrc_graph import (
 )
 
 # Before this process's first participant (any test's rclpy context): late-joining node
-# processes are then discovered within ~0.8 s, not up to 3 s (fastdds_discovery.xml).
+# processes are then discovered within a fraction of a second (fastdds_discovery.xml).
 default_fastdds_profile(os.environ)
 
 @pytest.fixture

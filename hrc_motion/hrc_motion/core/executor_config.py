@@ -31,8 +31,8 @@ class ExecutorConfig:
         goal_tolerance: max |joint error| (rad) at which the goal counts as reached.
         settle_speed: max joint speed (rad/s, over the last tick) at which the robot counts
             as at rest: a goal is reached only at rest, and `Executor.come_to_rest` waits for
-            it. A move used to end as the arm passed through its goal at up to 1.3 rad/s,
-            so a block was let go at ~1 m/s, thrown out of the bin or off the table.
+            it: a move that ended as the arm passed through its goal would let a block go
+            at speed, out of the bin or off the table (docs/safety.md, "Blocks, not only arms").
         settle_ticks: ticks the robot may take to converge once the path is used up.
         speed_scale: fraction of the Panda's joint velocity limits used between waypoints.
         latency_charge: "measured" (planner wall time) or "fixed" (`fixed_latency`).
@@ -52,10 +52,9 @@ class ExecutorConfig:
         sweep_height: grasp-point height (m above the table) below which a retreat prefers
             steps raising the grasp point at least as much as they move it sideways, when
             the best of them keeps ``sweep_clearance`` over the horizon. The checker does
-            not model the blocks on the table, and retreats sideways at grasp height swept
-            them across it (logical seed 1000: four blocks pushed at up to 2 m/s, two out
-            of the workspace); a hard rule instead cornered the robot under a descending
-            arm (bench/safety_study.py random/gaussian/90016, -4.4 cm).
+            not model the blocks on the table, and retreats sideways at grasp height sweep
+            them across it; a hard rule instead can corner the robot under a descending arm
+            (the episodes behind both: docs/safety.md, "Where each rule comes from").
         sweep_clearance: metres of timed clearance (retreat.choose_retreat's score) a rising
             step needs to be preferred; below it the best step of all is taken.
         rejoin_patience: ticks a re-RRT* robot that retreated off its plan stands (hold or

@@ -25,8 +25,8 @@ from hrc_domain.types import HumanArmsState
 def hold_configuration(measured: np.ndarray) -> np.ndarray:
     """The configuration to hold at: the measured one, clipped to the official joint limits.
 
-    Position control can leave a joint a fraction of a milliradian past its limit (seen: joint 7
-    0.4 mrad below Q_MIN); commanding that measured value back is rejected by the controller.
+    Position control can leave a joint a fraction of a milliradian past its limit
+    (docs/safety.md); commanding that measured value back is rejected by the controller.
     """
     return np.clip(np.asarray(measured, dtype=float), Q_MIN, Q_MAX)
 

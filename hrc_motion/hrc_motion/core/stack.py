@@ -61,7 +61,8 @@ class MotionStackConfig:
 
 
 # Metres added to the held cube's enclosing sphere: the sim's grasp is a constraint of finite
-# force, and the block trails the hand by up to 1.2 cm in the fastest moves (measured).
+# force, and the block trails the hand in the fastest moves (docs/safety.md, "Joint limits and
+# the carried block").
 HELD_BLOCK_SLACK = 0.02
 # Hand directions (base frame) every retreat also tries: up, and up at 45 degrees each way
 # (the human arms move over the table; see retreat.py).

@@ -12,9 +12,8 @@ Two costs of the Jazzy executor, measured on the motion server:
   project's never do: they store, validate, answer or hand over).
 - It yields every task that is "not executing and not done" on each spin, and a task handed
   to the pool is "not executing" until a pool thread starts it. So while one waits for a thread,
-  the spinning thread submits it again and again without waiting on the wait set (measured:
-  motion_server spun 123 000 times and re-checked ~180 queued tasks per spin for six
-  pick-and-drops, 242 CPU-seconds where 7 were needed). Fixed upstream after Jazzy; here a task
+  the spinning thread submits it again and again without waiting on the wait set (its cost on
+  the motion server: docs/performance.md). Fixed upstream after Jazzy; here a task
   is submitted once and, while it still waits for a pool thread, the spinning thread steps aside.
 """
 

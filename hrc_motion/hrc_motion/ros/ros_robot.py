@@ -318,7 +318,7 @@ class RosRobot:
         # Half a period of slack: stamps are rounded to the sim's physics step.
         # A state from a clock that went back (the sim reset or restarted while this tick
         # began) is the next state too: waiting for one newer than ``start`` would wait for
-        # ever (seen: the first task after a reset on a restarted sim timed out).
+        # ever (a task right after a reset on a restarted sim would time out).
         newer = self._read_until(
             lambda: self._stamp >= start + 0.5 * self._period or (
                 self._states_received > count and self._stamp < start - 0.5 * self._period),

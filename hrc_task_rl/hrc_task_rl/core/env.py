@@ -186,8 +186,8 @@ class HrcEnv(gym.Env):
         """The remaining blocks the robot may be sent to: those whose centre lies in the
         table workspace (where the action points and the grid looks). A block pushed out of
         it (the robot knocks one now and then) is lost to the episode like one in the bin:
-        the pick-and-drop rejects it, and a strategy aiming at it failed every step after
-        (logical, seed 1000: 16 failures of 20 steps)."""
+        the pick-and-drop rejects it, and a strategy aiming at it would fail every step after
+        (docs/safety.md, "Blocks, not only arms")."""
         return tuple(b for b in self.world.remaining_blocks()
                      if self.scene.in_workspace(b.position[:2]))
 

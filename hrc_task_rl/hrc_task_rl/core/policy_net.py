@@ -1,8 +1,8 @@
 """A spatial actor-critic for the task planner: a conv score map whose soft-argmax is the action.
 
 The paper's policy is an MLP over the flattened 3×10×10 grid; it has to learn, separately for
-each of the 100 cells, that a block there is worth aiming at unless an arm covers it (measured:
-its learning curve is flat at about twice the logical baseline's failures). Whether a block is
+each of the 100 cells, that a block there is worth aiming at unless an arm covers it (its
+learning curve: docs/training.md). Whether a block is
 a good task is a *local* question — a block in the cell, no arm on or next to it — so a small
 convolution answers it once for every cell, and the action can point at the best-scoring cell
 directly:
@@ -54,8 +54,8 @@ class SoftArgmaxExtractor(BaseFeaturesExtractor):
         channels: hidden conv channels.
         block_bias: initial weight of the block layer added to the scores (a prior that the
             policy should point at a cell with a block; learnable). 5 rather than 2: fewer
-            failures early in training on the surrogate (bench/ppo_surrogate.py, 60 episodes,
-            log_std_init -1: 4.92 vs 5.35 after 4 000 steps).
+            failures early in training on the surrogate (bench/ppo_surrogate.py; the
+            comparison is in docs/training.md).
     """
 
     def __init__(self, observation_space: gym.spaces.Box, channels: int = 16,

@@ -185,7 +185,7 @@ def main(args=None) -> None:
         executor.add_node(node)
         node.start()
         # Not spin_until_future_complete: each of its spin_once calls adds a done-callback to
-        # the future, which then grows for as long as the run lasts (~0.9 MiB per episode).
+        # the future, which then grows for as long as the run lasts (docs/reliability.md, soak).
         while not node.finished.done():
             executor.spin_once(timeout_sec=0.1)
         code = node.exit_code
