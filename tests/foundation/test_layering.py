@@ -1,5 +1,6 @@
 """Layering: every core/ (and hrc_domain outside its ros/ shell) imports no ROS, nothing but
-hrc_sim imports pybullet, and the robot-side nodes import and construct with pybullet unimportable."""
+hrc_sim imports pybullet, and the robot-side nodes import and construct with pybullet
+unimportable."""
 
 from __future__ import annotations
 
