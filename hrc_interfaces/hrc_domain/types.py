@@ -82,10 +82,28 @@ class Capsule:
             raise ValueError("Capsule end points must be finite")
         start.setflags(write=False)
         end.setflags(write=False)
+        return self._with_ends(start, end)
+
+    def moved_many(self, start_shifts: np.ndarray, end_shifts: np.ndarray
+                   ) -> tuple[Capsule, ...]:
+        """`moved` by each row of the (K, 3) displacements (metres), checked in one call:
+        the same end points (``start + start_shifts[k]``, element-wise) as K `moved`."""
+        starts, ends = self.start + start_shifts, self.end + end_shifts
+        if not (np.isfinite(starts).all() and np.isfinite(ends).all()):
+            raise ValueError("Capsule end points must be finite")
+        starts.setflags(write=False)
+        ends.setflags(write=False)
+        return tuple(self._with_ends(start, end) for start, end in zip(starts, ends))
+
+    def _with_ends(self, start: np.ndarray, end: np.ndarray) -> Capsule:
+        """This primitive with the given (read-only, finite) end points, unvalidated."""
         moved = object.__new__(Capsule)
-        for name, value in (("side", self.side), ("kind", self.kind), ("start", start),
-                            ("end", end), ("radius", self.radius)):
-            object.__setattr__(moved, name, value)
+        setter = object.__setattr__
+        setter(moved, "side", self.side)
+        setter(moved, "kind", self.kind)
+        setter(moved, "start", start)
+        setter(moved, "end", end)
+        setter(moved, "radius", self.radius)
         return moved
 
 

@@ -61,11 +61,12 @@ def swept_arms(previous: HumanArmsState | None, current: HumanArmsState, horizon
     if displacements is None:
         return current
     predicted = []
+    # k / copies for k = 1 .. copies (the same doubles as Python's k / copies), as a column:
+    # row k of f * move is the k-th copy's displacement, element-wise as one copy at a time.
+    fractions = (np.arange(1, copies + 1) / copies)[:, None]
     for now, moves in zip(current.capsules, displacements):
         if max(sqrt(m.dot(m)) for m in moves) > _STILL:
-            for k in range(1, copies + 1):
-                f = k / copies
-                predicted.append(now.moved(f * moves[0], f * moves[1]))
+            predicted.extend(now.moved_many(fractions * moves[0], fractions * moves[1]))
     return HumanArmsState(current.stamp, tuple(current.capsules) + tuple(predicted))
 
 

@@ -197,14 +197,15 @@ class CollisionModel:
             if not isinstance(capsule, Capsule):
                 raise TypeError(f"expected hrc_sim Capsule, got {type(capsule).__name__}")
         if capsules:
-            start = np.stack([c.start for c in capsules])  # (H, 3)
-            end = np.stack([c.end for c in capsules])
+            start = np.array([c.start for c in capsules])  # (H, 3)
+            end = np.array([c.end for c in capsules])
             radius = np.array([c.radius for c in capsules])
         else:
             start = end = np.zeros((0, 3))
             radius = np.zeros(0)
         # Python floats (the same values): the single-configuration check's arithmetic.
-        scalar = [(tuple(c.start.tolist()), tuple(c.end.tolist()), c.radius) for c in capsules]
+        scalar = list(zip(map(tuple, start.tolist()), map(tuple, end.tolist()),
+                          radius.tolist()))
         # Bounding box of all human primitives grown by radius + inflation (empty: inverted).
         if capsules:
             grow = (radius + self.inflation)[:, None]

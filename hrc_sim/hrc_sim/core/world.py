@@ -76,7 +76,7 @@ from hrc_domain.types import Block, BlockState, HumanArmsState
 from pybullet_utils.bullet_client import BulletClient
 
 from . import bodies
-from .arms import ArmPose, arm_poses, arms_state, segment_pose
+from .arms import ArmPose, arm_capsules, arm_poses, segment_pose
 from .camera import CameraConfig
 from .grasp import HeldBlock, select_block
 from .human_motion import (
@@ -545,6 +545,7 @@ class World:
             self.pb.resetBasePositionAndOrientation(cylinder, position, orientation)
             self.pb.resetBasePositionAndOrientation(sphere, pose.hand, (0, 0, 0, 1))
         self._poses = poses
+        self._arms_now: HumanArmsState | None = None  # human_arms() of these poses, once asked
 
     def _safety_bodies(self) -> list[int]:
         robot = [self.robot_id]
@@ -554,7 +555,13 @@ class World:
 
     def human_arms(self) -> HumanArmsState:
         """The arms' capsules (left cylinder, left sphere, right cylinder, right sphere) now."""
-        return arms_state(self._hands, self.scene, self.time, self.hand_offset)
+        # Built from the poses _place_arms derived from the same hands (arms_state's values),
+        # once per tick: the executor and the env both ask every tick.
+        arms = self._arms_now
+        if arms is None or arms.stamp != self.time:
+            arms = self._arms_now = HumanArmsState(self.time,
+                                                   arm_capsules(self._poses, self.scene))
+        return arms
 
     def hand_positions(self) -> np.ndarray:
         """(2, 2) hand-sphere centres (left, right) on the table plane, metres."""
