@@ -52,6 +52,19 @@ def test_compiled_clearance_and_hits_equal_numpy(held):
         assert 0.0 < hits.mean() < 1.0
 
 
+def test_compiled_self_hits_equal_numpy():
+    qs = np.random.default_rng(3).uniform(Q_MIN, Q_MAX, size=(N, 7))
+    segments = collision._segments_and_grasp(qs, 0.04)[0]
+    hits = collision._self_hits(segments)
+    assert np.array_equal(hits, collision._self_hits_numpy(segments))
+    assert 0.0 < hits.mean() < 1.0
+    model = CollisionModel()
+    model.set_human_arms(random_arms(np.random.default_rng(4)))
+    clearance, self_hits = model.clearances_and_self_hits(qs[:200])
+    assert np.array_equal(clearance, model.min_distances(qs[:200]))
+    assert np.array_equal(self_hits, model.path_self_collision(qs[:200]))
+
+
 def test_no_human_means_infinite_clearance_and_no_hit():
     model = CollisionModel()
     qs = np.random.default_rng(2).uniform(Q_MIN, Q_MAX, size=(50, 7))

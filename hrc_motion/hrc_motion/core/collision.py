@@ -109,10 +109,14 @@ def robot_segments(qs, finger_opening: float = FINGER_MAX) -> np.ndarray:
 
 
 def _self_hits(segments: np.ndarray) -> np.ndarray:
-    """(N,) bool: some SELF_PAIRS capsule pair of the (N, L, 2, 3) axes overlaps.
+    """(N,) bool: some SELF_PAIRS capsule pair of the (N, L, 2, 3) axes overlaps (compiled:
+    kernels.py, the same answer as `_self_hits_numpy`)."""
+    return kernels.self_hits(segments, SELF_PAIRS)
 
-    Bounding spheres discard most pairs; only the rest get the exact distance.
-    """
+
+def _self_hits_numpy(segments: np.ndarray) -> np.ndarray:
+    """The numpy form of `_self_hits`: bounding spheres discard most pairs; only the rest get
+    the exact distance."""
     first, second = SELF_PAIRS[:, 0], SELF_PAIRS[:, 1]
     centres = 0.5 * (segments[:, :, 0] + segments[:, :, 1])
     reach = 0.5 * np.linalg.norm(segments[:, :, 1] - segments[:, :, 0], axis=-1) + ROBOT_RADII
@@ -320,6 +324,17 @@ class CollisionModel:
         """(N,) bool: robot capsules of links >= 3 joints apart overlap (``SELF_PAIRS``)."""
         qs = np.asarray(qs, dtype=np.float64).reshape(-1, 7)
         return _self_hits(robot_segments(qs, self.finger_opening))
+
+    def clearances_and_self_hits(self, qs) -> tuple[np.ndarray, np.ndarray]:
+        """(`min_distances`, `path_self_collision`) of the (N, 7) configurations from one FK."""
+        qs = np.asarray(qs, dtype=np.float64).reshape(-1, 7)
+        segments, grasp = _segments_and_grasp(qs, self.finger_opening)
+        if self.human_capsules:
+            clearance = kernels.clearances(segments, grasp, self._human_start, self._human_end,
+                                           self._human_radius, self.held_radius)
+        else:
+            clearance = np.full(len(qs), np.inf)
+        return clearance, _self_hits(segments)
 
     def path_in_collision(
         self, qs, margin: float = 0.0, self_collision: bool = False

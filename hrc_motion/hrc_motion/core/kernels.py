@@ -235,3 +235,44 @@ def human_hits(segments: np.ndarray, human_start: np.ndarray, human_end: np.ndar
     primitive (start, end, radius, bounding centre and reach arrays over H primitives)."""
     return _human_hits(segments, RADII, human_start, human_end, human_radius, human_centre,
                        human_reach, float(inflation))
+
+
+@numba.njit(cache=True, nogil=True)
+def _self_hits(segments, radii, first, second):
+    """(N,) bool: a (first[p], second[p]) capsule pair of the (N, L, 2, 3) axes overlaps
+    (collision.py's ``_self_hits``: the same bounding-sphere filter, then the axis test)."""
+    n, links = segments.shape[0], segments.shape[1]
+    hits = np.zeros(n, dtype=np.bool_)
+    centre = np.empty((links, 3))
+    reach = np.empty(links)
+    for m in range(n):
+        for link in range(links):
+            s, e = segments[m, link, 0], segments[m, link, 1]
+            for r in range(3):
+                centre[link, r] = 0.5 * (s[r] + e[r])
+            x, y, z = e[0] - s[0], e[1] - s[1], e[2] - s[2]
+            reach[link] = 0.5 * np.sqrt(x * x + y * y + z * z) + radii[link]
+        for p in range(first.shape[0]):
+            i, j = first[p], second[p]
+            g0 = centre[i, 0] - centre[j, 0]
+            g1 = centre[i, 1] - centre[j, 1]
+            g2 = centre[i, 2] - centre[j, 2]
+            bound = reach[i] + reach[j]
+            if not g0 * g0 + g1 * g1 + g2 * g2 < bound * bound:
+                continue
+            a0, a1 = segments[m, i, 0], segments[m, i, 1]
+            b0, b1 = segments[m, j, 0], segments[m, j, 1]
+            axis = _axis_distance(a0[0], a0[1], a0[2], a1[0], a1[1], a1[2],
+                                  b0[0], b0[1], b0[2], b1[0], b1[1], b1[2])
+            if axis < radii[i] + radii[j]:
+                hits[m] = True
+                break
+    return hits
+
+
+def self_hits(segments: np.ndarray, pairs: np.ndarray) -> np.ndarray:
+    """(N,) bool: some capsule pair of the (P, 2) index ``pairs`` overlaps in the
+    (N, L, 2, 3) axes."""
+    return _self_hits(np.ascontiguousarray(segments, dtype=np.float64), RADII,
+                      np.ascontiguousarray(pairs[:, 0], dtype=np.int64),
+                      np.ascontiguousarray(pairs[:, 1], dtype=np.int64))

@@ -123,8 +123,8 @@ class CheckerAdapter:
         """(N,) metres from the robot (and a held block) to the nearest human primitive for
         (N, 7) configurations; -inf where the arm collides with itself (the executor's
         retreat must never pick such a configuration, and `configs_valid` does not see it)."""
-        qs = np.asarray(qs, dtype=float).reshape(-1, 7)
-        return np.where(self.model.path_self_collision(qs), -np.inf, self.model.min_distances(qs))
+        clearance, self_hits = self.model.clearances_and_self_hits(qs)
+        return np.where(self_hits, -np.inf, clearance)
 
 
 def make_checker(
