@@ -35,15 +35,19 @@ def _displacements(previous: HumanArmsState | None, current: HumanArmsState, hor
         return None
     scale = horizon / (current.stamp - previous.stamp)
     cap = max_speed * horizon
-    result = []
-    for before, now in zip(previous.capsules, current.capsules):
-        moves = []
-        for a, b in ((before.start, now.start), (before.end, now.end)):
-            step = (np.asarray(b) - np.asarray(a)) * scale
-            length = sqrt(step.dot(step))  # = np.linalg.norm(step), bit for bit, cheaper
-            moves.append(step * (cap / length) if length > cap else step)
-        result.append((moves[0], moves[1]))
-    return result
+    # Rows start_0, end_0, start_1, ...: element-wise the same as one vector at a time.
+    steps = (_end_points(current) - _end_points(previous)) * scale
+    moves = []
+    for step in steps:
+        length = sqrt(step.dot(step))  # = np.linalg.norm(step), bit for bit, cheaper
+        moves.append(step * (cap / length) if length > cap else step)
+    return list(zip(moves[0::2], moves[1::2]))
+
+
+def _end_points(arms: HumanArmsState) -> np.ndarray:
+    """(2H, 3) start and end of each primitive, interleaved."""
+    return np.array([point for capsule in arms.capsules for point in (capsule.start,
+                                                                        capsule.end)])
 
 
 def swept_arms(previous: HumanArmsState | None, current: HumanArmsState, horizon: float,
