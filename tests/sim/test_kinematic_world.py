@@ -128,3 +128,24 @@ def test_kinematic_and_dynamic_see_the_first_contact_within_one_tick(world, ik, 
     assert expected is not None and found is not None
     assert abs(found - expected) <= 1
     assert world.safety.contact_events >= 1 and world.min_human_distance() <= 0.0
+
+
+def test_reset_keeps_the_static_bodies_and_repeats_the_episode(world):
+    """A kinematic reset replaces only the blocks: the same seed gives the same episode as in
+    a fresh World, and no body is left over from the episode before."""
+    from test_world import episode_trace
+
+    first = episode_trace(world, seed=5)
+    bodies = world.pb.getNumBodies()
+    episode_trace(world, seed=6)
+    world.reset(7, num_blocks=3)
+    again = episode_trace(world, seed=5)
+    assert world.pb.getNumBodies() == bodies
+    fresh_world = World(physics="kinematic")
+    try:
+        fresh = episode_trace(fresh_world, seed=5)
+    finally:
+        fresh_world.close()
+    for key, value in first.items():
+        assert np.array_equal(value, again[key]), key
+        assert np.array_equal(value, fresh[key]), key

@@ -52,12 +52,21 @@ def make_bin(pb, scene: SceneConfig) -> int:
 
 
 def make_block(pb, scene: SceneConfig, position, yaw: float, obj_path: str,
-               texture_id: int) -> int:
-    """A dynamic cube with the marker texture on its top face (see core/markers.py)."""
-    half = scene.block_size / 2
-    collision = pb.createCollisionShape(p.GEOM_BOX, halfExtents=[half] * 3)
-    visual = pb.createVisualShape(p.GEOM_MESH, fileName=str(obj_path),
-                                  meshScale=[scene.block_size] * 3, rgbaColor=(1, 1, 1, 1))
+               texture_id: int, shapes: dict | None = None) -> int:
+    """A dynamic cube with the marker texture on its top face (see core/markers.py).
+
+    ``shapes``: a dict the collision and visual shapes are kept in and taken from (blocks
+    made with the same dict share them); None: new shapes for this block."""
+    if shapes and shapes["key"] == (scene.block_size, str(obj_path)):
+        collision, visual = shapes["collision"], shapes["visual"]
+    else:
+        half = scene.block_size / 2
+        collision = pb.createCollisionShape(p.GEOM_BOX, halfExtents=[half] * 3)
+        visual = pb.createVisualShape(p.GEOM_MESH, fileName=str(obj_path),
+                                      meshScale=[scene.block_size] * 3, rgbaColor=(1, 1, 1, 1))
+        if shapes is not None:
+            shapes.update(key=(scene.block_size, str(obj_path)), collision=collision,
+                          visual=visual)
     body = pb.createMultiBody(BLOCK_MASS, collision, visual, basePosition=list(position),
                               baseOrientation=pb.getQuaternionFromEuler((0, 0, yaw)))
     pb.changeVisualShape(body, -1, textureUniqueId=texture_id)

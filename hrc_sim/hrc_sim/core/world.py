@@ -199,6 +199,21 @@ class World:
         self._block_bodies: dict[int, int] = {}
         self._block_states: dict[int, BlockState] = {}
         self._textures: dict[int, int] = {}
+        self._held = None
+        # Kinematic: one collision and visual shape for every block of every episode (its
+        # blocks are replaced at each reset, and PyBullet keeps shapes until resetSimulation);
+        # dynamic: None, each block gets its own.
+        self._block_shapes: dict | None = {} if self.physics == "kinematic" else None
+
+    def _remove_blocks(self) -> None:
+        """Remove the episode's blocks (a held one released first) and nothing else."""
+        if self._held is not None:
+            self._held.release()
+            self._held = None
+        for body in self._block_bodies.values():
+            self.pb.removeBody(body)
+        self._block_bodies = {}
+        self._block_states = {}
 
     def reset(self, seed: int, num_blocks: int = 12, human_model: str = "gaussian",
               sigma: float = DEFAULT_SIGMA, resample_period: float = DEFAULT_RESAMPLE_PERIOD,
@@ -227,15 +242,22 @@ class World:
         block_seq, human_seq = np.random.SeedSequence(int(seed)).spawn(2)
         centres, yaws = scatter_blocks(np.random.default_rng(block_seq), self.scene, num_blocks)
 
-        # Rebuilding the whole simulation makes an episode independent of what ran before.
-        self._build_static_world()
+        # Rebuilding the whole simulation makes an episode independent of what ran before. A
+        # kinematic World carries no dynamic state over (no physics steps), so it keeps its
+        # static bodies (loading the Panda costs ~60 ms of CPU) and replaces only the blocks.
+        if self.physics == "kinematic":
+            self._remove_blocks()
+        else:
+            self._build_static_world()
         assets = write_block_assets(self.asset_dir, range(num_blocks), self.aruco_dictionary_name)
         z = self.scene.block_size / 2
         for block_id in range(num_blocks):
-            self._textures[block_id] = self.pb.loadTexture(str(assets[block_id]))
+            if block_id not in self._textures:
+                self._textures[block_id] = self.pb.loadTexture(str(assets[block_id]))
             self._block_bodies[block_id] = bodies.make_block(
                 self.pb, self.scene, (centres[block_id, 0], centres[block_id, 1], z),
-                float(yaws[block_id]), str(assets["obj"]), self._textures[block_id])
+                float(yaws[block_id]), str(assets["obj"]), self._textures[block_id],
+                shapes=self._block_shapes)
             self._block_states[block_id] = BlockState.ON_TABLE
 
         self.human_model = model
