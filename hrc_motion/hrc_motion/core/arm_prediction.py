@@ -35,15 +35,19 @@ def _displacements(previous: HumanArmsState | None, current: HumanArmsState, hor
         return None
     scale = horizon / (current.stamp - previous.stamp)
     cap = max_speed * horizon
-    result = []
-    for before, now in zip(previous.capsules, current.capsules):
-        moves = []
-        for a, b in ((before.start, now.start), (before.end, now.end)):
-            step = (np.asarray(b) - np.asarray(a)) * scale
-            length = sqrt(step.dot(step))  # = np.linalg.norm(step), bit for bit, cheaper
-            moves.append(step * (cap / length) if length > cap else step)
-        result.append((moves[0], moves[1]))
-    return result
+    # Rows start_0, end_0, start_1, ...: element-wise the same as one vector at a time.
+    steps = (_end_points(current) - _end_points(previous)) * scale
+    moves = []
+    for step in steps:
+        length = sqrt(step.dot(step))  # = np.linalg.norm(step), bit for bit, cheaper
+        moves.append(step * (cap / length) if length > cap else step)
+    return list(zip(moves[0::2], moves[1::2]))
+
+
+def _end_points(arms: HumanArmsState) -> np.ndarray:
+    """(2H, 3) start and end of each primitive, interleaved."""
+    return np.array([point for capsule in arms.capsules for point in (capsule.start,
+                                                                        capsule.end)])
 
 
 def swept_arms(previous: HumanArmsState | None, current: HumanArmsState, horizon: float,
@@ -61,11 +65,12 @@ def swept_arms(previous: HumanArmsState | None, current: HumanArmsState, horizon
     if displacements is None:
         return current
     predicted = []
+    # k / copies for k = 1 .. copies (the same doubles as Python's k / copies), as a column:
+    # row k of f * move is the k-th copy's displacement, element-wise as one copy at a time.
+    fractions = (np.arange(1, copies + 1) / copies)[:, None]
     for now, moves in zip(current.capsules, displacements):
         if max(sqrt(m.dot(m)) for m in moves) > _STILL:
-            for k in range(1, copies + 1):
-                f = k / copies
-                predicted.append(now.moved(f * moves[0], f * moves[1]))
+            predicted.extend(now.moved_many(fractions * moves[0], fractions * moves[1]))
     return HumanArmsState(current.stamp, tuple(current.capsules) + tuple(predicted))
 
 
