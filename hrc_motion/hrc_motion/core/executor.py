@@ -311,9 +311,9 @@ class Executor:
         robot closer to the arms swept ``retreat_horizon`` ahead, and within
         ``retreat_margin`` of them: stand (hold, or retreat) instead, up to
         ``approach_stand_limit`` ticks per move and again after each retreat. Stepping
-        towards an arm that comes on left the robot too little room to get away once its goal
-        was taken (bench/safety_study.py: logical/gaussian/40015 on the way back after a
-        retreat, logical/uniform/70070 on the plan)."""
+        towards an arm that comes on leaves the robot too little room to get away once its
+        goal is taken, on the plan and on the way back after a retreat (the safety-study
+        episodes behind it: docs/safety.md, "Where each rule comes from")."""
         if (not self._checks_own_path() or self.clearance is None
                 or state.approach_stand >= self.config.approach_stand_limit):
             return False
