@@ -1,6 +1,8 @@
-"""hrc_motion.ros.executors.MultiThreadedExecutor: a callback task that waits for a pool thread
-is submitted once (rclpy Jazzy's re-submits it on every spin, a busy loop that starved the
-motion server's workers on an idle machine: 242 CPU-s instead of 7 for six tasks)."""
+"""hrc_motion.ros.executors.MultiThreadedExecutor: a task that waits for a pool thread is
+submitted once (rclpy Jazzy's re-submits it on every spin, a busy loop that starved the motion
+server's workers on an idle machine: docs/performance.md). Entity callbacks (timers,
+subscriptions) run in the spinning thread; tasks (an action's execute callback, coroutines,
+``create_task``) go to the pool."""
 
 from __future__ import annotations
 
@@ -9,7 +11,6 @@ import time
 
 import rclpy
 from hrc_motion.ros.executors import MultiThreadedExecutor
-from rclpy.callback_groups import ReentrantCallbackGroup
 
 
 def test_a_task_waiting_for_a_pool_thread_is_submitted_once():
@@ -32,16 +33,16 @@ def test_a_task_waiting_for_a_pool_thread_is_submitted_once():
         calls.append(time.monotonic())
         release.wait(1.0)  # holds the only pool thread
 
-    group = ReentrantCallbackGroup()
-    node.create_timer(0.01, blocking_callback, callback_group=group)
     executor.add_node(node)
     spinner = threading.Thread(target=executor.spin, daemon=True)
     spinner.start()
+    executor.create_task(blocking_callback)  # holds the only pool thread
+    executor.create_task(blocking_callback)  # waits for it
     try:
         deadline = time.monotonic() + 10.0
         while len(submitted) < 2 and time.monotonic() < deadline:
             time.sleep(0.01)  # polling the test's own condition, not timing the executor
-        assert len(submitted) >= 2, "the timer's second task was never submitted"
+        assert len(submitted) >= 2, "the second task was never submitted"
         for _ in range(20):  # while the first holds the thread, the second only waits
             time.sleep(0.01)
         assert len(submitted) == len(set(map(id, submitted))), "a task was submitted twice"
