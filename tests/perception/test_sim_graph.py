@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import bisect
 from pathlib import Path
 
 import numpy as np
@@ -83,11 +84,21 @@ def assert_arms_match_truth(topics, ros_peer, count: int) -> None:
 
 
 def perceived_vs_truth(topics, ros_peer, frames: int):
-    """Pairs (perceived TaskObjectArray, sim TaskObjectArray) with equal stamps."""
+    """Pairs (perceived TaskObjectArray, the sim's TaskObjectArray in force at its stamp).
+
+    sim_node publishes the task list when it changes (and as a slow heartbeat), so the truth
+    of a frame is the newest list stamped at or before it.
+    """
     def pairs():
-        truth = {key(m.header.stamp): m for m in list(topics["/sim/tasks"])}
-        return [(m, truth[key(m.header.stamp)]) for m in list(topics["/perception/tasks"])
-                if key(m.header.stamp) in truth]
+        truth = sorted(((key(m.header.stamp), m) for m in list(topics["/sim/tasks"])),
+                       key=lambda item: item[0])
+        stamps = [stamp for stamp, _ in truth]
+        found = []
+        for m in list(topics["/perception/tasks"]):
+            k = bisect.bisect_right(stamps, key(m.header.stamp)) - 1
+            if k >= 0:
+                found.append((m, truth[k][1]))
+        return found
 
     wait_counts(ros_peer, topics, lambda: len(pairs()) >= frames, 60,
                 f"{frames} perceived frames with their sim truth")
