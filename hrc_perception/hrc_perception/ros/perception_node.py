@@ -105,10 +105,10 @@ def node_settings_error(p: dict) -> str:
     parameter), "" when they are valid."""
     if not p["frame_id"]:
         return "frame_id must name the robot base frame, got ''"
-    for name in ("warn_period", "camera.max_info_age"):
-        if not (math.isfinite(p[name]) and p[name] > 0):
-            return f"{name} must be finite and > 0, got {p[name]}"
-    for name in ("tasks.hidden_max_age", "tasks.occlusion_margin", "tasks.republish_period"):
+    if not (math.isfinite(p["camera.max_info_age"]) and p["camera.max_info_age"] > 0):
+        return f"camera.max_info_age must be finite and > 0, got {p['camera.max_info_age']}"
+    for name in ("warn_period", "tasks.hidden_max_age", "tasks.occlusion_margin",
+                 "tasks.republish_period"):
         if not (math.isfinite(p[name]) and p[name] >= 0):
             return f"{name} must be finite and >= 0 (0 = off/forever), got {p[name]}"
     if not 0.0 <= p["markers.max_tilt_deg"] <= 90.0:
