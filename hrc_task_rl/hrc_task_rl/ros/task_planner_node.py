@@ -18,6 +18,7 @@ import rclpy
 from hrc_domain.startup import cell_from_parameter, exit_on_bad_configuration
 from hrc_motion.ros.executors import MultiThreadedExecutor
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
@@ -124,6 +125,9 @@ class TaskPlannerNode(Node):
             self.get_logger().error(f"stopping: {type(exc).__name__}: {exc}")
             self.exit_code = 1
         finally:
+            # The step records are what evaluation bags hold: the last one must reach every
+            # matched reader before the process exits (bounded: a dead reader cannot ack).
+            self.steps_pub.wait_for_all_acked(Duration(seconds=2.0))
             self.finished.set_result(self.exit_code)
 
     def _wait_for_graph(self) -> bool:
