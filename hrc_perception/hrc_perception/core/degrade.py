@@ -24,6 +24,20 @@ def _check_image(image: np.ndarray) -> np.ndarray:
     return image
 
 
+# Blur kernels are drawn anti-aliased at this supersampling and area-averaged down.
+_SUPERSAMPLE = 16
+
+
+def _area_kernel(canvas: np.ndarray, size: int) -> np.ndarray:
+    """The (size, size) normalised float32 kernel of a supersampled drawing."""
+    kernel = cv2.resize(canvas, (size, size), interpolation=cv2.INTER_AREA)
+    return kernel / kernel.sum()
+
+
+def _filtered(image: np.ndarray, kernel: np.ndarray) -> np.ndarray:
+    return cv2.filter2D(_check_image(image), -1, kernel, borderType=cv2.BORDER_REPLICATE)
+
+
 @dataclass(frozen=True)
 class MotionBlur:
     """Linear motion blur: the image smeared along a segment of ``length`` pixels.
@@ -45,7 +59,7 @@ class MotionBlur:
     def kernel(self) -> np.ndarray:
         """Normalised float32 kernel: an anti-aliased line drawn at 16x, area-averaged down."""
         size = int(np.ceil(self.length)) | 1  # odd, so the blur is centred
-        scale = 16
+        scale = _SUPERSAMPLE
         canvas = np.zeros((size * scale, size * scale), np.float32)
         centre = (size * scale - 1) / 2.0
         half = (self.length - 1.0) / 2.0 * scale
@@ -54,12 +68,10 @@ class MotionBlur:
         start, end = centre - half * direction, centre + half * direction
         cv2.line(canvas, tuple(int(round(c * 16)) for c in start),
                  tuple(int(round(c * 16)) for c in end), 1.0, scale, cv2.LINE_AA, 4)
-        kernel = cv2.resize(canvas, (size, size), interpolation=cv2.INTER_AREA)
-        return kernel / kernel.sum()
+        return _area_kernel(canvas, size)
 
     def apply(self, image: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        return cv2.filter2D(_check_image(image), -1, self.kernel(),
-                            borderType=cv2.BORDER_REPLICATE)
+        return _filtered(image, self.kernel())
 
 
 @dataclass(frozen=True)
@@ -74,17 +86,15 @@ class DefocusBlur:
 
     def kernel(self) -> np.ndarray:
         size = int(np.ceil(self.diameter)) | 1
-        scale = 16
+        scale = _SUPERSAMPLE
         canvas = np.zeros((size * scale, size * scale), np.float32)
         centre = int(round((size * scale - 1) / 2.0 * 16))
         cv2.circle(canvas, (centre, centre), int(round(self.diameter * scale / 2.0 * 16)), 1.0,
                    -1, cv2.LINE_AA, 4)
-        kernel = cv2.resize(canvas, (size, size), interpolation=cv2.INTER_AREA)
-        return kernel / kernel.sum()
+        return _area_kernel(canvas, size)
 
     def apply(self, image: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        return cv2.filter2D(_check_image(image), -1, self.kernel(),
-                            borderType=cv2.BORDER_REPLICATE)
+        return _filtered(image, self.kernel())
 
 
 @dataclass(frozen=True)
