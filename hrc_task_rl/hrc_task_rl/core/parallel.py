@@ -75,7 +75,7 @@ def init_ray(address: str | None = None, workers: int | None = None) -> bool:
     validate_workers(workers)
     if ray.is_initialized():
         return False
-    # Worker logs stay in the session's log folder (<temp dir>/session_latest/logs): the CLI
+    # Worker logs stay in Ray's log folder (<temp dir>/session_latest/logs): the CLI
     # output stays the program's own. Errors are not lost: a failed task raises here with
     # its traceback, and a dead worker is reported by map_chunks.
     common = {"log_to_driver": False, "logging_level": logging.WARNING,
