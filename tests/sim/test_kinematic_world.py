@@ -133,7 +133,7 @@ def test_kinematic_and_dynamic_see_the_first_contact_within_one_tick(world, ik, 
 def test_reset_keeps_the_static_bodies_and_repeats_the_episode(world):
     """A kinematic reset replaces only the blocks: the same seed gives the same episode as in
     a fresh World, and no body is left over from the episode before."""
-    from test_world import episode_trace
+    from test_world import assert_same_traces, episode_trace, fresh_trace
 
     first = episode_trace(world, seed=5)
     bodies = world.pb.getNumBodies()
@@ -141,11 +141,4 @@ def test_reset_keeps_the_static_bodies_and_repeats_the_episode(world):
     world.reset(7, num_blocks=3)
     again = episode_trace(world, seed=5)
     assert world.pb.getNumBodies() == bodies
-    fresh_world = World(physics="kinematic")
-    try:
-        fresh = episode_trace(fresh_world, seed=5)
-    finally:
-        fresh_world.close()
-    for key, value in first.items():
-        assert np.array_equal(value, again[key]), key
-        assert np.array_equal(value, fresh[key]), key
+    assert_same_traces(first, again, fresh_trace(seed=5, physics="kinematic"))

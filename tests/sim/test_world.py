@@ -29,18 +29,26 @@ def episode_trace(world: World, seed: int, ticks: int = 45) -> dict:
     }
 
 
+def fresh_trace(seed: int, **world_kwargs) -> dict:
+    """``episode_trace`` of a World built for it (and closed after)."""
+    fresh_world = World(**world_kwargs)
+    try:
+        return episode_trace(fresh_world, seed=seed)
+    finally:
+        fresh_world.close()
+
+
+def assert_same_traces(first: dict, *others: dict) -> None:
+    for key, value in first.items():
+        for other in others:
+            assert np.array_equal(value, other[key]), key
+
+
 def test_same_seed_gives_a_bit_identical_episode(world):
     first = episode_trace(world, seed=5)
     episode_trace(world, seed=6)  # something else in between
     again = episode_trace(world, seed=5)
-    fresh_world = World()
-    try:
-        fresh = episode_trace(fresh_world, seed=5)
-    finally:
-        fresh_world.close()
-    for key, value in first.items():
-        assert np.array_equal(value, again[key]), key
-        assert np.array_equal(value, fresh[key]), key
+    assert_same_traces(first, again, fresh_trace(seed=5))
     other = episode_trace(world, seed=6)
     assert not np.array_equal(first["blocks"], other["blocks"])
     assert not np.array_equal(first["hands"], other["hands"])
