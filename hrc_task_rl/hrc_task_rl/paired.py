@@ -40,7 +40,7 @@ from .compare import (
     evaluate_strategy,
     seed_chunks,
 )
-from .core.parallel import map_chunks
+from .core.parallel import map_chunks, uses_ray
 from .core.seeds import parse_seeds
 from .core.strategies import STRATEGY_NAMES, YARDSTICK_NAMES
 from .policies import default_policy_path, model_observation
@@ -172,7 +172,8 @@ def read_rows(paths: list[Path]) -> list[dict]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="paired", description=__doc__.split("\n")[0])
     parser.add_argument("--strategies", default="logical,oracle,random",
-                        help="comma-separated: random, logical, sequential, oracle, ppo:PATH")
+                        help="comma-separated: random, logical, sequential, oracle, "
+                        "oracle_rollout, ppo:PATH")
     parser.add_argument("--reference", default="logical", help="the strategy paired against")
     parser.add_argument("--seeds", default="test", help="validation | test[:N] | A-B | a,b")
     parser.add_argument("--human", default="gaussian",
@@ -197,6 +198,9 @@ def main(argv: list[str] | None = None) -> int:
         humans = [h for h in args.human.split(",") if h]
         if not humans or any(h not in HUMAN_MODELS for h in humans):
             raise ValueError(f"--human must list models from {HUMAN_MODELS}, got {args.human!r}")
+        if ("oracle_rollout" in (parse_strategy(label)[0] for label in labels)
+                and uses_ray(args.workers, args.ray_address)):
+            raise ValueError("oracle_rollout forks the twin's process: run it with --workers 1")
         if "human_model" in args.env_kwargs:
             raise ValueError("set the human model with --human, not --env-kwargs")
     except ValueError as exc:

@@ -10,6 +10,7 @@ from hrc_domain.types import Block
 
 from .goal_check import GripperColumnCheck
 from .grid import ActionMap, WorkspaceGrid
+from .lookahead import preview_step
 from .observation import DEFAULT_HISTORY_TAU, ExtraLayers
 from .seeds import TRAIN_SEED_START
 from .strategies import PlannerView
@@ -175,12 +176,21 @@ class HrcEnv(gym.Env):
 
     def planner_view(self) -> PlannerView:
         """What a strategy needs for the next decision (observation, blocks, arms; and the
-        future arms when the world is a twin that offers ``human_forecast()``, for the oracle
-        yardstick only)."""
+        future arms and a one-step lookahead when the world is a twin that offers
+        ``human_forecast()``, for the oracle yardsticks only)."""
         arms = self.world.human_arms()
         forecast = getattr(self.world, "human_forecast", None)
-        return PlannerView(self._observe(arms), self._tasks(), arms,
-                           forecast() if callable(forecast) else None)
+        if not callable(forecast):
+            return PlannerView(self._observe(arms), self._tasks(), arms)
+        return PlannerView(self._observe(arms), self._tasks(), arms, forecast(),
+                           preview=lambda action: preview_step(self, action))
+
+    def sim_time(self) -> float:
+        """Scene seconds since the episode's reset (the clock of ``info["sim_time"]``)."""
+        return self._elapsed(self.world.human_arms())
+
+    def _elapsed(self, arms) -> float:
+        return float(arms.stamp) - self._start_stamp
 
     def _tasks(self) -> tuple[Block, ...]:
         """The remaining blocks the robot may be sent to: those whose centre lies in the
@@ -203,5 +213,5 @@ class HrcEnv(gym.Env):
         info = self.task.info(result)
         info["episode_seed"] = self.episode_seed
         info["executor_faults"] = self.faults
-        info["sim_time"] = float(arms.stamp) - self._start_stamp
+        info["sim_time"] = self._elapsed(arms)
         return info

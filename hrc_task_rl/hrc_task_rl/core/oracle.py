@@ -108,3 +108,52 @@ class OracleStrategy:
         # np.argmax of a row finds its first occupied offset; a free row counts as the horizon.
         first_occupied = np.where(occupied.any(axis=1), occupied.argmax(axis=1), len(arms))
         return int(np.argmax(first_occupied))
+
+
+class RolloutOracleStrategy:
+    """Tries every accessible block in a forked copy of the twin and takes the best outcome.
+
+    Per decision: the blocks whose goal check passes now are each stepped once in a copy of
+    the twin (:func:`hrc_task_rl.core.lookahead.preview_step`: the exact step, human motion,
+    motion planner and physics included); the choice is the first by (achieved, fewest
+    replans, shortest step, lowest id). A block the check finds occupied is not tried: the env
+    fails it without executing. When no tried block would be achieved, a block occupied now
+    (the env holds the robot ``occupied_hold`` seconds: the least scene time lost, no motion),
+    else the tried block with the highest reward. Greedy over one step with a perfect model: a
+    planner that knows only the present can not do better at a decision; one that plans
+    several steps ahead could.
+    """
+
+    name = "oracle_rollout"
+
+    def __init__(self, actions: ActionMap, goal_check: GoalCheck) -> None:
+        self.actions, self.goal_check = actions, goal_check
+        self.previews = 0  # lookahead steps taken (cost accounting)
+
+    def reset(self, seed: int | None = None) -> None:
+        self.previews = 0
+
+    def act(self, view) -> np.ndarray:
+        if view.preview is None:
+            raise RuntimeError("the rollout oracle needs the twin's lookahead "
+                               "(PlannerView.preview); it runs in-process only")
+        if not view.blocks:
+            return np.zeros(2, dtype=np.float32)
+        return self.actions.to_action(self.choose(view).position[:2])
+
+    def choose(self, view):
+        """The chosen block of ``view.blocks``."""
+        tried, occupied = [], []
+        for block in view.blocks:
+            if bool(self.goal_check(block, view.arms)):
+                occupied.append(block)
+                continue
+            outcome = view.preview(self.actions.to_action(block.position[:2]))
+            self.previews += 1
+            tried.append((block, outcome))
+        achieved = [(b, o) for b, o in tried if o.achieved]
+        if achieved:
+            return min(achieved, key=lambda bo: (bo[1].replans, bo[1].duration, bo[0].id))[0]
+        if occupied:
+            return occupied[0]
+        return max(tried, key=lambda bo: (bo[1].reward, -bo[0].id))[0]

@@ -10,12 +10,14 @@ Algorithm 2's nearest-block assignment gives it that block.
 - ``sequential``: the fixed order of ascending block id; a failed block is tried again.
 - ``ppo``: a Stable-Baselines3 model acting on the env's observation (deterministic).
 
-Yardsticks (:data:`YARDSTICK_NAMES`, not for the live graph): ``oracle``
-(:mod:`hrc_task_rl.core.oracle`) knows the twin's future human motion.
+Yardsticks (:data:`YARDSTICK_NAMES`, not for the live graph, :mod:`hrc_task_rl.core.oracle`):
+``oracle`` knows the twin's future human motion; ``oracle_rollout`` tries every accessible
+block in a copy of the twin and takes the best outcome.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol
@@ -27,7 +29,7 @@ from .grid import ActionMap
 from .types import GoalCheck
 
 STRATEGY_NAMES = ("ppo", "random", "logical", "sequential")
-YARDSTICK_NAMES = ("oracle",)
+YARDSTICK_NAMES = ("oracle", "oracle_rollout")
 
 
 @dataclass(frozen=True)
@@ -39,13 +41,16 @@ class PlannerView:
         blocks: remaining blocks, ascending id.
         arms: the human arms now.
         forecast: the twin's future human arms (a ``core.oracle.HumanForecast``), only
-            in-process and only for the oracle yardstick; None elsewhere.
+            in-process and only for the oracle yardsticks; None elsewhere.
+        preview: ``action -> core.lookahead.StepPreview``, the twin's exact outcome of a step
+            not taken; same availability as ``forecast``.
     """
 
     observation: np.ndarray
     blocks: tuple[Block, ...]
     arms: HumanArmsState
     forecast: object | None = None
+    preview: Callable[[np.ndarray], object] | None = None
 
 
 class Strategy(Protocol):
@@ -167,5 +172,9 @@ def make_strategy(name: str, actions: ActionMap, goal_check: GoalCheck,
         from .oracle import OracleStrategy
 
         return OracleStrategy(actions, goal_check)
+    if name == "oracle_rollout":
+        from .oracle import RolloutOracleStrategy
+
+        return RolloutOracleStrategy(actions, goal_check)
     raise ValueError(f"unknown strategy {name!r}; choose one of "
                      f"{STRATEGY_NAMES + YARDSTICK_NAMES}")
