@@ -32,7 +32,8 @@ def evaluate_strategy(name: str, seeds: list[int], env_kwargs: dict,
     env = make_inproc_env(**env_kwargs)
     try:
         strategy = make_strategy(name, env.task.actions, env.goal_check,
-                                 seed=seeds[0] if seeds else 0, model=model)
+                                 seed=seeds[0] if seeds else 0, model=model,
+                                 max_steps=env.task.max_steps)
         return [run_episode(env, strategy, seed) for seed in seeds]
     finally:
         env.close()

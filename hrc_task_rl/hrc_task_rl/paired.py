@@ -42,7 +42,7 @@ from .compare import (
 )
 from .core.parallel import map_chunks, uses_ray
 from .core.seeds import parse_seeds
-from .core.strategies import STRATEGY_NAMES, YARDSTICK_NAMES
+from .core.strategies import LEARNED_NAMES, STRATEGY_NAMES, YARDSTICK_NAMES
 from .policies import default_policy_path, model_observation
 
 METRICS = ("failures", "replans", "blocks_per_minute")
@@ -54,18 +54,19 @@ HUMAN_MODELS = ("gaussian", "uniform")
 
 
 def parse_strategy(label: str) -> tuple[str, str | None]:
-    """``"logical"`` → (logical, None); ``"ppo:PATH"`` → (ppo, PATH)."""
+    """``"logical"`` → (logical, None); ``"ppo:PATH"`` → (ppo, PATH); ``"learned:PATH"``."""
     name, _, model = label.partition(":")
-    if name not in STRATEGY_NAMES + YARDSTICK_NAMES:
+    if name not in STRATEGY_NAMES + LEARNED_NAMES + YARDSTICK_NAMES:
         raise ValueError(f"unknown strategy {name!r}; choose from "
-                         f"{STRATEGY_NAMES + YARDSTICK_NAMES} (ppo as ppo:PATH)")
-    if name == "ppo":
-        if not model:
+                         f"{STRATEGY_NAMES + LEARNED_NAMES + YARDSTICK_NAMES} "
+                         "(ppo as ppo:PATH, learned as learned:PATH)")
+    if name in ("ppo", "learned"):
+        if not model and name == "ppo":
             model = str(default_policy_path())
-        if not Path(model).is_file():
-            raise ValueError(f"no PPO model at {model}")
+        if not model or not Path(model).is_file():
+            raise ValueError(f"no {name} model at {model or '(no path)'}")
     elif model:
-        raise ValueError(f"only ppo takes a model path, got {label!r}")
+        raise ValueError(f"only ppo and learned take a model path, got {label!r}")
     return name, model or None
 
 
@@ -74,7 +75,7 @@ def _run(label: str, human: str, seeds: list[int], env_kwargs: dict) -> list[dic
     name, model = parse_strategy(label)
     kwargs = {**env_kwargs, "human_model": human}
     kwargs["motion"] = {**PROTOCOL_MOTION, **env_kwargs.get("motion", {})}
-    if model is not None:
+    if name == "ppo":
         layers = model_observation(model)
         if layers:
             kwargs["observation"] = layers

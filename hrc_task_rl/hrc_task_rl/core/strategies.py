@@ -10,6 +10,9 @@ Algorithm 2's nearest-block assignment gives it that block.
 - ``sequential``: the fixed order of ascending block id; a failed block is tried again.
 - ``ppo``: a Stable-Baselines3 model acting on the env's observation (deterministic).
 
+``learned`` (:mod:`hrc_task_rl.core.success_model`): the accessible block with the highest
+learned probability that its pick-and-drop succeeds.
+
 Yardsticks (:data:`YARDSTICK_NAMES`, not for the live graph, :mod:`hrc_task_rl.core.oracle`):
 ``oracle`` knows the twin's future human motion; ``oracle_rollout`` tries every accessible
 block in a copy of the twin and takes the best outcome.
@@ -29,6 +32,8 @@ from .grid import ActionMap
 from .types import GoalCheck
 
 STRATEGY_NAMES = ("ppo", "random", "logical", "sequential")
+# In-process only until the graph's task_planner loads them.
+LEARNED_NAMES = ("learned",)
 YARDSTICK_NAMES = ("oracle", "oracle_rollout")
 
 
@@ -155,9 +160,10 @@ class PpoStrategy:
 
 
 def make_strategy(name: str, actions: ActionMap, goal_check: GoalCheck,
-                  seed: int | None = None, model=None) -> Strategy:
-    """Build a strategy by name (:data:`STRATEGY_NAMES` or :data:`YARDSTICK_NAMES`);
-    ``model`` for ``ppo``."""
+                  seed: int | None = None, model=None, max_steps: int = 20) -> Strategy:
+    """Build a strategy by name (:data:`STRATEGY_NAMES`, :data:`LEARNED_NAMES` or
+    :data:`YARDSTICK_NAMES`); ``model`` for ``ppo`` and ``learned``, ``max_steps`` (the
+    episode's step budget) for ``learned``."""
     if name == "random":
         return RandomStrategy(actions, seed)
     if name == "logical":
@@ -168,6 +174,14 @@ def make_strategy(name: str, actions: ActionMap, goal_check: GoalCheck,
         if model is None:
             raise ValueError("strategy 'ppo' needs a model (an SB3 model or a .zip path)")
         return PpoStrategy(model)
+    if name == "learned":
+        if model is None:
+            raise ValueError("strategy 'learned' needs a model (a SuccessModel or its JSON)")
+        from .block_features import BlockFeatures
+        from .success_model import LearnedStrategy
+
+        return LearnedStrategy(actions, goal_check, model, BlockFeatures(actions.scene,
+                                                                         max_steps))
     if name == "oracle":
         from .oracle import OracleStrategy
 
@@ -177,4 +191,4 @@ def make_strategy(name: str, actions: ActionMap, goal_check: GoalCheck,
 
         return RolloutOracleStrategy(actions, goal_check)
     raise ValueError(f"unknown strategy {name!r}; choose one of "
-                     f"{STRATEGY_NAMES + YARDSTICK_NAMES}")
+                     f"{STRATEGY_NAMES + LEARNED_NAMES + YARDSTICK_NAMES}")
