@@ -97,6 +97,9 @@ def main(argv: list[str] | None = None) -> int:
     f = sub.add_parser("fit", help="fit the model on collected rows")
     f.add_argument("data", type=Path, nargs="+", help="collected .npz files")
     f.add_argument("--l2", type=float, default=1e-2, help="L2 weight (standardised inputs)")
+    f.add_argument("--min-probability", type=float, default=None,
+                   help="the strategy's confidence bar in (0, 1) (module doc of "
+                        "core.success_model); default: the most likely block")
     f.add_argument("--out", type=Path, required=True, help="model JSON to write")
     args = parser.parse_args(argv)
     try:
@@ -114,7 +117,8 @@ def main(argv: list[str] | None = None) -> int:
         seeds = np.unique(data["seed"])
         model = SuccessModel.fit(data["rows"], data["achieved"], l2=args.l2, info={
             "data": [str(p) for p in args.data], "episodes": int(len(seeds)),
-            "seeds": f"{int(seeds.min())}-{int(seeds.max())}"})
+            "seeds": f"{int(seeds.min())}-{int(seeds.max())}"}
+            ).with_min_probability(args.min_probability)
         args.out.parent.mkdir(parents=True, exist_ok=True)
         model.save(args.out)
         print(f"fitted on {model.info['samples']} rows ({model.info['episodes']} episodes) "

@@ -135,3 +135,26 @@ def test_collect_refuses_held_out_seeds(tmp_path):
     with pytest.raises(SystemExit) as exit_info:
         learn_success.main(["collect", "--seeds", "5000", "--out", str(tmp_path / "x.npz")])
     assert exit_info.value.code == 2
+
+
+def test_with_a_confidence_bar_the_contested_safe_block_goes_first():
+    model = SuccessModel.fit(*synthetic_rows())
+    actions = ActionMap(SCENE)
+    arms = hand_at((0.62, 0.30), stamp=0.0)
+    nearer, farther = Block(0, (0.55, 0.12, 0.025)), Block(1, (0.35, -0.30, 0.025))
+    blocks = (nearer, farther)
+    view = PlannerView(np.zeros((3, 10, 10), np.float32), blocks, arms)
+    check = GripperColumnCheck(SCENE)
+    assert not check(nearer, arms) and not check(farther, arms)
+
+    def choice(bar):
+        strategy = make_strategy("learned", actions, check,
+                                 model=model.with_min_probability(bar))
+        strategy.reset(0)
+        return nearest_block(actions.to_xy(strategy.act(view)), blocks)[0].id
+
+    assert choice(None) == farther.id  # the most likely to succeed
+    assert choice(0.6) == nearer.id  # both clear the bar: the one nearer the human first
+    assert choice(0.999) == farther.id  # none clears it: the most likely
+    with pytest.raises(ValueError, match="min_probability"):
+        model.with_min_probability(1.5)

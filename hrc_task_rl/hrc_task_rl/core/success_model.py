@@ -5,14 +5,18 @@ of a training episode every accessible block is stepped once in a copy of the tw
 row of :mod:`~hrc_task_rl.core.block_features` is labelled with whether the block reached the
 bin. A logistic regression over those rows (standardised, plus proximity terms
 ``exp(−d / PROXIMITY_SCALE)`` of the four human-distance features, L2-regularised, fitted by
-L-BFGS: deterministic) is the model; the strategy picks, among the blocks the goal check finds
-free now, the one with the highest probability. It is a one-step (γ = 0) action-value
-estimate, learned by Monte-Carlo rollouts of the twin; it runs on the real robot from the
-perception topics, as the features do.
+L-BFGS: deterministic) is the model. The strategy, among the blocks the goal check finds free
+now: with ``min_probability`` set, of those rated at least that likely to succeed, the one
+nearest to where the human works (``hand_mean``: take a contested block while it is safe, and
+keep the far ones for when the human covers the rest); else, or when none is rated that
+high, the most likely one. The model is a one-step (γ = 0) action-value estimate, learned by
+Monte-Carlo rollouts of the twin; it runs on the real robot from the perception topics, as
+the features do.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,6 +30,7 @@ from .types import GoalCheck
 
 PROXIMITY_FEATURES = ("hand_now", "forearm_now", "hand_memory", "hand_mean")
 PROXIMITY_SCALE = 0.10  # metres: an arm within ~10 cm of a block is what contests it
+_HAND_MEAN = FEATURE_NAMES.index("hand_mean")
 
 
 def design(rows: np.ndarray) -> np.ndarray:
@@ -46,6 +51,8 @@ class SuccessModel:
         weights: (D,) coefficients; bias: intercept.
         features: the feature names the rows were built with (checked on load).
         info: training provenance (seeds, samples, regularisation), free-form.
+        min_probability: the strategy's confidence bar in (0, 1), or None (most likely
+            block); chosen on validation seeds.
     """
 
     mean: np.ndarray
@@ -54,6 +61,16 @@ class SuccessModel:
     bias: float
     features: tuple[str, ...] = FEATURE_NAMES
     info: dict | None = None
+    min_probability: float | None = None
+
+    def __post_init__(self) -> None:
+        bar = self.min_probability
+        if bar is not None and not 0.0 < bar < 1.0:
+            raise ValueError(f"min_probability must be in (0, 1) or None, got {bar}")
+
+    def with_min_probability(self, bar: float | None) -> SuccessModel:
+        """The same model with another confidence bar."""
+        return dataclasses.replace(self, min_probability=bar)
 
     def probability(self, rows: np.ndarray) -> np.ndarray:
         """(n,) probabilities that each row's pick-and-drop succeeds."""
@@ -91,7 +108,8 @@ class SuccessModel:
         Path(path).write_text(json.dumps({
             "features": list(self.features), "proximity_scale": PROXIMITY_SCALE,
             "mean": self.mean.tolist(), "scale": self.scale.tolist(),
-            "weights": self.weights.tolist(), "bias": self.bias, "info": self.info or {}},
+            "weights": self.weights.tolist(), "bias": self.bias,
+            "min_probability": self.min_probability, "info": self.info or {}},
             indent=1) + "\n")
 
     @classmethod
@@ -107,13 +125,13 @@ class SuccessModel:
         if len({a.shape for a in arrays}) != 1 or arrays[0].shape != (len(FEATURE_NAMES) + 4,):
             raise ValueError(f"{path}: mean/scale/weights must each have "
                              f"{len(FEATURE_NAMES) + 4} values")
-        return cls(*arrays, float(data["bias"]), FEATURE_NAMES, data.get("info", {}))
+        return cls(*arrays, float(data["bias"]), FEATURE_NAMES, data.get("info", {}),
+                   data.get("min_probability"))
 
 
 class LearnedStrategy:
-    """Among the blocks accessible now, the one the model gives the highest success
-    probability (ties: lowest id); any remaining block when none is accessible (the env then
-    holds, as for logical).
+    """Among the blocks accessible now, by the model (module doc; ties: lowest id); any
+    remaining block when none is accessible (the env then holds, as for logical).
 
     Args:
         actions: action ↔ table mapping.
@@ -143,5 +161,11 @@ class LearnedStrategy:
         free = [b for b in view.blocks if not self.goal_check(b, view.arms)]
         if not free:
             return self.actions.to_action(view.blocks[0].position[:2])
-        probability = self.model.probability(self.features.rows(free, view.arms, steps))
-        return self.actions.to_action(free[int(np.argmax(probability))].position[:2])
+        rows = self.features.rows(free, view.arms, steps)
+        probability = self.model.probability(rows)
+        index = int(np.argmax(probability))
+        bar = self.model.min_probability
+        if bar is not None and (probability >= bar).any():
+            confident = np.flatnonzero(probability >= bar)
+            index = int(confident[np.argmin(rows[confident, _HAND_MEAN])])
+        return self.actions.to_action(free[index].position[:2])
