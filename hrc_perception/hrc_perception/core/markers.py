@@ -311,24 +311,10 @@ class BlockLocator:
                 best = (tilt, rotation, tvec.ravel(), float(error))
         tilt, rotation, marker_in_camera, error = best
         if self.config.snap_to_table:
-            on_plane = self._corners_on_top_plane(detection.corners, camera, table_from_camera)
-            if on_plane is None:
-                return "viewing ray parallel to or away from the block-top plane"
-            side, shape_error = _square_fit(on_plane[:, :2])
-            # Central projection between parallel planes scales by the ratio of their distances
-            # to the camera, so the projected side tells the marker's height.
-            camera_height = table_from_camera[2, 3] - self.config.block_size
-            height_error = float(camera_height * (1.0 - self.config.marker_length / side))
-            if shape_error > self.config.max_shape_error:
-                return (f"marker corners {shape_error * 100:.0f} % of its side off a square on "
-                        f"the block-top plane (tilted, or not a marker)")
-            if height_error > self.config.max_height_error:
-                return (f"marker {height_error * 100:+.1f} cm off the block-top plane "
-                        f"(not on table)")
-            if side < self.config.marker_length * (1.0 - self.config.max_shrink):
-                return (f"marker {100 * (1 - side / self.config.marker_length):.0f} % smaller "
-                        f"than expected on the block-top plane ({height_error * 100:+.1f} cm off "
-                        f"it: not on table, or not a marker)")
+            square = self._square_on_top_plane(detection.corners, camera, table_from_camera)
+            if isinstance(square, str):
+                return square
+            on_plane, shape_error, height_error = square
             centre = on_plane.mean(axis=0)
             # Marker x axis from both x-running edges plus both y-running edges turned by -90.
             tl, tr, br, bl = on_plane[:, :2]
@@ -352,6 +338,31 @@ class BlockLocator:
         yaw = float(np.arctan2(robot_from_block[1, 0], robot_from_block[0, 0]))
         return BlockObservation(detection.id, robot_from_block[:3, 3], yaw, tilt, height_error,
                                 error, detection.corners, shape_error)
+
+    def _square_on_top_plane(self, corners: np.ndarray, camera: CameraModel,
+                             table_from_camera: np.ndarray
+                             ) -> tuple[np.ndarray, float, float] | str:
+        """(on_plane, shape_error, height_error) of four corners whose plane projection is a
+        marker-sized square on the block-top plane, or a string saying why they are not."""
+        on_plane = self._corners_on_top_plane(corners, camera, table_from_camera)
+        if on_plane is None:
+            return "viewing ray parallel to or away from the block-top plane"
+        side, shape_error = _square_fit(on_plane[:, :2])
+        # Central projection between parallel planes scales by the ratio of their distances
+        # to the camera, so the projected side tells the marker's height.
+        camera_height = table_from_camera[2, 3] - self.config.block_size
+        height_error = float(camera_height * (1.0 - self.config.marker_length / side))
+        if shape_error > self.config.max_shape_error:
+            return (f"marker corners {shape_error * 100:.0f} % of its side off a square on "
+                    f"the block-top plane (tilted, or not a marker)")
+        if height_error > self.config.max_height_error:
+            return (f"marker {height_error * 100:+.1f} cm off the block-top plane "
+                    f"(not on table)")
+        if side < self.config.marker_length * (1.0 - self.config.max_shrink):
+            return (f"marker {100 * (1 - side / self.config.marker_length):.0f} % smaller "
+                    f"than expected on the block-top plane ({height_error * 100:+.1f} cm off "
+                    f"it: not on table, or not a marker)")
+        return on_plane, shape_error, height_error
 
     def _corners_on_top_plane(self, corners: np.ndarray, camera: CameraModel,
                               table_from_camera: np.ndarray) -> np.ndarray | None:
