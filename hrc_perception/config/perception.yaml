@@ -26,6 +26,8 @@ perception_node:
       min_contrast: 0.2             # quiet zone vs black border, Michelson; below: not a marker
       min_bit_margin: 1.0           # soft bits must fit the id this much better than any other
       prefilter_sigma: 0.8          # px Gaussian before detection (sensor noise); 0 = off
+      sharpen_sigma: 4.0            # px Gaussian of the unsharp mask re-reading unread squares
+      sharpen_amount: 3.0           # its gain (heavy blur); 0 = no second reading
       bit_pixels_per_cell: 8        # rectified pixels per marker cell when reading bits
       bit_cell_margin: 0.3          # fraction of a cell ignored at its border (blur)
       error_correction_rate: 1.0    # 0..1 of the dictionary's correctable bits

@@ -12,6 +12,14 @@ black border must be clearly brighter than the border (``min_contrast``: a white
 on every block top), and soft bits read at the cell centres must fit its id at least
 ``min_bit_margin`` bits better than any other id of the dictionary in any rotation.
 
+Heavy blur (a defocus disk or motion of about two cells) leaves the detector a marker's outline
+but bits it cannot read. Given the camera, candidates it rejected whose corners project onto the
+block-top plane as a marker-sized square (the checks of the next paragraph) are read a second
+time on an unsharp-masked crop around them (``sharpen_sigma``, ``sharpen_amount``): sharpening
+restores the cells' contrast, and over the whole frame it would also amplify sensor noise into
+many more candidates, while noise and the edges of other things almost never make such squares.
+What this second reading finds is verified and located like any other detection.
+
 With ``snap_to_table`` (default) the four corners' viewing rays are intersected with the plane
 of the block tops and centre and yaw are taken from those points: this removes monocular depth
 error (tens of mm for a 4 cm marker seen at ~30 px) and PnP's yaw jitter. The same plane points
@@ -85,6 +93,9 @@ class MarkerConfig:
         min_bit_margin: reject markers whose ``MarkerDetection.bit_margin`` is below this: blur
             can make the detector's corrected bits another marker's id.
         prefilter_sigma: pixels, Gaussian smoothing before detection; 0 disables it.
+        sharpen_sigma: pixels, Gaussian of the unsharp mask of the second reading (``detect``).
+        sharpen_amount: gain of that unsharp mask (image + amount x (image - Gaussian));
+            0 disables the second reading.
         bit_pixels_per_cell: pixels per marker cell of the rectified candidate bits are read from.
         bit_cell_margin: fraction of each cell's side ignored at its border when reading its bit.
         error_correction_rate: 0..1, fraction of the dictionary's correctable bits repaired.
@@ -103,6 +114,8 @@ class MarkerConfig:
     min_contrast: float = 0.2
     min_bit_margin: float = 1.0
     prefilter_sigma: float = 0.8
+    sharpen_sigma: float = 4.0
+    sharpen_amount: float = 3.0
     bit_pixels_per_cell: int = 8
     bit_cell_margin: float = 0.3
     error_correction_rate: float = 1.0
@@ -119,6 +132,11 @@ class MarkerConfig:
             raise ValueError("max_shrink and min_contrast must be < 1")
         if not (np.isfinite(self.prefilter_sigma) and 0 <= self.prefilter_sigma <= 5):
             raise ValueError(f"prefilter_sigma must be in [0, 5] px, got {self.prefilter_sigma}")
+        if not (np.isfinite(self.sharpen_sigma) and 0 < self.sharpen_sigma <= 20):
+            raise ValueError(f"sharpen_sigma must be in (0, 20] px, got {self.sharpen_sigma}")
+        if not (np.isfinite(self.sharpen_amount) and 0 <= self.sharpen_amount <= 10):
+            raise ValueError(f"sharpen_amount must be in [0, 10] (0 = off), got "
+                             f"{self.sharpen_amount}")
         if (isinstance(self.bit_pixels_per_cell, bool)
                 or int(self.bit_pixels_per_cell) != self.bit_pixels_per_cell
                 or not 1 <= self.bit_pixels_per_cell <= 32):
@@ -229,74 +247,134 @@ class BlockLocator:
         self._codes = np.array([[np.rot90(cv2.aruco.Dictionary.getBitsFromByteList(
             dictionary.bytesList[i:i + 1], dictionary.markerSize), -r).ravel()
             for r in range(4)] for i in range(dictionary.bytesList.shape[0])], float)
+        # Where _verify samples, in cells from the marker's first corner: two rings of
+        # 0.5-cell steps half a cell outside (quiet zone) and inside (black border) the
+        # outline, then each inner cell's centre (3 x 3 points over its middle 40 %), row by
+        # row from the first corner.
+        cells = self._cells
+        self._cell_corners = np.array([[0, 0], [cells, 0], [cells, cells], [0, cells]],
+                                      np.float32)
+        rings = []
+        for inset in (-0.5, 0.5):
+            t = np.arange(inset, cells - inset + 1e-9, 0.5)
+            a, b = np.full_like(t, inset), np.full_like(t, cells - inset)
+            rings.append(np.concatenate([np.column_stack(side) for side in (
+                (t, a), (b, t), (t[::-1], b), (a, t[::-1]))]))
+        self._ring_ends = np.cumsum([len(r) for r in rings])
+        offsets = (-0.2, 0.0, 0.2)
+        bits = [(1.5 + col + du, 1.5 + row + dv) for row in range(cells - 2)
+                for col in range(cells - 2) for dv in offsets for du in offsets]
+        self._samples = np.concatenate(rings + [np.array(bits)]).reshape(-1, 1, 2).astype(
+            np.float32)
         half = config.marker_length / 2.0
         # IPPE_SQUARE's required object-point order, in the marker frame (z out of the face).
         self._object_points = np.array([[-half, half, 0.0], [half, half, 0.0],
                                         [half, -half, 0.0], [-half, -half, 0.0]])
         self._table_from_robot = invert_transform(config.robot_from_table)
 
-    def detect(self, image: np.ndarray) -> list[MarkerDetection]:
-        """Markers in a (H, W) grey or (H, W, 3) BGR uint8 image."""
+    def detect(self, image: np.ndarray, camera: CameraModel | None = None
+               ) -> list[MarkerDetection]:
+        """Markers in a (H, W) grey or (H, W, 3) BGR uint8 image.
+
+        With ``camera`` (and ``sharpen_amount`` > 0), the candidates the detector could not
+        read and the markers that fail verification are read again on a sharpened crop when
+        their corners project to a marker-sized square on the block-top plane; a failed marker
+        is replaced by what that reading finds over it.
+        """
         if image.ndim == 3:
             image = cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
         if self.config.prefilter_sigma > 0:
             image = cv2.GaussianBlur(image, (0, 0), self.config.prefilter_sigma)
-        corners, ids, _ = self._detector.detectMarkers(image)
-        if ids is None:
-            return []
+        detections, unread = self._read(image, np.zeros(2))
+        if camera is None or self.config.sharpen_amount == 0:
+            return detections
+        failed = [d for d in detections if self._unverified(d)]
+        verified = [d for d in detections if not self._unverified(d)]
+        recovered = self._read_sharpened(image, unread + [d.corners for d in failed], verified,
+                                         camera)
+        failed = [d for d in failed if not any(_overlap(d.corners, r.corners)
+                                                for r in recovered)]
+        return verified + failed + recovered
+
+    def _unverified(self, detection: MarkerDetection) -> str:
+        """Why the image does not confirm ``detection`` (quiet zone, bits); "" when it does
+        or when it was not measured (nan)."""
+        if detection.contrast < self.config.min_contrast:
+            return (f"no white quiet zone around the marker (contrast {detection.contrast:.2f}"
+                    f" < {self.config.min_contrast})")
+        if detection.bit_margin < self.config.min_bit_margin:
+            return (f"marker bits fit id {detection.id} only {detection.bit_margin:.2f} bits "
+                    f"better than another id (< {self.config.min_bit_margin}): ambiguous")
+        return ""
+
+    def _read(self, grey: np.ndarray, offset: np.ndarray
+              ) -> tuple[list[MarkerDetection], list[np.ndarray]]:
+        """(markers, (4, 2) corners of unread candidates) the detector finds in ``grey``, in
+        pixels of an image of which ``grey`` is the crop starting at ``offset`` (u, v)."""
+        corners, ids, rejected = self._detector.detectMarkers(grey)
         detections = []
-        for i, c in zip(ids.ravel(), corners):
+        for i, c in zip(() if ids is None else ids.ravel(), corners):
             c = c.reshape(4, 2).astype(float)
-            detections.append(MarkerDetection(int(i), c, *self._verify(image, int(i), c)))
-        return detections
+            detections.append(MarkerDetection(int(i), c + offset,
+                                               *self._verify(grey, int(i), c)))
+        return detections, [c.reshape(4, 2).astype(float) + offset for c in rejected]
+
+    def _read_sharpened(self, grey: np.ndarray, candidates: list[np.ndarray],
+                        found: list[MarkerDetection], camera: CameraModel
+                        ) -> list[MarkerDetection]:
+        """Verified markers read on unsharp-masked crops around the candidates that lie on the
+        block-top plane as a marker would, except ids found and candidates over found markers."""
+        table_from_camera = self._table_from_robot @ camera.robot_from_camera
+        taken = [d.corners for d in found]
+        ids = {d.id for d in found}
+        pad = 3.0 * self.config.sharpen_sigma  # the crop's border does not reach the marker
+        recovered = []
+        for quad in candidates:
+            if any(_overlap(quad, corners) for corners in taken) or isinstance(
+                    self._square_on_top_plane(quad, camera, table_from_camera), str):
+                continue
+            centre, side = quad.mean(axis=0), _longest_side(quad)
+            low = np.maximum(np.floor(centre - side - pad), 0).astype(int)
+            high = np.minimum(np.ceil(centre + side + pad),
+                              [grey.shape[1], grey.shape[0]]).astype(int)
+            crop = grey[low[1]:high[1], low[0]:high[0]]
+            smooth = cv2.GaussianBlur(crop, (0, 0), self.config.sharpen_sigma)
+            sharp = cv2.addWeighted(crop, 1.0 + self.config.sharpen_amount, smooth,
+                                    -self.config.sharpen_amount, 0.0)
+            for detection in self._read(sharp, low.astype(float))[0]:
+                if (detection.id in ids or self._unverified(detection)
+                        or np.linalg.norm(detection.corners.mean(axis=0) - centre) > side / 2):
+                    continue
+                recovered.append(detection)
+                ids.add(detection.id)
+                taken.append(detection.corners)
+        return recovered
 
     def _verify(self, grey: np.ndarray, marker_id: int, corners: np.ndarray
                 ) -> tuple[float, float]:
         """(MarkerDetection.contrast, MarkerDetection.bit_margin) of the marker ``marker_id``
         with these corners in ``grey``."""
-        cells = self._cells
-        image_from_cells = cv2.getPerspectiveTransform(
-            np.array([[0, 0], [cells, 0], [cells, cells], [0, cells]], np.float32),
-            corners.astype(np.float32))
-
-        def sample(points: np.ndarray) -> np.ndarray:
-            pixels = cv2.perspectiveTransform(points.reshape(-1, 1, 2).astype(np.float32),
-                                              image_from_cells).reshape(-1, 2)
-            return cv2.remap(grey, pixels[:, 0].reshape(1, -1), pixels[:, 1].reshape(1, -1),
-                             cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE
-                             ).ravel().astype(float)
-
-        ring = []
-        for inset in (-0.5, 0.5):  # quiet zone, then black border
-            t = np.arange(inset, cells - inset + 1e-9, 0.5)
-            a, b = np.full_like(t, inset), np.full_like(t, cells - inset)
-            ring.append(float(np.median(sample(np.concatenate(
-                [np.column_stack(side) for side in ((t, a), (b, t), (t[::-1], b),
-                                                     (a, t[::-1]))])))))
-        quiet, border = ring
+        image_from_cells = cv2.getPerspectiveTransform(self._cell_corners,
+                                                       corners.astype(np.float32))
+        pixels = cv2.perspectiveTransform(self._samples, image_from_cells).reshape(1, -1, 2)
+        values = cv2.remap(grey, pixels, None, cv2.INTER_LINEAR,
+                           borderMode=cv2.BORDER_REPLICATE).ravel().astype(float)
+        quiet_ring, border_ring, grid = np.split(values, self._ring_ends)
+        quiet, border = _median(quiet_ring), _median(border_ring)
         contrast = (quiet - border) / max(quiet + border, 1.0)
-        # Soft bits: each inner cell's centre (3 x 3 samples over its middle 40 %), 0 = black
-        # border level, 1 = quiet-zone level, row by row from the first corner.
-        size = cells - 2
-        offsets = np.array([-0.2, 0.0, 0.2])
-        grid = np.array([(1.5 + col + du, 1.5 + row + dv) for row in range(size)
-                         for col in range(size) for dv in offsets for du in offsets])
-        levels = sample(grid).reshape(size * size, -1).mean(axis=1)
+        levels = grid.reshape(len(self._codes[0, 0]), -1).mean(axis=1)
         soft = np.clip((levels - border) / max(quiet - border, 1.0), 0.0, 1.0)
         distances = np.abs(self._codes - soft).sum(axis=2)  # (ids, 4 rotations)
         own = distances[marker_id, 0]
-        others = np.delete(distances, marker_id, axis=0).min()
-        return contrast, float(max(others - own, 0.0))
+        distances[marker_id] = np.inf
+        return contrast, float(max(distances.min() - own, 0.0))
 
     def locate(self, detection: MarkerDetection, camera: CameraModel
                ) -> BlockObservation | str:
         """The block under one marker, or a string saying why it was rejected."""
-        if detection.contrast < self.config.min_contrast:  # nan (not measured) passes
-            return (f"no white quiet zone around the marker (contrast {detection.contrast:.2f}"
-                    f" < {self.config.min_contrast})")
-        if detection.bit_margin < self.config.min_bit_margin:  # nan (not measured) passes
-            return (f"marker bits fit id {detection.id} only {detection.bit_margin:.2f} bits "
-                    f"better than another id (< {self.config.min_bit_margin}): ambiguous")
+        unverified = self._unverified(detection)
+        if unverified:
+            return unverified
         count, rotations, translations, errors = cv2.solvePnPGeneric(
             self._object_points, detection.corners, camera.camera_matrix, camera.distortion,
             flags=cv2.SOLVEPNP_IPPE_SQUARE)
@@ -379,7 +457,7 @@ class BlockLocator:
 
     def process(self, image: np.ndarray, camera: CameraModel) -> FrameResult:
         """Detect, drop duplicated ids, and locate every remaining marker."""
-        detections = self.detect(image)
+        detections = self.detect(image, camera)
         ids = [d.id for d in detections]
         duplicates = tuple(sorted({i for i in ids if ids.count(i) > 1}))
         blocks, rejected = [], []
@@ -406,6 +484,23 @@ def _square_fit(points: np.ndarray) -> tuple[float, float]:
         return 0.0, float("inf")
     residual = np.sqrt(np.mean(np.abs(z - scale * model) ** 2))
     return float(side), float(residual / side)
+
+
+def _median(values: np.ndarray) -> float:
+    """np.median of a short 1-D array, without its per-call overhead."""
+    ordered = np.sort(values)
+    return float(0.5 * (ordered[(len(ordered) - 1) // 2] + ordered[len(ordered) // 2]))
+
+
+def _overlap(a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether two (4, 2) quadrilaterals' centres are closer than the longer one's side."""
+    return bool(np.linalg.norm(a.mean(axis=0) - b.mean(axis=0))
+                < max(_longest_side(a), _longest_side(b)))
+
+
+def _longest_side(corners: np.ndarray) -> float:
+    """Pixels, the longest side of a (4, 2) quadrilateral."""
+    return float(np.linalg.norm(corners - np.roll(corners, 1, axis=0), axis=1).max())
 
 
 def _yaw_matrix(yaw: float) -> np.ndarray:
