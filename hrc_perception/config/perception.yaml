@@ -26,6 +26,8 @@ perception_node:
       min_contrast: 0.2             # quiet zone vs black border, Michelson; below: not a marker
       min_bit_margin: 1.0           # soft bits must fit the id this much better than any other
       prefilter_sigma: 0.8          # px Gaussian before detection (sensor noise); 0 = off
+      threshold_window_min: 3       # px, smallest adaptive-threshold window (every 10 px up to
+      threshold_window_max: 23      #   the largest); 13 is faster under noise (docs/perception.md)
       sharpen_sigma: 4.0            # px Gaussian of the unsharp mask re-reading unread squares
       sharpen_amount: 3.0           # its gain (heavy blur); 0 = no second reading
       bit_pixels_per_cell: 8        # rectified pixels per marker cell when reading bits

@@ -1,5 +1,8 @@
 """Perception on degraded images (blur, JPEG, noise, low light): markers kept, no wrong pose."""
 
+from dataclasses import replace
+
+import cv2
 import numpy as np
 import pytest
 from hrc_perception.core.degrade import (
@@ -31,6 +34,7 @@ HEAVY = [
     Condition("defocus 7", (DefocusBlur(7),)),
     Condition("motion 9 + noise + JPEG", (MotionBlur(9, 100), GaussianNoise(10), Jpeg(20))),
     Condition("JPEG 5", (Jpeg(5),)),
+    Condition("defocus 9", (DefocusBlur(9),)),
 ]
 
 
@@ -188,5 +192,67 @@ def test_a_clean_marker_has_full_contrast(clean_image):
 @pytest.mark.parametrize("seed", range(4))
 def test_no_marker_appears_on_an_empty_degraded_scene(seed):
     image = render(CAMERA, [], arms=[((0.3, -0.3, 0.2), (0.6, 0.2, 0.25), 0.05)])
-    for condition in CONDITIONS:
+    for condition in CONDITIONS + HEAVY:
         assert BlockLocator(CONFIG).process(condition.apply(image, seed), CAMERA).blocks == ()
+
+
+def yaw_error(a, b):
+    return abs((a - b + np.pi) % (2 * np.pi) - np.pi)
+
+
+def first_and_second_reading(image):
+    """(FrameResult without the sharpened second reading, FrameResult with it)."""
+    without = BlockLocator(replace(CONFIG, sharpen_amount=0.0)).process(image, CAMERA)
+    return without, BlockLocator(CONFIG).process(image, CAMERA)
+
+
+def test_heavy_defocus_markers_are_read_again_on_a_sharpened_crop(clean_image):
+    """7 px defocus on ~24 px markers (cells ~4 px): the detector reads few of them; the
+    sharpened second reading adds more, each at its true position and yaw."""
+    without, with_second = first_and_second_reading(
+        Condition("", (DefocusBlur(7),)).apply(clean_image, 0))
+    first = {b.id for b in without.blocks}
+    found = {b.id: b for b in with_second.blocks}
+    assert first < set(found) and len(found) - len(first) >= 3, (first, sorted(found))
+    for block_id, block in found.items():
+        assert np.linalg.norm(block.position - truth(block_id)) < 0.003
+        assert yaw_error(block.yaw, BLOCKS[block_id][2]) < np.deg2rad(3)
+    assert with_second.duplicate_ids == ()
+
+
+def test_a_marker_failing_verification_is_replaced_by_its_sharpened_reading(clean_image):
+    """8 px defocus: markers the detector decodes but whose bits are ambiguous on the image are
+    read again; the sharpened reading confirms them, and the ambiguous detection is dropped."""
+    without, with_second = first_and_second_reading(
+        Condition("", (DefocusBlur(8),)).apply(clean_image, 0))
+    ambiguous = {i for i, reason in without.rejected if "ambiguous" in reason}
+    recovered = ambiguous & {b.id for b in with_second.blocks}
+    assert recovered, (without.rejected, with_second.blocks)
+    assert not recovered & {i for i, _ in with_second.rejected}
+    for block in with_second.blocks:
+        assert np.linalg.norm(block.position - truth(block.id)) < 0.003
+
+
+def test_the_sharpened_reading_keeps_to_marker_squares_and_new_ids(clean_image):
+    """Candidates are read again only where their corners make a marker-sized square on the
+    block-top plane, and never as an id found elsewhere (that would make both duplicates and
+    drop the good one)."""
+    image = Condition("", (DefocusBlur(7),)).apply(clean_image, 0)
+    locator = BlockLocator(CONFIG)
+    grey = cv2.GaussianBlur(cv2.cvtColor(image, cv2.COLOR_BGR2GRAY), (0, 0),
+                            CONFIG.prefilter_sigma)
+    first = {d.id for d in locator.detect(image)}
+    second = [d for d in locator.detect(image, CAMERA) if d.id not in first]
+    assert second
+    marker = second[0]
+    corners = marker.corners
+    [again] = locator._read_sharpened(grey, [corners], [], CAMERA)
+    assert again.id == marker.id
+    centre = corners.mean(axis=0)
+    skewed = corners.copy()
+    skewed[2] += (8.0, 0.0)
+    for candidate in (skewed, centre + 0.8 * (corners - centre),
+                      centre + 1.3 * (corners - centre)):
+        assert locator._read_sharpened(grey, [candidate], [], CAMERA) == []
+    elsewhere = MarkerDetection(marker.id, corners + (200.0, 0.0), 1.0, 5.0)
+    assert locator._read_sharpened(grey, [corners], [elsewhere], CAMERA) == []

@@ -95,7 +95,8 @@ def test_empty_scene_gives_nothing():
     {"dictionary": "DICT_9X9_1"}, {"marker_length": 0.06}, {"marker_length": -0.01},
     {"corner_refinement": "best"}, {"robot_from_table": np.eye(3)},
     {"sharpen_sigma": 0.0}, {"sharpen_sigma": np.nan}, {"sharpen_amount": -1.0},
-    {"sharpen_amount": 11.0},
+    {"sharpen_amount": 11.0}, {"threshold_window_min": 2}, {"threshold_window_max": 7.5},
+    {"threshold_window_min": 33, "threshold_window_max": 23},
 ])
 def test_marker_config_validation(kwargs):
     with pytest.raises(ValueError):

@@ -93,6 +93,10 @@ class MarkerConfig:
         min_bit_margin: reject markers whose ``MarkerDetection.bit_margin`` is below this: blur
             can make the detector's corrected bits another marker's id.
         prefilter_sigma: pixels, Gaussian smoothing before detection; 0 disables it.
+        threshold_window_min, threshold_window_max: pixels, the smallest and largest window of
+            the detector's adaptive thresholds (one every 10 px from the smallest). Under sensor
+            noise the smallest window makes most of the candidate contours; it finds few markers
+            the larger ones miss (docs/perception.md).
         sharpen_sigma: pixels, Gaussian of the unsharp mask of the second reading (``detect``).
         sharpen_amount: gain of that unsharp mask (image + amount x (image - Gaussian));
             0 disables the second reading.
@@ -114,6 +118,8 @@ class MarkerConfig:
     min_contrast: float = 0.2
     min_bit_margin: float = 1.0
     prefilter_sigma: float = 0.8
+    threshold_window_min: int = 3
+    threshold_window_max: int = 23
     sharpen_sigma: float = 4.0
     sharpen_amount: float = 3.0
     bit_pixels_per_cell: int = 8
@@ -137,12 +143,15 @@ class MarkerConfig:
         if not (np.isfinite(self.sharpen_amount) and 0 <= self.sharpen_amount <= 10):
             raise ValueError(f"sharpen_amount must be in [0, 10] (0 = off), got "
                              f"{self.sharpen_amount}")
-        if (isinstance(self.bit_pixels_per_cell, bool)
-                or int(self.bit_pixels_per_cell) != self.bit_pixels_per_cell
-                or not 1 <= self.bit_pixels_per_cell <= 32):
-            raise ValueError(f"bit_pixels_per_cell must be an integer in 1..32, got "
-                             f"{self.bit_pixels_per_cell}")
-        object.__setattr__(self, "bit_pixels_per_cell", int(self.bit_pixels_per_cell))
+        for name, low, high in (("bit_pixels_per_cell", 1, 32), ("threshold_window_min", 3, 255),
+                                ("threshold_window_max", 3, 255)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or int(value) != value or not low <= value <= high:
+                raise ValueError(f"{name} must be an integer in {low}..{high}, got {value}")
+            object.__setattr__(self, name, int(value))
+        if self.threshold_window_min > self.threshold_window_max:
+            raise ValueError(f"threshold_window_min {self.threshold_window_min} exceeds "
+                             f"threshold_window_max {self.threshold_window_max}")
         if not (np.isfinite(self.bit_cell_margin) and 0 <= self.bit_cell_margin < 0.5):
             raise ValueError(f"bit_cell_margin must be in [0, 0.5), got {self.bit_cell_margin}")
         if not (np.isfinite(self.error_correction_rate) and 0 <= self.error_correction_rate <= 1):
@@ -238,6 +247,8 @@ class BlockLocator:
         parameters.perspectiveRemovePixelPerCell = config.bit_pixels_per_cell
         parameters.perspectiveRemoveIgnoredMarginPerCell = config.bit_cell_margin
         parameters.errorCorrectionRate = config.error_correction_rate
+        parameters.adaptiveThreshWinSizeMin = config.threshold_window_min
+        parameters.adaptiveThreshWinSizeMax = config.threshold_window_max
         dictionary = aruco_dictionary(config.dictionary)
         self._detector = cv2.aruco.ArucoDetector(dictionary, parameters)
         # Marker side in cells: the bits plus the black border on both sides.
@@ -292,8 +303,9 @@ class BlockLocator:
         verified = [d for d in detections if not self._unverified(d)]
         recovered = self._read_sharpened(image, unread + [d.corners for d in failed], verified,
                                          camera)
-        failed = [d for d in failed if not any(_overlap(d.corners, r.corners)
-                                                for r in recovered)]
+        replaced = _Footprints([r.corners for r in recovered])
+        failed = [d for d in failed
+                  if not replaced.overlap(d.corners.mean(axis=0), _longest_side(d.corners))]
         return verified + failed + recovered
 
     def _unverified(self, detection: MarkerDetection) -> str:
@@ -325,15 +337,15 @@ class BlockLocator:
         """Verified markers read on unsharp-masked crops around the candidates that lie on the
         block-top plane as a marker would, except ids found and candidates over found markers."""
         table_from_camera = self._table_from_robot @ camera.robot_from_camera
-        taken = [d.corners for d in found]
+        taken = _Footprints([d.corners for d in found])
         ids = {d.id for d in found}
         pad = 3.0 * self.config.sharpen_sigma  # the crop's border does not reach the marker
         recovered = []
         for quad in candidates:
-            if any(_overlap(quad, corners) for corners in taken) or isinstance(
+            centre, side = quad.mean(axis=0), _longest_side(quad)
+            if taken.overlap(centre, side) or isinstance(
                     self._square_on_top_plane(quad, camera, table_from_camera), str):
                 continue
-            centre, side = quad.mean(axis=0), _longest_side(quad)
             low = np.maximum(np.floor(centre - side - pad), 0).astype(int)
             high = np.minimum(np.ceil(centre + side + pad),
                               [grey.shape[1], grey.shape[0]]).astype(int)
@@ -347,7 +359,7 @@ class BlockLocator:
                     continue
                 recovered.append(detection)
                 ids.add(detection.id)
-                taken.append(detection.corners)
+                taken.add(detection.corners)
         return recovered
 
     def _verify(self, grey: np.ndarray, marker_id: int, corners: np.ndarray
@@ -492,15 +504,28 @@ def _median(values: np.ndarray) -> float:
     return float(0.5 * (ordered[(len(ordered) - 1) // 2] + ordered[len(ordered) // 2]))
 
 
-def _overlap(a: np.ndarray, b: np.ndarray) -> bool:
-    """Whether two (4, 2) quadrilaterals' centres are closer than the longer one's side."""
-    return bool(np.linalg.norm(a.mean(axis=0) - b.mean(axis=0))
-                < max(_longest_side(a), _longest_side(b)))
+class _Footprints:
+    """Centres and longest sides of quadrilaterals, for overlap tests: two overlap when their
+    centres are closer than the longer one's side."""
+
+    def __init__(self, quads: list[np.ndarray]) -> None:
+        self.centres = [q.mean(axis=0) for q in quads]
+        self.sides = [_longest_side(q) for q in quads]
+
+    def add(self, quad: np.ndarray) -> None:
+        self.centres.append(quad.mean(axis=0))
+        self.sides.append(_longest_side(quad))
+
+    def overlap(self, centre: np.ndarray, side: float) -> bool:
+        if not self.centres:
+            return False
+        distance = np.hypot(*(np.asarray(self.centres) - centre).T)
+        return bool(np.any(distance < np.maximum(self.sides, side)))
 
 
 def _longest_side(corners: np.ndarray) -> float:
     """Pixels, the longest side of a (4, 2) quadrilateral."""
-    return float(np.linalg.norm(corners - np.roll(corners, 1, axis=0), axis=1).max())
+    return float(np.hypot(*(corners[[1, 2, 3, 0]] - corners).T).max())
 
 
 def _yaw_matrix(yaw: float) -> np.ndarray:
