@@ -14,7 +14,8 @@ number of ticks, one 640x480 ER_TINY_RENDERER image, then:
   combinations; hrc_perception.core.degrade, seeded by the scene) is applied to the same image;
   one table row per condition on the same occlusion truth: detection rate of unoccluded markers,
   false detections, position error median / p95 / max, yaw error, wall and CPU ms per frame
-  (CPU time counts OpenCV's worker threads too, and is less disturbed by other processes).
+  (CPU time counts OpenCV's worker threads too, and is less disturbed by other processes; the
+  machine's load average is printed with the table).
 * arms: the sim's BODY_18 keypoints (exactly what sim_node publishes) through
   ``skeleton_to_arms``, against the sim's ground-truth capsules; plus the same with 1 cm
   Gaussian keypoint noise (a ZED 2's order of magnitude) to show the sensitivity.
@@ -25,7 +26,7 @@ number of ticks, one 640x480 ER_TINY_RENDERER image, then:
   records (assigned task, goal collision, achieved, replans, contacts) are compared.
 
 Run: python bench/perception_quality.py [--scenes 200] [--seed 0] [--conditions TEXT]
-         (~3 min for 200 scenes)
+         [--set NAME=VALUE ...]   (~3 min for 200 scenes)
      python bench/perception_quality.py --loop [--loop-seed 7] [--num-to-pick 3]
          [--strategy logical]   (minutes)
 """
@@ -33,6 +34,7 @@ Run: python bench/perception_quality.py [--scenes 200] [--seed 0] [--conditions 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import tempfile
 import time
@@ -320,12 +322,30 @@ def loop_main(args) -> None:
     print(f"identical steps: {same}/{length} ({time.perf_counter() - started:.0f} s)")
 
 
+def marker_overrides(settings: list[str]) -> dict:
+    """MarkerConfig keyword arguments from NAME=VALUE strings (numbers, true / false)."""
+    fields = MarkerConfig.__dataclass_fields__
+    overrides = {}
+    for setting in settings:
+        name, _, value = setting.partition("=")
+        if name not in fields or not value:
+            raise SystemExit(f"--set {setting}: expected NAME=VALUE with NAME one of "
+                             f"{', '.join(sorted(fields))}")
+        overrides[name] = (value.lower() == "true" if value.lower() in ("true", "false")
+                           else float(value) if fields[name].type in ("float", "int")
+                           else value)
+    return overrides
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenes", type=int, default=200)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--conditions", default="",
                         help="only the image conditions whose name contains this text")
+    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                        help="a MarkerConfig field of the locator under test (repeatable), "
+                             "e.g. sharpen_amount=0")
     parser.add_argument("--loop", action="store_true", help="perception-in-the-loop comparison")
     parser.add_argument("--loop-seed", type=int, default=7)
     parser.add_argument("--num-to-pick", type=int, default=3)
@@ -340,7 +360,8 @@ def main() -> None:
     started = time.perf_counter()
     scenes, arms = render_scenes(args.scenes, args.seed)
     rendered = time.perf_counter() - started
-    locator = BlockLocator(MarkerConfig(marker_length=MARKER, block_size=BLOCK))
+    locator = BlockLocator(MarkerConfig(marker_length=MARKER, block_size=BLOCK,
+                                        **marker_overrides(args.set)))
     pnp_only = BlockLocator(MarkerConfig(marker_length=MARKER, block_size=BLOCK,
                                          snap_to_table=False, max_height_error=0.2))
     clean = evaluate(scenes, locator, CONDITIONS[0])
@@ -380,9 +401,11 @@ def main() -> None:
         print(f"{name:<{width}}  {value:<28}  {target}")
     print(f"(rendering and occlusion truth {rendered:.0f} s)")
     print()
+    load = os.getloadavg()[0]
     print(condition_table(scenes, locator, [c for c in CONDITIONS
                                             if args.conditions in c.name]))
-    print(f"({time.perf_counter() - started:.0f} s)")
+    print(f"({time.perf_counter() - started:.0f} s; 1-minute load average {load:.1f} before "
+          f"the table, {os.getloadavg()[0]:.1f} after, {os.cpu_count()} CPUs)")
 
 
 def condition_table(scenes: list[Scene], locator: BlockLocator, conditions) -> str:
