@@ -16,6 +16,10 @@ number of ticks, one 640x480 ER_TINY_RENDERER image, then:
   false detections, position error median / p95 / max, yaw error, wall and CPU ms per frame
   (CPU time counts OpenCV's worker threads too, and is less disturbed by other processes; the
   machine's load average is printed with the table).
+* ``--set NAME=VALUE``: a MarkerConfig field of the locator under test; ``--against
+  NAME=VALUE``: a second locator (the first's fields plus these) timed on every frame in turn
+  with the first, so both see the same load; per condition both medians and the median of the
+  per-frame CPU ratios.
 * arms: the sim's BODY_18 keypoints (exactly what sim_node publishes) through
   ``skeleton_to_arms``, against the sim's ground-truth capsules; plus the same with 1 cm
   Gaussian keypoint noise (a ZED 2's order of magnitude) to show the sensitivity.
@@ -26,7 +30,7 @@ number of ticks, one 640x480 ER_TINY_RENDERER image, then:
   records (assigned task, goal collision, achieved, replans, contacts) are compared.
 
 Run: python bench/perception_quality.py [--scenes 200] [--seed 0] [--conditions TEXT]
-         [--set NAME=VALUE ...]   (~3 min for 200 scenes)
+         [--set NAME=VALUE ...] [--against NAME=VALUE ...]   (~3 min for 200 scenes)
      python bench/perception_quality.py --loop [--loop-seed 7] [--num-to-pick 3]
          [--strategy logical]   (minutes)
 """
@@ -346,6 +350,9 @@ def main() -> None:
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                         help="a MarkerConfig field of the locator under test (repeatable), "
                              "e.g. sharpen_amount=0")
+    parser.add_argument("--against", action="append", default=[], metavar="NAME=VALUE",
+                        help="also time the locator with these MarkerConfig fields (repeatable) "
+                             "frame by frame against the one under test, in turn")
     parser.add_argument("--loop", action="store_true", help="perception-in-the-loop comparison")
     parser.add_argument("--loop-seed", type=int, default=7)
     parser.add_argument("--num-to-pick", type=int, default=3)
@@ -402,8 +409,13 @@ def main() -> None:
     print(f"(rendering and occlusion truth {rendered:.0f} s)")
     print()
     load = os.getloadavg()[0]
-    print(condition_table(scenes, locator, [c for c in CONDITIONS
-                                            if args.conditions in c.name]))
+    conditions = [c for c in CONDITIONS if args.conditions in c.name]
+    print(condition_table(scenes, locator, conditions))
+    if args.against:
+        other = BlockLocator(MarkerConfig(marker_length=MARKER, block_size=BLOCK,
+                                          **marker_overrides(args.set + args.against)))
+        print()
+        print(paired_timing(scenes, locator, other, " ".join(args.against), conditions))
     print(f"({time.perf_counter() - started:.0f} s; 1-minute load average {load:.1f} before "
           f"the table, {os.getloadavg()[0]:.1f} after, {os.cpu_count()} CPUs)")
 
@@ -433,3 +445,26 @@ def condition_table(scenes: list[Scene], locator: BlockLocator, conditions) -> s
 
 if __name__ == "__main__":
     main()
+
+
+def paired_timing(scenes: list[Scene], locator: BlockLocator, other: BlockLocator, name: str,
+                  conditions) -> str:
+    """Markdown table: per condition, CPU and wall ms of both locators on each frame in turn
+    (so both see the same machine load) and the median of the per-frame CPU ratios."""
+    lines = [f"| condition | CPU ms median, under test / {name} | wall ms median, under test / "
+             f"{name} | CPU ratio median |", "|---|---|---|---|"]
+    for condition in conditions:
+        times = {k: [] for k in ("cpu", "wall", "other_cpu", "other_wall")}
+        for scene in scenes:
+            image = condition.apply(scene.bgr, scene.seed)
+            for prefix, subject in (("", locator), ("other_", other)):
+                start, cpu = time.perf_counter(), time.process_time()
+                subject.process(image, scene.camera)
+                times[prefix + "wall"].append(1e3 * (time.perf_counter() - start))
+                times[prefix + "cpu"].append(1e3 * (time.process_time() - cpu))
+        t = {k: np.asarray(v) for k, v in times.items()}
+        ratio = np.median(t["cpu"] / np.maximum(t["other_cpu"], 1e-3))
+        lines.append(f"| {condition.name} | {np.median(t['cpu']):.1f} / "
+                     f"{np.median(t['other_cpu']):.1f} | {np.median(t['wall']):.1f} / "
+                     f"{np.median(t['other_wall']):.1f} | {ratio:.2f} |")
+    return "\n".join(lines)
