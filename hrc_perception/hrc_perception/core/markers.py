@@ -13,12 +13,13 @@ on every block top), and soft bits read at the cell centres must fit its id at l
 ``min_bit_margin`` bits better than any other id of the dictionary in any rotation.
 
 Heavy blur (a defocus disk or motion of about two cells) leaves the detector a marker's outline
-but bits it cannot read. Given the camera, candidates it rejected whose corners project onto the
-block-top plane as a marker-sized square (the checks of the next paragraph) are read a second
-time on an unsharp-masked crop around them (``sharpen_sigma``, ``sharpen_amount``): sharpening
-restores the cells' contrast, and over the whole frame it would also amplify sensor noise into
-many more candidates, while noise and the edges of other things almost never make such squares.
-What this second reading finds is verified and located like any other detection.
+but bits it cannot read, or reads ambiguously. Given the camera, the candidates it rejected and
+the detections that fail verification whose corners project onto the block-top plane as a
+marker-sized square (the checks of the next paragraph) are read a second time on an
+unsharp-masked crop around them (``sharpen_sigma``, ``sharpen_amount``): sharpening restores the
+cells' contrast, and over the whole frame it would also amplify sensor noise into many more
+candidates, while noise and the edges of other things almost never make such squares. What
+this second reading finds is verified and located like any other detection.
 
 With ``snap_to_table`` (default) the four corners' viewing rays are intersected with the plane
 of the block tops and centre and yaw are taken from those points: this removes monocular depth
