@@ -443,9 +443,6 @@ def condition_table(scenes: list[Scene], locator: BlockLocator, conditions) -> s
     return "\n".join(lines)
 
 
-if __name__ == "__main__":
-    main()
-
 
 def paired_timing(scenes: list[Scene], locator: BlockLocator, other: BlockLocator, name: str,
                   conditions) -> str:
@@ -468,3 +465,7 @@ def paired_timing(scenes: list[Scene], locator: BlockLocator, other: BlockLocato
                      f"{np.median(t['other_cpu']):.1f} | {np.median(t['wall']):.1f} / "
                      f"{np.median(t['other_wall']):.1f} | {ratio:.2f} |")
     return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    main()
