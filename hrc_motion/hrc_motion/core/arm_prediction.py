@@ -17,6 +17,8 @@ from math import sqrt
 import numpy as np
 from hrc_domain.types import HumanArmsState
 
+from .obstacles import HumanObstacles
+
 _STILL = 1e-6  # metres; a primitive that moves less than this per horizon is not duplicated
 
 
@@ -26,22 +28,34 @@ def _same_layout(a: HumanArmsState, b: HumanArmsState) -> bool:
 
 
 def _displacements(previous: HumanArmsState | None, current: HumanArmsState, horizon: float,
-                   max_speed: float) -> list[tuple[np.ndarray, np.ndarray]] | None:
+                   max_speed: float, change: np.ndarray | None = None
+                   ) -> list[tuple[np.ndarray, np.ndarray]] | None:
     """Per primitive of ``current``, the (3,) displacements of its start and end over
     ``horizon`` seconds at the velocity ``previous`` -> ``current`` (each capped at
-    ``max_speed * horizon`` metres); None without a usable ``previous``."""
-    if (previous is None or previous.stamp >= current.stamp
-            or not _same_layout(previous, current)):
+    ``max_speed * horizon`` metres); None without a usable ``previous``. ``change``: the
+    `_change` of the two (computed here if not given)."""
+    if not _comparable(previous, current):
         return None
     scale = horizon / (current.stamp - previous.stamp)
     cap = max_speed * horizon
     # Rows start_0, end_0, start_1, ...: element-wise the same as one vector at a time.
-    steps = (_end_points(current) - _end_points(previous)) * scale
+    steps = (_change(previous, current) if change is None else change) * scale
     moves = []
     for step in steps:
         length = sqrt(step.dot(step))  # = np.linalg.norm(step), bit for bit, cheaper
         moves.append(step * (cap / length) if length > cap else step)
     return list(zip(moves[0::2], moves[1::2]))
+
+
+def _comparable(previous: HumanArmsState | None, current: HumanArmsState) -> bool:
+    """``previous`` gives ``current`` a velocity: earlier, and the same primitives."""
+    return (previous is not None and previous.stamp < current.stamp
+            and _same_layout(previous, current))
+
+
+def _change(previous: HumanArmsState, current: HumanArmsState) -> np.ndarray:
+    """(2H, 3) displacement of every end point from ``previous`` to ``current``."""
+    return _end_points(current) - _end_points(previous)
 
 
 def _end_points(arms: HumanArmsState) -> np.ndarray:
@@ -65,13 +79,58 @@ def swept_arms(previous: HumanArmsState | None, current: HumanArmsState, horizon
     if displacements is None:
         return current
     predicted = []
-    # k / copies for k = 1 .. copies (the same doubles as Python's k / copies), as a column:
-    # row k of f * move is the k-th copy's displacement, element-wise as one copy at a time.
-    fractions = (np.arange(1, copies + 1) / copies)[:, None]
+    fractions = _fractions(copies)
     for now, moves in zip(current.capsules, displacements):
-        if max(sqrt(m.dot(m)) for m in moves) > _STILL:
+        if _moves(moves):
             predicted.extend(now.moved_many(fractions * moves[0], fractions * moves[1]))
     return HumanArmsState(current.stamp, tuple(current.capsules) + tuple(predicted))
+
+
+def _fractions(copies: int) -> np.ndarray:
+    """(copies, 1) column of k / copies for k = 1 .. copies (the same doubles as Python's
+    k / copies): row k of ``fractions * move`` is the k-th copy's displacement, element-wise
+    as one copy at a time."""
+    return (np.arange(1, copies + 1) / copies)[:, None]
+
+
+def _moves(moves: tuple[np.ndarray, np.ndarray]) -> bool:
+    """A primitive whose (start, end) displacements are these moves more than `_STILL`."""
+    return max(sqrt(m.dot(m)) for m in moves) > _STILL
+
+
+def swept_obstacles(previous: HumanArmsState | None, current: HumanArmsState,
+                    now: HumanObstacles, horizon: float, max_speed: float, copies: int = 1,
+                    change: np.ndarray | None = None) -> HumanObstacles:
+    """`swept_arms` as arrays: the primitives of ``swept_arms(previous, current, horizon,
+    max_speed, copies)`` in the same order with the same values, without a Capsule per copy.
+    ``now``: ``current``'s primitives as HumanObstacles; ``change``: their `_change` (or
+    None)."""
+    displacements = _displacements(previous, current, horizon, max_speed, change)
+    if displacements is None:
+        return now
+    rows = [i for i, moves in enumerate(displacements) if _moves(moves)]
+    if not rows:
+        return now
+    fractions = _fractions(copies)[None]  # (1, copies, 1)
+    start_moves = np.array([displacements[i][0] for i in rows])[:, None]  # (M, 1, 3)
+    end_moves = np.array([displacements[i][1] for i in rows])[:, None]
+    starts = now.start[rows][:, None] + fractions * start_moves  # (M, copies, 3)
+    ends = now.end[rows][:, None] + fractions * end_moves
+    return HumanObstacles(np.vstack([now.start, starts.reshape(-1, 3)]),
+                          np.vstack([now.end, ends.reshape(-1, 3)]),
+                          np.concatenate([now.radius, np.repeat(now.radius[rows], copies)]))
+
+
+def obstacles_after(previous: HumanArmsState | None, current: HumanArmsState,
+                    now: HumanObstacles, horizon: float, max_speed: float,
+                    change: np.ndarray | None = None) -> HumanObstacles:
+    """`arms_after` as arrays (``now`` and ``change`` as in `swept_obstacles`)."""
+    displacements = _displacements(previous, current, horizon, max_speed, change)
+    if displacements is None:
+        return now
+    start_moves = np.array([moves[0] for moves in displacements])
+    end_moves = np.array([moves[1] for moves in displacements])
+    return HumanObstacles(now.start + start_moves, now.end + end_moves, now.radius)
 
 
 def arms_after(previous: HumanArmsState | None, current: HumanArmsState, horizon: float,

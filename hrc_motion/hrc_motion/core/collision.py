@@ -62,10 +62,10 @@ from hrc_motion.core.kinematics import (
     HAND_FRAME,
     forward_kinematics_batch,
 )
+from hrc_motion.core.obstacles import HumanObstacles, as_obstacles
 
-# HumanArmsStates whose derived arrays set_human_arms keeps: a retreat tick swaps between the
-# arms now, swept ahead and 9 timed predictions (executor.py).
-_HUMAN_CACHE_SIZE = 12
+# HumanArmsStates whose HumanObstacles set_human_arms keeps.
+_HUMAN_CACHE_SIZE = 4
 _FRAMES = np.array([c.frame for c in PANDA_CAPSULES])
 _LOCAL = np.stack(
     [np.array([c.start, c.end], dtype=np.float64) for c in PANDA_CAPSULES]
@@ -77,6 +77,7 @@ ROBOT_RADII = np.array([c.radius for c in PANDA_CAPSULES])
 ROBOT_RADII_TUPLE = tuple(float(r) for r in ROBOT_RADII)
 _BALLS = tuple(zip([c.frame for c in PANDA_CAPSULES], scalar.CAPSULE_BALL_RADII))
 _STATIC = np.array([i != BASE_CAPSULE_INDEX for i in range(len(PANDA_CAPSULES))])
+_STATIC_LINKS = np.flatnonzero(_STATIC)
 # Self-collision: capsules whose links are >= 3 joints apart along the chain (the hand and
 # fingers move with link 7). Nearer pairs overlap by construction (fat capsules at joints).
 _CHAIN_INDEX = np.array([min(c.frame, 7) for c in PANDA_CAPSULES])
@@ -171,63 +172,39 @@ class CollisionModel:
         self._exact = FclScene(self.bin_low, self.bin_high, margin, self.finger_opening)
         self.held_radius: float | None = None
         self.set_finger_opening(finger_opening)
-        # id(arms) -> (arms, derived fields) of the last few HumanArmsStates (set_human_arms).
-        self._human_cache: dict[int, tuple[HumanArmsState, tuple]] = {}
+        # id(arms) -> (arms, its HumanObstacles) of the last few HumanArmsStates.
+        self._human_cache: dict[int, tuple[HumanArmsState, HumanObstacles]] = {}
         self.set_human_arms(())
 
     # ---------------------------------------------------------------- obstacles
-    def set_human_arms(self, arms: Iterable[Capsule] | HumanArmsState) -> None:
-        """Replace the human primitives (a HumanArmsState or Capsules; empty: no human).
+    def set_human_arms(self, arms: Iterable[Capsule] | HumanArmsState | HumanObstacles) -> None:
+        """Replace the human primitives (a HumanArmsState, Capsules or HumanObstacles; empty:
+        no human).
 
         A HumanArmsState seen among the last few is restored from a cache instead of being
-        re-derived (it is immutable): the executor swaps between the arms now and the arms
-        swept ahead several times per control tick."""
+        re-derived (it is immutable): callers often set the same observation again."""
         if isinstance(arms, HumanArmsState):
             cached = self._human_cache.get(id(arms))
             if cached is not None and cached[0] is arms:
-                self._restore_human(cached[1])
+                self._set_obstacles(cached[1])
                 return
-        fields = self._derive_human(arms)
+        obstacles = as_obstacles(arms)
         if isinstance(arms, HumanArmsState):
             if len(self._human_cache) >= _HUMAN_CACHE_SIZE:
                 self._human_cache.pop(next(iter(self._human_cache)))
-            self._human_cache[id(arms)] = (arms, fields)
-        self._restore_human(fields)
+            self._human_cache[id(arms)] = (arms, obstacles)
+        self._set_obstacles(obstacles)
 
-    def _derive_human(self, arms: Iterable[Capsule] | HumanArmsState) -> tuple:
-        """What the checks need of the human primitives (arrays, bounds), as a tuple."""
-        capsules = tuple(arms.capsules if isinstance(arms, HumanArmsState) else arms)
-        for capsule in capsules:
-            if not isinstance(capsule, Capsule):
-                raise TypeError(f"expected hrc_sim Capsule, got {type(capsule).__name__}")
-        if capsules:
-            start = np.array([c.start for c in capsules])  # (H, 3)
-            end = np.array([c.end for c in capsules])
-            radius = np.array([c.radius for c in capsules])
-        else:
-            start = end = np.zeros((0, 3))
-            radius = np.zeros(0)
-        # Python floats (the same values): the single-configuration check's arithmetic.
-        human_tuples = list(zip(map(tuple, start.tolist()), map(tuple, end.tolist()),
-                                radius.tolist()))
-        # Bounding box of all human primitives grown by radius + inflation (empty: inverted).
-        if capsules:
-            grow = (radius + self.inflation)[:, None]
-            low = np.minimum(start, end) - grow
-            high = np.maximum(start, end) + grow
-            box = (*low.min(axis=0), *high.max(axis=0))
-        else:
-            box = (np.inf, np.inf, np.inf, -np.inf, -np.inf, -np.inf)
-        centre = 0.5 * (start + end)
-        reach = 0.5 * np.linalg.norm(end - start, axis=-1) + radius
-        return capsules, start, end, radius, human_tuples, box, centre, reach
-
-    def _restore_human(self, fields: tuple) -> None:
-        (self.human_capsules, self._human_start, self._human_end, self._human_radius,
-         self._human_scalar, self._human_box, self._human_centre, self._human_reach) = fields
+    def _set_obstacles(self, obstacles: HumanObstacles) -> None:
+        self.obstacles = obstacles
         # The FCL scene is rebuilt only when the exact checker is next asked (building its
         # objects costs ~1 ms, and the executor replaces the arms every control tick).
         self._exact_stale = True
+
+    @property
+    def human_capsules(self) -> tuple:
+        """The human primitives the model holds (Capsules, or `obstacles.Primitive`s)."""
+        return self.obstacles.capsules
 
     def set_finger_opening(self, opening: float) -> None:
         """Place the finger capsules at ``opening`` m per finger (0 closed .. FINGER_MAX).
@@ -252,57 +229,69 @@ class CollisionModel:
         self._exact.set_held_object(self.held_radius)
 
     # ---------------------------------------------------------------- fast path
-    def _held_hits(self, grasp: np.ndarray, inflation: float) -> np.ndarray:
+    def _held_hits(self, grasp: np.ndarray, inflation: float,
+                   obstacles: HumanObstacles) -> np.ndarray:
         """(N,) bool: the held sphere at the (N, 3) grasp points touches the bin or an arm."""
         radius = self.held_radius
         outside = np.maximum(np.maximum(self.bin_low - grasp, grasp - self.bin_high), 0.0)
         hit = (outside * outside).sum(-1) < radius * radius
-        if len(self.human_capsules):
+        if len(obstacles):
             point = grasp[:, None]
-            axis = segment_distance(point, point, self._human_start, self._human_end)
-            hit |= np.any(axis < radius + self._human_radius + inflation, axis=1)
+            axis = segment_distance(point, point, obstacles.start, obstacles.end)
+            hit |= np.any(axis < radius + obstacles.radius + inflation, axis=1)
         return hit
 
-    def _human_clearance(self, segments: np.ndarray) -> np.ndarray:
+    def _human_clearance(self, segments: np.ndarray, obstacles: HumanObstacles) -> np.ndarray:
         """(N, L, H) surface distances robot capsule ↔ human primitive (no inflation)."""
         axis = segment_distance(
             segments[:, :, None, 0],
             segments[:, :, None, 1],
-            self._human_start[None, None],
-            self._human_end[None, None],
+            obstacles.start[None, None],
+            obstacles.end[None, None],
         )
-        return axis - ROBOT_RADII[None, :, None] - self._human_radius[None, None, :]
+        return axis - ROBOT_RADII[None, :, None] - obstacles.radius[None, None, :]
 
-    def _human_hits(self, segments: np.ndarray, inflation: float) -> np.ndarray:
+    def _human_hits(self, segments: np.ndarray, inflation: float,
+                    obstacles: HumanObstacles | None = None) -> np.ndarray:
         """(N,) bool: some robot capsule is closer than ``inflation`` to a human primitive
         (compiled: kernels.py, the same answer as `_human_hits_numpy`)."""
-        return kernels.human_hits(segments, self._human_start, self._human_end,
-                                  self._human_radius, self._human_centre, self._human_reach,
-                                  inflation)
+        obstacles = self.obstacles if obstacles is None else obstacles
+        return kernels.human_hits(segments, obstacles.start, obstacles.end, obstacles.radius,
+                                  obstacles.centre, obstacles.reach, inflation)
 
-    def _human_hits_numpy(self, segments: np.ndarray, inflation: float) -> np.ndarray:
+    def _human_hits_numpy(self, segments: np.ndarray, inflation: float,
+                          obstacles: HumanObstacles | None = None) -> np.ndarray:
         """The numpy form of `_human_hits`: bounding spheres discard far pairs first; only the
         rest get the exact distance."""
+        obstacles = self.obstacles if obstacles is None else obstacles
         centres = 0.5 * (segments[:, :, 0] + segments[:, :, 1])  # (N, L, 3)
         reach = 0.5 * np.linalg.norm(segments[:, :, 1] - segments[:, :, 0], axis=-1)
         reach += ROBOT_RADII + inflation
-        gap = centres[:, :, None] - self._human_centre  # (N, L, H, 3)
-        near = (gap * gap).sum(-1) < (reach[:, :, None] + self._human_reach) ** 2
+        gap = centres[:, :, None] - obstacles.centre  # (N, L, H, 3)
+        near = (gap * gap).sum(-1) < (reach[:, :, None] + obstacles.reach) ** 2
         n, link, human = np.nonzero(near)
         hits = np.zeros(len(segments), dtype=bool)
         if len(n):
             axis = segment_distance(
                 segments[n, link, 0],
                 segments[n, link, 1],
-                self._human_start[human],
-                self._human_end[human],
+                obstacles.start[human],
+                obstacles.end[human],
             )
-            touching = axis < ROBOT_RADII[link] + self._human_radius[human] + inflation
+            touching = axis < ROBOT_RADII[link] + obstacles.radius[human] + inflation
             hits[n[touching]] = True
         return hits
 
-    def _segments_in_collision(self, segments: np.ndarray, margin: float = 0.0) -> np.ndarray:
-        """(N,) bool for (N, L, 2, 3) robot capsule axes."""
+    def _bin_hits(self, segments: np.ndarray, n: np.ndarray, link: np.ndarray) -> np.ndarray:
+        """(len(n),) bool: capsule ``link`` of configuration ``n`` (indices into the
+        (N, L, 2, 3) axes) touches the bin box (the exact segment-box distance)."""
+        distance = segment_box_distance(segments[n, link, 0], segments[n, link, 1],
+                                        self.bin_low, self.bin_high)
+        return distance < ROBOT_RADII[link]
+
+    def _segments_in_collision(self, segments: np.ndarray, margin: float,
+                               obstacles: HumanObstacles) -> np.ndarray:
+        """(N,) bool for (N, L, 2, 3) robot capsule axes (numpy)."""
         start, end = segments[:, _STATIC, 0], segments[:, _STATIC, 1]  # (N, L', 3)
         radii = ROBOT_RADII[_STATIC]
         low = np.minimum(start, end) - radii[:, None]
@@ -312,12 +301,9 @@ class CollisionModel:
         overlap = np.all((low < self.bin_high) & (high > self.bin_low), axis=-1)  # (N, L')
         n, link = np.nonzero(overlap)
         if len(n):
-            distance = segment_box_distance(
-                start[n, link], end[n, link], self.bin_low, self.bin_high
-            )
-            hit[n[distance < radii[link]]] = True
-        if len(self.human_capsules):
-            hit |= self._human_hits(segments, self.inflation + margin)
+            hit[n[self._bin_hits(segments, n, _STATIC_LINKS[link])]] = True
+        if len(obstacles):
+            hit |= self._human_hits_numpy(segments, self.inflation + margin, obstacles)
         return hit
 
     def path_self_collision(self, qs) -> np.ndarray:
@@ -329,30 +315,68 @@ class CollisionModel:
         """(`min_distances`, `path_self_collision`) of the (N, 7) configurations from one FK."""
         qs = np.asarray(qs, dtype=np.float64).reshape(-1, 7)
         segments, grasp = _segments_and_grasp(qs, self.finger_opening)
-        if self.human_capsules:
-            clearance = kernels.clearances(segments, grasp, self._human_start, self._human_end,
-                                           self._human_radius, self.held_radius)
+        obstacles = self.obstacles
+        if len(obstacles):
+            clearance = kernels.clearances(segments, grasp, obstacles.start, obstacles.end,
+                                           obstacles.radius, self.held_radius)
         else:
             clearance = np.full(len(qs), np.inf)
         return clearance, _self_hits(segments)
 
+    def clearances_or_self_hit(self, qs, obstacles: HumanObstacles | None = None
+                               ) -> np.ndarray:
+        """(N,) `min_distances` of the (N, 7) configurations against ``obstacles`` (None:
+        the model's), -inf where the arm collides with itself; one compiled call."""
+        obstacles = self.obstacles if obstacles is None else obstacles
+        return kernels.clearances_or_self_hit(qs, self.finger_opening, obstacles.start,
+                                              obstacles.end, obstacles.radius,
+                                              self.held_radius, SELF_PAIRS)
+
+    def _clearances_or_self_hit_numpy(self, qs, obstacles: HumanObstacles | None = None
+                                      ) -> np.ndarray:
+        """The numpy form of `clearances_or_self_hit` (the reference of the compiled one)."""
+        qs = np.asarray(qs, dtype=np.float64).reshape(-1, 7)
+        clearance = self._min_distances_numpy(qs, obstacles)
+        own = _self_hits_numpy(_segments_and_grasp_numpy(qs, self.finger_opening)[0])
+        return np.where(own, -np.inf, clearance)
+
     def path_in_collision(
-        self, qs, margin: float = 0.0, self_collision: bool = False
+        self, qs, margin: float = 0.0, self_collision: bool = False,
+        obstacles: HumanObstacles | None = None,
     ) -> np.ndarray:
-        """(N,) bool: which of the (N, 7) configurations touch an obstacle (batched, numpy).
+        """(N,) bool: which of the (N, 7) configurations touch an obstacle (batched, compiled:
+        kernels.py, the same answer as `_path_in_collision_numpy`).
 
         ``margin``: metres of clearance demanded from the human primitives on top of
         ``inflation`` (the planner plans with a little extra so that the executor's own
         checks of the interpolated path do not land in the inflated zone).
         ``self_collision``: also count the arm's own overlaps (``path_self_collision``).
+        ``obstacles``: the human primitives to check against (None: the model's own).
         """
+        obstacles = self.obstacles if obstacles is None else obstacles
+        hits, overlap, segments = kernels.path_hits(
+            qs, self.finger_opening, self.static_margin, self.bin_low, self.bin_high,
+            obstacles.start, obstacles.end, obstacles.radius, obstacles.centre,
+            obstacles.reach, self.inflation + margin, self.held_radius,
+            SELF_PAIRS if self_collision else None)
+        n, link = np.nonzero(overlap)
+        if len(n):
+            hits[n[self._bin_hits(segments, n, link)]] = True
+        return hits
+
+    def _path_in_collision_numpy(
+        self, qs, margin: float = 0.0, self_collision: bool = False,
+        obstacles: HumanObstacles | None = None,
+    ) -> np.ndarray:
+        """The numpy form of `path_in_collision` (the reference of the compiled one)."""
+        obstacles = self.obstacles if obstacles is None else obstacles
         qs = np.asarray(qs, dtype=np.float64).reshape(-1, 7)
-        segments, grasp = _segments_and_grasp(qs, self.finger_opening)
-        hit = self._segments_in_collision(segments, margin)
+        segments, grasp = _segments_and_grasp_numpy(qs, self.finger_opening)
+        hit = self._segments_in_collision(segments, margin, obstacles)
         if self_collision:
-            hit |= _self_hits(segments)
+            hit |= _self_hits_numpy(segments)
         if self.held_radius is not None:
-            hit |= self._held_hits(grasp, self.inflation + margin)
+            hit |= self._held_hits(grasp, self.inflation + margin, obstacles)
         return hit
 
     def in_collision(self, q, margin: float = 0.0) -> bool:
@@ -367,7 +391,8 @@ class CollisionModel:
             return True
         bin_lx, bin_ly, bin_lz = self._bin_low_tuple
         bin_hx, bin_hy, bin_hz = self._bin_high_tuple
-        hum_lx, hum_ly, hum_lz, hum_hx, hum_hy, hum_hz = self._human_box
+        obstacles = self.obstacles
+        hum_lx, hum_ly, hum_lz, hum_hx, hum_hy, hum_hz = obstacles.box(self.inflation)
         if margin:
             hum_lx, hum_ly, hum_lz = hum_lx - margin, hum_ly - margin, hum_lz - margin
             hum_hx, hum_hy, hum_hz = hum_hx + margin, hum_hy + margin, hum_hz + margin
@@ -426,7 +451,7 @@ class CollisionModel:
                 and low_y < hum_hy
                 and high_y > hum_ly
             ):
-                for h_start, h_end, h_radius in self._human_scalar:
+                for h_start, h_end, h_radius in obstacles.scalar:
                     axis = scalar.segment_distance(start, end, h_start, h_end)
                     if axis < radius + h_radius + inflation:
                         return True
@@ -446,7 +471,7 @@ class CollisionModel:
             return True
         return any(
             scalar.segment_distance(point, point, h_start, h_end) < radius + h_radius + inflation
-            for h_start, h_end, h_radius in self._human_scalar
+            for h_start, h_end, h_radius in self.obstacles.scalar
         )
 
     def edge_valid(self, q_a, q_b, resolution: float = 0.02, margin: float = 0.0) -> bool:
@@ -463,26 +488,29 @@ class CollisionModel:
         """Metres of clearance between robot and human primitives (inflation not subtracted)."""
         return float(self.min_distances(q)[0])
 
-    def min_distances(self, qs) -> np.ndarray:
-        """(N,) ``min_distance`` of the (N, 7) configurations, metres, one batched call."""
+    def min_distances(self, qs, obstacles: HumanObstacles | None = None) -> np.ndarray:
+        """(N,) ``min_distance`` of the (N, 7) configurations, metres, one batched call
+        (against ``obstacles``; None: the model's)."""
+        obstacles = self.obstacles if obstacles is None else obstacles
         qs = np.asarray(qs, dtype=np.float64).reshape(-1, 7)
-        if not self.human_capsules:
+        if not len(obstacles):
             return np.full(len(qs), np.inf)
         segments, grasp = _segments_and_grasp(qs, self.finger_opening)
-        return kernels.clearances(segments, grasp, self._human_start, self._human_end,
-                                  self._human_radius, self.held_radius)
+        return kernels.clearances(segments, grasp, obstacles.start, obstacles.end,
+                                  obstacles.radius, self.held_radius)
 
-    def _min_distances_numpy(self, qs) -> np.ndarray:
+    def _min_distances_numpy(self, qs, obstacles: HumanObstacles | None = None) -> np.ndarray:
         """The numpy form of `min_distances` (the reference of the compiled kernel)."""
+        obstacles = self.obstacles if obstacles is None else obstacles
         qs = np.asarray(qs, dtype=np.float64).reshape(-1, 7)
-        if not self.human_capsules:
+        if not len(obstacles):
             return np.full(len(qs), np.inf)
         segments, grasp = _segments_and_grasp_numpy(qs, self.finger_opening)
-        clearance = self._human_clearance(segments).min(axis=(1, 2))
+        clearance = self._human_clearance(segments, obstacles).min(axis=(1, 2))
         if self.held_radius is not None:
             point = grasp[:, None]
-            axis = segment_distance(point, point, self._human_start, self._human_end)
-            held = (axis - self._human_radius).min(axis=1) - self.held_radius
+            axis = segment_distance(point, point, obstacles.start, obstacles.end)
+            held = (axis - obstacles.radius).min(axis=1) - self.held_radius
             clearance = np.minimum(clearance, held)
         return clearance
 

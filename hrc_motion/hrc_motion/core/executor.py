@@ -59,7 +59,6 @@ executor does not depend on a particular kinematics, collision or planner implem
 
 from __future__ import annotations
 
-import contextlib
 import logging
 import math
 import time
@@ -69,7 +68,7 @@ import numpy as np
 from hrc_domain.panda import Q_MAX, Q_MIN, QD_MAX
 from hrc_domain.types import HumanArmsState
 
-from .arm_prediction import arms_after, swept_arms
+from .arms_view import ArmsView
 from .executor_config import (
     LATENCY_CHARGES,
     STRATEGIES,
@@ -82,6 +81,7 @@ from .executor_config import (
     PlanOutcome,
 )
 from .move_state import MoveState
+from .obstacles import EMPTY
 from .retreat import (
     ClearanceFunction,
     choose_retreat,
@@ -118,8 +118,9 @@ class Executor:
         distance: robot-human separation of a configuration; used for `min_distance` and
             `contacts` only when the robot cannot measure them (`tick_safety()` is None).
         should_stop: polled every tick; True aborts the move (action cancel).
-        clearance: batched robot-human clearance (N, 7) -> (N,) metres for the retreat (see
-            retreat.py); without it no retreat happens.
+        clearance: batched robot-human clearance ((N, 7) configurations, HumanObstacles) ->
+            (N,) metres against those obstacles, for the evasion rules (see retreat.py);
+            without it no retreat happens.
         lift: (7,) configuration -> (L, 7) joint directions raising the hand, extra retreat
             candidates (retreat.py); None: none.
         grasp_jacobian: (7,) configuration -> (grasp point (3,), its (3, 7) position
@@ -153,13 +154,11 @@ class Executor:
         self.retreat_step = QD_MAX * self.config.retreat_speed_scale * robot.control_period
         # Called after every tick with the current (K, 7) remaining path (for visualisation).
         self.on_path: Callable[[np.ndarray], None] | None = None
-        self._arms = HumanArmsState(0.0, ())  # the arms the checker holds now
-        # The two latest distinct human-arm observations (older, newer) for the prediction.
-        self._observed: tuple[HumanArmsState | None, HumanArmsState | None] = (None, None)
+        # Observed, predicted and swept arms, passed to the checks as arguments.
+        self._view = ArmsView(robot.control_period, self.config.max_human_speed,
+                              self.config.predict_arms, self._horizon_ticks())
         self._trail: list[np.ndarray] = []  # the last move's travelled trail, oldest first
-        self._arms_ahead = self._arms  # the arms swept over the retreat horizon
         self._evasion_memo: dict[bytes, float] = {}  # configuration -> swept clearance
-        self._arms_in_time: list[HumanArmsState] = []  # the arms 1, 2, ... ticks on
 
     # ------------------------------------------------------------------ one move
     def move_to(self, q_goal: np.ndarray) -> MoveResult:
@@ -169,8 +168,9 @@ class Executor:
         state = self._new_state(q_goal)
         self.robot.forget_command()
         # Without human arms an invalid goal is the table's or the bin's fault, not a human's.
-        self._set_arms(HumanArmsState(self.robot.now(), ()))
-        if not self.checker.config_valid(q_goal):
+        self._view.clear()
+        self.checker.set_obstacles(HumanArmsState(self.robot.now(), ()))
+        if not self._config_valid(q_goal):
             return self._finish(state, False, False,
                                 "goal configuration collides with the table or the bin")
         while True:
@@ -185,11 +185,10 @@ class Executor:
                 self._hold_tick(state, fresh=False)
                 continue
             self._observe_arms(arms)
-            if not self.checker.config_valid(q_goal):
+            if not self._config_valid(q_goal):
                 self.robot.hold()
                 return self._finish(state, False, True, "goal occupied by a human arm")
-            if self._checks_own_path() and not self.checker.config_valid(
-                    self.robot.joint_positions()):
+            if self._checks_own_path() and not self._config_valid(self.robot.joint_positions()):
                 # A human arm reached into the (inflated) robot: no plan can start here and
                 # moving is unsafe, so hold until it withdraws (not a replanning request).
                 self._hold_tick(state, fresh=True)
@@ -257,7 +256,19 @@ class Executor:
         from the current state, sampled every `check_resolution` rad (one batched call)."""
         motion = np.vstack([self.robot.joint_positions(), window])
         between = per_tick_waypoints(motion, np.full(7, self.config.check_resolution))
-        return bool(np.all(self.checker.configs_valid(np.vstack([window, between]))))
+        return bool(np.all(self._configs_valid(np.vstack([window, between]))))
+
+    def _config_valid(self, q: np.ndarray) -> bool:
+        """Collision_Check of the (7,) configuration against this tick's checked arms."""
+        return bool(self.checker.config_valid(q, self._view.checked))
+
+    def _configs_valid(self, qs: np.ndarray) -> np.ndarray:
+        """(N,) Collision_Check of (N, 7) configurations against this tick's checked arms."""
+        return self.checker.configs_valid(qs, self._view.checked)
+
+    def _clearance_now(self, qs: np.ndarray) -> np.ndarray:
+        """(N,) clearance of (N, 7) configurations to this tick's checked arms."""
+        return self.clearance(qs, self._view.checked)
 
     # ------------------------------------------------------------------ standing by
     def stand_by(self, duration: float) -> MoveResult:
@@ -373,25 +384,13 @@ class Executor:
         self._hold_tick(state, fresh=fresh)
 
     def _observe_arms(self, arms: HumanArmsState) -> None:
-        """Give the checker a fresh observation, plus (``predict_arms``) the arms as they
-        will be one tick later (arm_prediction.py)."""
-        older, newer = self._observed
-        if newer is None or arms.stamp < newer.stamp:  # first one, or the clock restarted
-            older, newer = None, arms
-        elif arms.stamp > newer.stamp:
-            older, newer = newer, arms
-        self._observed = (older, newer)
-        cfg = self.config
-        # What evasion looks at: the arms swept over `retreat_horizon` (ticks ahead, copies
-        # about every tick); planning and checking see one tick ahead only.
-        horizon_ticks = self._horizon_ticks()
+        """Take a fresh observation: the checks see it, plus (``predict_arms``) the arms as
+        they will be one tick later (arm_prediction.py); the evasion rules see the arms
+        swept over `retreat_horizon` (arms_view.py)."""
+        self._view.observe(arms)
         self._evasion_memo = {}
-        self._arms_in_time = []
-        self._arms_ahead = swept_arms(older, arms, horizon_ticks * self.robot.control_period,
-                                      cfg.max_human_speed, copies=horizon_ticks)
-        if cfg.predict_arms:
-            arms = swept_arms(older, arms, self.robot.control_period, cfg.max_human_speed)
-        self._set_arms(arms)
+        # The planner plans against the collision model's own obstacles.
+        self.checker.set_obstacles(self._view.checked)
 
     def _horizon_ticks(self) -> int:
         """Control ticks in ``retreat_horizon`` (at least one)."""
@@ -415,46 +414,24 @@ class Executor:
 
     def _swept_clearance(self, qs: np.ndarray) -> np.ndarray:
         """`_evasion_clearance` computed (no memo)."""
-        with self._obstacles_swapped(self._arms_ahead):
-            return self.clearance(qs)
+        return self.clearance(qs, self._view.ahead)
 
     def _timed_clearance(self, qs: np.ndarray) -> np.ndarray:
         """(K, N) clearance of (K, N, 7) configurations, row k against the arms predicted
-        k + 1 control ticks ahead (`arms_after`; the observed arms without a velocity)."""
-        older, newer = self._observed
-        period = self.robot.control_period
-        timed = self._arms_in_time  # per observation: both retreat calls of a tick share it
-        while len(timed) < len(qs):
-            timed.append(arms_after(older, newer, (len(timed) + 1) * period,
-                                    self.config.max_human_speed))
+        k + 1 control ticks ahead (`ArmsView.after`; the observed arms without a velocity)."""
         result = np.empty(qs.shape[:2])
         for k, row in enumerate(qs):
-            with self._obstacles_swapped(timed[k]):
-                result[k] = self.clearance(row)
+            result[k] = self.clearance(row, self._view.after(k + 1))
         return result
-
-    @contextlib.contextmanager
-    def _obstacles_swapped(self, obstacles: HumanArmsState):
-        """The checker holds ``obstacles`` inside the block, this tick's arms again after."""
-        self.checker.set_obstacles(obstacles)
-        try:
-            yield
-        finally:
-            self.checker.set_obstacles(self._arms)
-
-    def _set_arms(self, arms: HumanArmsState) -> None:
-        self._arms = arms
-        self.checker.set_obstacles(arms)
 
     def _static_valid(self, qs: np.ndarray) -> np.ndarray:
         """(N,) validity of (N, 7) configurations against the table and the bin only."""
-        with self._obstacles_swapped(HumanArmsState(self._arms.stamp, ())):
-            return np.asarray(self.checker.configs_valid(qs), dtype=bool)
+        return np.asarray(self.checker.configs_valid(qs, EMPTY), dtype=bool)
 
     def _touch_free(self, qs: np.ndarray) -> np.ndarray:
         """(N,) configurations free of the table and the bin and not touching the arms the
         checker holds (clearance > 0 without the inflation)."""
-        return self._static_valid(qs) & (np.asarray(self.clearance(qs), dtype=float) > 0.0)
+        return self._static_valid(qs) & (np.asarray(self._clearance_now(qs), dtype=float) > 0.0)
 
     def _rising_steps(self, q_now: np.ndarray, steps: np.ndarray) -> np.ndarray | None:
         """(C,) bool: the retreat steps that do not sweep along the table, or None where
@@ -484,7 +461,7 @@ class Executor:
                                    lift=None if self.lift is None else self.lift(q_now))
         # From a rejected start (an arm inside the inflated robot) only the target must be
         # accepted; the way there only has to avoid the table and the bin (retreat.py).
-        escape = not self.checker.config_valid(q_now)
+        escape = not self._config_valid(q_now)
         drift = q_now - state.trail[-2] if len(state.trail) >= 2 else None
         # Directions are judged by where they lead over the evasion horizon, in time (the
         # robot k ticks on against the arms k ticks on); the one-tick motion against the
@@ -494,8 +471,8 @@ class Executor:
                     accel=self.retreat_step)
         # Near the table a rising step is preferred when it keeps ``sweep_clearance`` over
         # the horizon (it spares the blocks there); otherwise the best step of all.
-        target, _ = choose_retreat(q_now, steps, self.checker.configs_valid,
-                                   self.clearance, cfg.check_resolution,
+        target, _ = choose_retreat(q_now, steps, self._configs_valid,
+                                   self._clearance_now, cfg.check_resolution,
                                    way_valid=self._static_valid if escape else None,
                                    preferred=self._rising_steps(q_now, steps),
                                    good_enough=cfg.sweep_clearance, **lead)
@@ -503,7 +480,7 @@ class Executor:
             # No step leaves the inflated band within a tick. Every option, holding included,
             # then commands a configuration the inflated checker rejects; take the one that
             # does not touch the arms (no inflation) and gains the most clearance (retreat.py).
-            target, _ = choose_retreat(q_now, steps, self._touch_free, self.clearance,
+            target, _ = choose_retreat(q_now, steps, self._touch_free, self._clearance_now,
                                        cfg.check_resolution, way_valid=self._static_valid,
                                        **lead)
         if target is None:

@@ -14,6 +14,8 @@ from typing import Protocol
 import numpy as np
 from hrc_domain.types import HumanArmsState
 
+from .obstacles import HumanObstacles
+
 STRATEGIES = ("re-rrt", "fixed-k")
 LATENCY_CHARGES = ("measured", "fixed")
 
@@ -189,16 +191,20 @@ class MoveResult:
 class CollisionChecker(Protocol):
     """The executor's view of the collision model (the paper's Collision_Check)."""
 
-    def set_obstacles(self, arms: HumanArmsState) -> None:
-        """Replace the human-arm obstacles (inflation is the checker's own setting)."""
+    def set_obstacles(self, arms: HumanArmsState | HumanObstacles) -> None:
+        """Replace the human-arm obstacles the checker holds (what the planner plans
+        against; inflation is the checker's own setting)."""
         ...
 
-    def config_valid(self, q: np.ndarray) -> bool:
-        """True when the (7,) configuration touches no obstacle."""
+    def config_valid(self, q: np.ndarray, obstacles: HumanObstacles | None = None) -> bool:
+        """True when the (7,) configuration touches no obstacle (the human arms of
+        ``obstacles``; None: those the checker holds)."""
         ...
 
-    def configs_valid(self, qs: np.ndarray) -> np.ndarray:
-        """(N,) bool validity of the (N, 7) configurations, one batched call."""
+    def configs_valid(self, qs: np.ndarray,
+                      obstacles: HumanObstacles | None = None) -> np.ndarray:
+        """(N,) bool validity of the (N, 7) configurations, one batched call (``obstacles``
+        as in `config_valid`)."""
         ...
 
 

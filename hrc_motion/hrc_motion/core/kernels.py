@@ -18,7 +18,7 @@ from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
 
-from hrc_motion.core.capsules import PANDA_CAPSULES
+from hrc_motion.core.capsules import BASE_CAPSULE_INDEX, PANDA_CAPSULES
 from hrc_motion.core.kinematics import (
     _FLANGE,
     _GRASP_IN_HAND,
@@ -37,6 +37,7 @@ LOCAL_HOMOGENEOUS = np.ascontiguousarray(np.concatenate(
                            for c in PANDA_CAPSULES]), 1, 2),
      np.ones((len(PANDA_CAPSULES), 1, 2))], axis=1))  # (L, 4, 2)
 RADII = np.array([c.radius for c in PANDA_CAPSULES])
+BASE_INDEX = BASE_CAPSULE_INDEX
 
 
 @intrinsic
@@ -276,3 +277,153 @@ def self_hits(segments: np.ndarray, pairs: np.ndarray) -> np.ndarray:
     return _self_hits(np.ascontiguousarray(segments, dtype=np.float64), RADII,
                       np.ascontiguousarray(pairs[:, 0], dtype=np.int64),
                       np.ascontiguousarray(pairs[:, 1], dtype=np.int64))
+
+
+@numba.njit(cache=True, nogil=True)
+def _static_hits(segments, radii, base_index, static_margin, bin_low, bin_high):
+    """(N,) bool: a capsule other than the base reaches below ``static_margin`` (the table);
+    and (N, L) bool: its bounding box overlaps the bin box (collision.py's
+    ``_segments_in_collision``; the exact bin distance of those is the caller's)."""
+    n, links = segments.shape[0], segments.shape[1]
+    table = np.zeros(n, dtype=np.bool_)
+    overlap = np.zeros((n, links), dtype=np.bool_)
+    for m in range(n):
+        for link in range(links):
+            if link == base_index:
+                continue
+            s, e, r = segments[m, link, 0], segments[m, link, 1], radii[link]
+            if min(s[2], e[2]) - r < static_margin:
+                table[m] = True
+            inside = True
+            for k in range(3):
+                if not (min(s[k], e[k]) - r < bin_high[k] and max(s[k], e[k]) + r > bin_low[k]):
+                    inside = False
+            overlap[m, link] = inside
+    return table, overlap
+
+
+@numba.njit(cache=True, nogil=True)
+def _held_hits(grasp, held_radius, bin_low, bin_high, human_start, human_end, human_radius,
+               inflation):
+    """(N,) bool: the held sphere at the (N, 3) grasp points touches the bin box or comes
+    within ``inflation`` of a human primitive (collision.py's ``_held_hits``)."""
+    n, humans = grasp.shape[0], human_start.shape[0]
+    hits = np.zeros(n, dtype=np.bool_)
+    for m in range(n):
+        g = grasp[m]
+        squared = 0.0
+        for k in range(3):
+            outside = max(max(bin_low[k] - g[k], g[k] - bin_high[k]), 0.0)
+            squared = squared + outside * outside
+        if squared < held_radius * held_radius:
+            hits[m] = True
+            continue
+        for h in range(humans):
+            hs, he = human_start[h], human_end[h]
+            axis = _axis_distance(g[0], g[1], g[2], g[0], g[1], g[2],
+                                  hs[0], hs[1], hs[2], he[0], he[1], he[2])
+            if axis < held_radius + human_radius[h] + inflation:
+                hits[m] = True
+                break
+    return hits
+
+
+@numba.njit(cache=True, nogil=True)
+def _path_hits(qs, finger, frame_of, local, joint_cos, joint_sin, joint_one, flange, hand,
+               grasp_in_hand, finger_z, grasp_frame, radii, base_index, static_margin,
+               bin_low, bin_high, human_start, human_end, human_radius, human_centre,
+               human_reach, inflation, held_radius, self_first, self_second):
+    """One call of the whole fast check of (N, 7) configurations but the bin's exact
+    distance: FK, table, human arms (within ``inflation``), the held sphere
+    (``held_radius`` > 0) and, with pairs given, self-collision. Returns (hits (N,),
+    bin-box overlaps (N, L) of the configurations not hit, segments (N, L, 2, 3))."""
+    segments, grasp = _segments(qs, finger, frame_of, local, joint_cos, joint_sin, joint_one,
+                                flange, hand, grasp_in_hand, finger_z, grasp_frame)
+    hits, overlap = _static_hits(segments, radii, base_index, static_margin, bin_low,
+                                 bin_high)
+    n = hits.shape[0]
+    if human_start.shape[0]:
+        human = _human_hits(segments, radii, human_start, human_end, human_radius,
+                            human_centre, human_reach, inflation)
+        for m in range(n):
+            hits[m] = hits[m] or human[m]
+    if self_first.shape[0]:
+        own = _self_hits(segments, radii, self_first, self_second)
+        for m in range(n):
+            hits[m] = hits[m] or own[m]
+    if held_radius > 0.0:
+        held = _held_hits(grasp, held_radius, bin_low, bin_high, human_start, human_end,
+                          human_radius, inflation)
+        for m in range(n):
+            hits[m] = hits[m] or held[m]
+    for m in range(n):
+        if hits[m]:
+            overlap[m, :] = False
+    return hits, overlap, segments
+
+
+def path_hits(qs: np.ndarray, finger: float, static_margin: float, bin_low: np.ndarray,
+              bin_high: np.ndarray, human_start: np.ndarray, human_end: np.ndarray,
+              human_radius: np.ndarray, human_centre: np.ndarray, human_reach: np.ndarray,
+              inflation: float, held_radius: float | None, pairs: np.ndarray | None
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`_path_hits` of (N, 7) configurations (``held_radius`` None: nothing held; ``pairs``
+    None: no self-collision check)."""
+    qs = np.ascontiguousarray(qs, dtype=np.float64).reshape(-1, 7)
+    first = second = _NO_PAIRS
+    if pairs is not None:
+        first, second = _pair_columns(pairs)
+    return _path_hits(qs, float(finger), FRAMES, LOCAL_HOMOGENEOUS, _JOINT_COS, _JOINT_SIN,
+                      _JOINT_ONE, _FLANGE, _HAND, _GRASP_IN_HAND, FINGER_BASE_Z, GRASP_FRAME,
+                      RADII, BASE_INDEX, float(static_margin), bin_low, bin_high, human_start,
+                      human_end, human_radius, human_centre, human_reach, float(inflation),
+                      0.0 if held_radius is None else float(held_radius), first, second)
+
+
+@numba.njit(cache=True, nogil=True)
+def _clearances_or_self_hit(qs, finger, frame_of, local, joint_cos, joint_sin, joint_one,
+                            flange, hand, grasp_in_hand, finger_z, grasp_frame, radii,
+                            human_start, human_end, human_radius, held_radius, self_first,
+                            self_second):
+    """(N,) robot-human clearance of (N, 7) configurations (inf without a human), -inf
+    where the arm collides with itself (stack.py's ``CheckerAdapter.clearances``), one call."""
+    segments, grasp = _segments(qs, finger, frame_of, local, joint_cos, joint_sin, joint_one,
+                                flange, hand, grasp_in_hand, finger_z, grasp_frame)
+    if human_start.shape[0]:
+        out = _clearances(segments, grasp, radii, human_start, human_end, human_radius,
+                          held_radius)
+    else:
+        out = np.full(qs.shape[0], np.inf)
+    hits = _self_hits(segments, radii, self_first, self_second)
+    for m in range(out.shape[0]):
+        if hits[m]:
+            out[m] = -np.inf
+    return out
+
+
+def clearances_or_self_hit(qs: np.ndarray, finger: float, human_start: np.ndarray,
+                           human_end: np.ndarray, human_radius: np.ndarray,
+                           held_radius: float | None, pairs: np.ndarray) -> np.ndarray:
+    """`_clearances_or_self_hit` of (N, 7) configurations (``held_radius`` None: nothing
+    held; ``pairs``: the (P, 2) self-collision capsule pairs)."""
+    qs = np.ascontiguousarray(qs, dtype=np.float64).reshape(-1, 7)
+    first, second = _pair_columns(pairs)
+    return _clearances_or_self_hit(
+        qs, float(finger), FRAMES, LOCAL_HOMOGENEOUS, _JOINT_COS, _JOINT_SIN, _JOINT_ONE,
+        _FLANGE, _HAND, _GRASP_IN_HAND, FINGER_BASE_Z, GRASP_FRAME, RADII, human_start,
+        human_end, human_radius, 0.0 if held_radius is None else float(held_radius), first,
+        second)
+
+
+_NO_PAIRS = np.zeros(0, dtype=np.int64)
+_PAIR_COLUMNS: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+
+
+def _pair_columns(pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The (P, 2) pairs as two contiguous int64 columns (converted once per pairs array)."""
+    cached = _PAIR_COLUMNS.get(id(pairs))
+    if cached is None or cached[2] is not pairs:
+        cached = (np.ascontiguousarray(pairs[:, 0], dtype=np.int64),
+                  np.ascontiguousarray(pairs[:, 1], dtype=np.int64), pairs)
+        _PAIR_COLUMNS[id(pairs)] = cached
+    return cached[0], cached[1]

@@ -24,6 +24,7 @@ from . import kernels
 from .collision import CollisionModel, held_block_radius
 from .executor import Executor, ExecutorConfig, PlanOutcome
 from .kinematics import cartesian_directions, grasp_jacobian
+from .obstacles import HumanObstacles
 from .pick_and_drop import PickAndDrop, PickAndDropConfig
 from .planner import Planner, PlannerConfig
 from .robot_interface import InProcessRobot, RobotInterface
@@ -107,25 +108,29 @@ class CheckerAdapter:
             self.model.set_held_object(held_block_radius(block_size, HELD_BLOCK_SLACK))
             self.model.set_finger_opening(min(block_size / 2, FINGER_MAX))
 
-    def set_obstacles(self, arms: HumanArmsState) -> None:
+    def set_obstacles(self, arms: HumanArmsState | HumanObstacles) -> None:
         self.model.set_human_arms(arms)
 
-    def config_valid(self, q: np.ndarray) -> bool:
-        return not self.model.in_collision(q)
+    def config_valid(self, q: np.ndarray, obstacles: HumanObstacles | None = None) -> bool:
+        """The (7,) configuration is free (against ``obstacles``; None: the model's own);
+        the batched compiled check of one configuration."""
+        return not self.model.path_in_collision(q, obstacles=obstacles)[0]
 
-    def configs_valid(self, qs: np.ndarray) -> np.ndarray:
-        return ~self.model.path_in_collision(qs)
+    def configs_valid(self, qs: np.ndarray,
+                      obstacles: HumanObstacles | None = None) -> np.ndarray:
+        return ~self.model.path_in_collision(qs, obstacles=obstacles)
 
     def distance(self, q: np.ndarray) -> float:
         """Metres from the robot (and a held block) to the nearest human primitive."""
         return self.model.min_distance(q)
 
-    def clearances(self, qs: np.ndarray) -> np.ndarray:
-        """(N,) metres from the robot (and a held block) to the nearest human primitive for
-        (N, 7) configurations; -inf where the arm collides with itself (the executor's
-        retreat must never pick such a configuration, and `configs_valid` does not see it)."""
-        clearance, self_hits = self.model.clearances_and_self_hits(qs)
-        return np.where(self_hits, -np.inf, clearance)
+    def clearances(self, qs: np.ndarray, obstacles: HumanObstacles | None = None
+                   ) -> np.ndarray:
+        """(N,) metres from the robot (and a held block) to the nearest human primitive
+        (of ``obstacles``; None: the model's own) for (N, 7) configurations; -inf where the
+        arm collides with itself (the executor's retreat must never pick such a
+        configuration, and `configs_valid` does not see it)."""
+        return self.model.clearances_or_self_hit(qs, obstacles)
 
 
 def make_checker(
