@@ -72,6 +72,24 @@ class Capsule:
         if not np.isfinite(self.radius) or self.radius <= 0.0:
             raise ValueError(f"Capsule radius must be finite and > 0, got {self.radius}")
 
+    @classmethod
+    def from_trusted(cls, side: Side, kind: CapsuleKind, start: np.ndarray, end: np.ndarray,
+                     radius: float) -> Capsule:
+        """A Capsule from values its caller guarantees valid (a Side, a CapsuleKind, finite
+        (3,) float64 arrays, a float radius > 0), without re-validating them: the simulator
+        builds four every control tick from poses it checked. The arrays are kept as
+        read-only views."""
+        capsule = object.__new__(cls)
+        setter = object.__setattr__
+        setter(capsule, "side", side)
+        setter(capsule, "kind", kind)
+        for name, value in (("start", start), ("end", end)):
+            view = value.view()
+            view.setflags(write=False)
+            setter(capsule, name, view)
+        setter(capsule, "radius", radius)
+        return capsule
+
     def moved(self, start_shift: np.ndarray, end_shift: np.ndarray) -> Capsule:
         """This primitive with its start and end shifted by the (3,) displacements (metres).
 

@@ -64,12 +64,21 @@ def arm_poses(hands_xy: np.ndarray, scene: SceneConfig,
 
 def arm_capsules(poses, scene: SceneConfig) -> tuple[Capsule, ...]:
     """Per arm a forearm cylinder (elbow -> wrist) and a hand sphere, in SIDES order."""
+    forearm, hand = float(scene.forearm_radius), float(scene.hand_radius)
+    if not (math.isfinite(forearm) and forearm > 0 and math.isfinite(hand) and hand > 0):
+        raise ValueError(f"arm radii must be finite and > 0, got {forearm}, {hand}")
     capsules = []
     for pose in poses:
-        capsules.append(Capsule(pose.side, CapsuleKind.CYLINDER, pose.elbow, pose.wrist,
-                                scene.forearm_radius))
-        capsules.append(Capsule(pose.side, CapsuleKind.SPHERE, pose.hand, pose.hand,
-                                scene.hand_radius))
+        # Validated here once (finite float64 points), not again per Capsule (every tick).
+        points = [np.asarray(v, dtype=np.float64).reshape(3)
+                  for v in (pose.elbow, pose.wrist, pose.hand)]
+        if not all(math.isfinite(x) for point in points for x in point.tolist()):
+            raise ValueError("arm keypoints must be finite")
+        elbow, wrist, hand_centre = points
+        side = Side(pose.side)
+        capsules.append(Capsule.from_trusted(side, CapsuleKind.CYLINDER, elbow, wrist, forearm))
+        capsules.append(Capsule.from_trusted(side, CapsuleKind.SPHERE, hand_centre, hand_centre,
+                                             hand))
     return tuple(capsules)
 
 

@@ -514,10 +514,11 @@ class World:
         else:
             q, qd = self._hold, _ZERO_VELOCITY
         finger = self._finger_target
-        self.pb.resetJointStatesMultiDof(
+        p.resetJointStatesMultiDof(
             self.robot_id, _BOUND_JOINTS,
-            targetValues=[[float(v)] for v in q] + [[finger], [finger]],
-            targetVelocities=[[float(v)] for v in qd] + [[0.0], [0.0]])
+            targetValues=[[v] for v in q.tolist()] + [[finger], [finger]],
+            targetVelocities=[[v] for v in np.asarray(qd, dtype=float).tolist()]
+            + [[0.0], [0.0]], physicsClientId=self.client_id)
         if self._held is not None:
             self._held.carry()
         upper = np.inf
@@ -577,11 +578,14 @@ class World:
     # ------------------------------------------------------------------------------ humans
     def _place_arms(self) -> None:
         poses = arm_poses(self._hands, self.scene, self.hand_offset)
+        client = self.client_id  # (direct calls: this runs every tick)
         for pose, (cylinder, sphere) in zip(poses, (self._arm_bodies[:2], self._arm_bodies[2:]),
                                             strict=True):
             position, orientation = segment_pose(pose.elbow, pose.wrist)
-            self.pb.resetBasePositionAndOrientation(cylinder, position, orientation)
-            self.pb.resetBasePositionAndOrientation(sphere, pose.hand, (0, 0, 0, 1))
+            p.resetBasePositionAndOrientation(cylinder, position, orientation,
+                                              physicsClientId=client)
+            p.resetBasePositionAndOrientation(sphere, pose.hand, (0, 0, 0, 1),
+                                              physicsClientId=client)
         self._poses = poses
         self._arms_now: HumanArmsState | None = None  # human_arms() of these poses, once asked
 
