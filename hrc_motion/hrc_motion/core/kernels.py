@@ -427,3 +427,20 @@ def _pair_columns(pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
                   np.ascontiguousarray(pairs[:, 1], dtype=np.int64), pairs)
         _PAIR_COLUMNS[id(pairs)] = cached
     return cached[0], cached[1]
+
+
+def warm_up() -> None:
+    """Load every compiled kernel (from the on-disk cache, or compiling it) by calling it once
+    on a tiny input: a process pays numba's first-call cost (a fraction of a second of CPU)
+    here, when the motion stack is built, instead of in its first control tick."""
+    qs = np.zeros((1, 7))
+    point = np.zeros((1, 3))
+    one = np.ones(1)
+    segments, grasp = segments_and_grasp(qs, 0.04)
+    clearances(segments, grasp, point, point + 0.1, one * 0.05, 0.05)
+    human_hits(segments, point, point + 0.1, one * 0.05, point, one, 0.02)
+    pairs = np.array([[1, 8]])
+    self_hits(segments, pairs)
+    path_hits(qs, 0.04, 0.0, -one.repeat(3), one.repeat(3), point, point + 0.1, one * 0.05,
+              point, one, 0.02, 0.05, pairs)
+    clearances_or_self_hit(qs, 0.04, point, point + 0.1, one * 0.05, 0.05, pairs)

@@ -193,6 +193,7 @@ def build_stack(
     """Collision model, planner, executor and pick-and-drop on ``robot``."""
     config = config or MotionStackConfig()
     scene = scene or default_cell()
+    kernels.warm_up()
     checker = make_checker(config, scene)
     planner = Planner(
         checker.model,
