@@ -8,6 +8,8 @@ import pytest
 from hrc_domain.scene import default_cell
 from hrc_domain.types import HumanArmsState
 from hrc_motion.core.arm_prediction import arms_after, swept_arms
+from hrc_motion.core.arms_view import ArmsView
+from hrc_motion.core.obstacles import HumanObstacles
 from hrc_sim.core.arms import arms_state
 
 SCENE = default_cell()
@@ -97,3 +99,51 @@ def test_a_moved_capsule_equals_one_built_and_validated_there():
         assert not moved.start.flags.writeable and not moved.end.flags.writeable
         with pytest.raises(ValueError, match="finite"):
             source.moved(np.array([np.nan, 0.0, 0.0]), shift)
+
+
+def test_arms_view_holds_the_sweeps_of_the_latest_observations():
+    """ArmsView's arrays are the primitives of swept_arms / arms_after, bit for bit, over a
+    sequence of observations (a first one, moving ones, a repeated stamp, a restarted clock)."""
+    view = ArmsView(PERIOD, 0.3, predict_arms=True, horizon_ticks=9)
+    rng = np.random.default_rng(0)
+    hands = np.array([[0.5, -0.2], [0.5, 0.2]])
+    observed = []
+    for tick in range(12):
+        hands = hands + rng.normal(size=(2, 2)) * 0.01
+        t = (tick - 8 if tick >= 8 else tick) * PERIOD  # the clock restarts at tick 8
+        state = arms(t, hands)
+        if tick == 5:
+            state = arms(observed[-1].stamp, hands)  # a repeated stamp
+        view.observe(state)
+        older, newer = view._observed
+        observed.append(state)
+        expected = {
+            "checked": swept_arms(older, state, PERIOD, 0.3),
+            "ahead": swept_arms(older, state, 9 * PERIOD, 0.3, copies=9),
+        }
+        for name, want in expected.items():
+            got, want = getattr(view, name), HumanObstacles.from_capsules(want)
+            for field in ("start", "end", "radius"):
+                assert np.array_equal(getattr(got, field), getattr(want, field))
+        for k in (1, 4):
+            got = view.after(k)
+            want = HumanObstacles.from_capsules(arms_after(older, newer, k * PERIOD, 0.3))
+            assert np.array_equal(got.start, want.start) and np.array_equal(got.end, want.end)
+    view.clear()
+    assert len(view.checked) == 0
+
+
+def test_obstacles_from_capsules_hold_their_values():
+    state = arms(0.0, [[0.5, -0.2], [0.5, 0.2]])
+    obstacles = HumanObstacles.from_capsules(state)
+    assert len(obstacles) == len(state.capsules) == 4
+    for row, capsule in enumerate(state.capsules):
+        assert np.array_equal(obstacles.start[row], capsule.start)
+        assert np.array_equal(obstacles.end[row], capsule.end)
+        assert obstacles.radius[row] == capsule.radius
+    assert obstacles.capsules == state.capsules
+    assert len(HumanObstacles.from_capsules(())) == 0
+    with pytest.raises(TypeError):
+        HumanObstacles.from_capsules([object()])
+    with pytest.raises(ValueError):
+        HumanObstacles(np.zeros((2, 3)), np.zeros((1, 3)), np.ones(2))

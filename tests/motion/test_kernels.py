@@ -1,5 +1,6 @@
-"""The compiled collision kernels (hrc_motion.core.kernels) against their numpy references on
-10 000 random inputs: the same bits (which keeps seeded runs identical), so within 1e-9 m."""
+"""The compiled kernels (hrc_motion.core.kernels: collision checks, clearances, arm sweeps)
+against their numpy references on 10 000 random inputs: the same bits (which keeps seeded runs
+identical), so within 1e-9 m."""
 
 from __future__ import annotations
 
@@ -7,8 +8,10 @@ import numpy as np
 import pytest
 from hrc_domain.panda import Q_MAX, Q_MIN
 from hrc_domain.types import Capsule, HumanArmsState
-from hrc_motion.core import collision
+from hrc_motion.core import arm_prediction, collision
+from hrc_motion.core import obstacles as obstacles_module
 from hrc_motion.core.collision import CollisionModel
+from hrc_motion.core.obstacles import HumanObstacles
 
 N = 10_000
 
@@ -71,3 +74,74 @@ def test_no_human_means_infinite_clearance_and_no_hit():
     assert np.all(np.isinf(model.min_distances(qs)))
     segments = collision._segments_and_grasp(qs, model.finger_opening)[0]
     assert not model._human_hits(segments, 0.02).any()
+
+
+@pytest.mark.parametrize("held", [None, 0.05])
+def test_compiled_path_check_equals_numpy(held):
+    """The one-call check (FK, table, bin, arms, held sphere, self-collision) against its
+    numpy form, with the obstacles held by the model and passed as an argument."""
+    rng = np.random.default_rng(5)
+    model = CollisionModel()
+    arms = random_arms(rng, 6)
+    model.set_held_object(held)
+    qs = rng.uniform(Q_MIN, Q_MAX, size=(N, 7))
+    obstacles = HumanObstacles.from_capsules(arms)
+    for margin in (0.0, 0.03):
+        for self_collision in (False, True):
+            compiled = model.path_in_collision(qs, margin, self_collision, obstacles)
+            reference = model._path_in_collision_numpy(qs, margin, self_collision, obstacles)
+            assert np.array_equal(compiled, reference)
+            assert 0.0 < compiled.mean() < 1.0
+    model.set_human_arms(arms)
+    assert np.array_equal(model.path_in_collision(qs), model.path_in_collision(qs, 0.0, False,
+                                                                               obstacles))
+    # The bin's exact distance decides some of them (a capsule box overlapping the bin's).
+    segments = collision._segments_and_grasp(qs, model.finger_opening)[0]
+    static = collision._STATIC_LINKS
+    low = np.minimum(segments[:, static, 0], segments[:, static, 1]) - \
+        collision.ROBOT_RADII[static, None]
+    high = np.maximum(segments[:, static, 0], segments[:, static, 1]) + \
+        collision.ROBOT_RADII[static, None]
+    assert np.all((low < model.bin_high) & (high > model.bin_low), axis=-1).any()
+
+
+@pytest.mark.parametrize("held", [None, 0.05])
+def test_compiled_clearance_or_self_hit_equals_numpy(held):
+    rng = np.random.default_rng(6)
+    model = CollisionModel()
+    model.set_held_object(held)
+    obstacles = HumanObstacles.from_capsules(random_arms(rng))
+    qs = rng.uniform(Q_MIN, Q_MAX, size=(N, 7))
+    compiled = model.clearances_or_self_hit(qs, obstacles)
+    reference = model._clearances_or_self_hit_numpy(qs, obstacles)
+    finite = np.isfinite(reference)
+    assert np.array_equal(np.isfinite(compiled), finite) and 0.0 < finite.mean() < 1.0
+    assert np.max(np.abs(compiled[finite] - reference[finite])) <= 1e-9
+    assert np.array_equal(compiled, reference)
+    assert np.all(np.isinf(model.clearances_or_self_hit(qs[:20], obstacles_module.EMPTY))
+                  | np.isneginf(reference[:20]))
+
+
+def test_compiled_sweeps_equal_numpy():
+    """swept_obstacles / obstacles_after (compiled) against their numpy forms on 10 000
+    random primitives (still, below the stillness bound, slow and capped motions)."""
+    rng = np.random.default_rng(7)
+    before = random_arms(rng, N)
+    scales = np.array([0.0, 1e-8, 0.01, 0.3])[np.arange(N) % 4]
+    after = HumanArmsState(1 / 30, tuple(
+        c.moved(rng.normal(size=3) * scale, rng.normal(size=3) * scale)
+        for c, scale in zip(before.capsules, scales, strict=True)))
+    now = HumanObstacles.from_capsules(after)
+    for horizon, copies in ((1 / 30, 1), (0.3, 9)):
+        swept = arm_prediction.swept_obstacles(before, after, now, horizon, 0.3, copies)
+        assert len(now) < len(swept) < len(now) * (1 + copies)
+        for compiled, reference in (
+                (swept, arm_prediction._swept_obstacles_numpy(before, after, now, horizon,
+                                                              0.3, copies)),
+                (arm_prediction.obstacles_after(before, after, now, horizon, 0.3),
+                 arm_prediction._obstacles_after_numpy(before, after, now, horizon, 0.3))):
+            for field in ("start", "end", "radius"):
+                got, want = getattr(compiled, field), getattr(reference, field)
+                assert got.shape == want.shape
+                assert np.max(np.abs(got - want)) <= 1e-9
+                assert np.array_equal(got, want)

@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import cv2
 import numpy as np
 import pytest
 from hrc_domain.scene import default_cell
 from hrc_domain.skeleton import ARM_KEYPOINTS, DEFAULT_HAND_OFFSET, hand_centre
-from hrc_sim.core.arms import SIDES, arm_poses, body18_keypoints
+from hrc_domain.types import Capsule
+from hrc_sim.core.arms import SIDES, arm_capsules, arm_poses, body18_keypoints
 from hrc_sim.core.markers import marker_side, marker_texture
 from hrc_sim.core.trajectory import TrajectoryFollower
 
@@ -96,3 +99,25 @@ def test_camera_worker_renders_what_the_world_renders(world):
         worker.close()
     assert tag == 42
     assert np.array_equal(rgb, world.render_camera()[0])
+
+
+def test_arm_capsules_equal_validated_capsules_and_reject_non_finite_poses():
+    """arm_capsules builds its Capsules without re-validating each (Capsule.from_trusted),
+    after one check of the poses: the same values as validated Capsules, read-only."""
+    scene = default_cell()
+    poses = arm_poses(np.array([[0.5, -0.2], [0.6, 0.25]]), scene)
+    capsules = arm_capsules(poses, scene)
+    for capsule in capsules:
+        validated = Capsule(capsule.side, capsule.kind, capsule.start, capsule.end,
+                            capsule.radius)
+        assert np.array_equal(validated.start, capsule.start)
+        assert np.array_equal(validated.end, capsule.end)
+        assert (validated.side, validated.kind, validated.radius) == (
+            capsule.side, capsule.kind, capsule.radius)
+        assert type(capsule.side) is type(validated.side)
+        assert type(capsule.radius) is float
+        assert not capsule.start.flags.writeable and not capsule.end.flags.writeable
+    assert poses[0].elbow.flags.writeable  # the poses' own arrays are left alone
+    broken = dataclasses.replace(poses[0], wrist=np.array([np.nan, 0.0, 0.1]))
+    with pytest.raises(ValueError, match="finite"):
+        arm_capsules((broken, poses[1]), scene)

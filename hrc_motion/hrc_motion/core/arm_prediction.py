@@ -17,6 +17,7 @@ from math import sqrt
 import numpy as np
 from hrc_domain.types import HumanArmsState
 
+from . import kernels
 from .obstacles import HumanObstacles
 
 _STILL = 1e-6  # metres; a primitive that moves less than this per horizon is not duplicated
@@ -102,9 +103,23 @@ def swept_obstacles(previous: HumanArmsState | None, current: HumanArmsState,
                     now: HumanObstacles, horizon: float, max_speed: float, copies: int = 1,
                     change: np.ndarray | None = None) -> HumanObstacles:
     """`swept_arms` as arrays: the primitives of ``swept_arms(previous, current, horizon,
-    max_speed, copies)`` in the same order with the same values, without a Capsule per copy.
-    ``now``: ``current``'s primitives as HumanObstacles; ``change``: their `_change` (or
-    None)."""
+    max_speed, copies)`` in the same order with the same values, without a Capsule per copy
+    (compiled: kernels.py, the same bits as `_swept_obstacles_numpy`). ``now``:
+    ``current``'s primitives as HumanObstacles; ``change``: their `_change` (or None)."""
+    if not _comparable(previous, current):
+        return now
+    change = _change(previous, current) if change is None else change
+    start, end, radius = kernels.swept(now.start, now.end, now.radius, change,
+                                       horizon / (current.stamp - previous.stamp),
+                                       max_speed * horizon, copies, _STILL)
+    return now if len(radius) == len(now) else HumanObstacles(start, end, radius)
+
+
+def _swept_obstacles_numpy(previous: HumanArmsState | None, current: HumanArmsState,
+                           now: HumanObstacles, horizon: float, max_speed: float,
+                           copies: int = 1, change: np.ndarray | None = None
+                           ) -> HumanObstacles:
+    """The numpy form of `swept_obstacles` (the reference of the compiled one)."""
     displacements = _displacements(previous, current, horizon, max_speed, change)
     if displacements is None:
         return now
@@ -124,7 +139,20 @@ def swept_obstacles(previous: HumanArmsState | None, current: HumanArmsState,
 def obstacles_after(previous: HumanArmsState | None, current: HumanArmsState,
                     now: HumanObstacles, horizon: float, max_speed: float,
                     change: np.ndarray | None = None) -> HumanObstacles:
-    """`arms_after` as arrays (``now`` and ``change`` as in `swept_obstacles`)."""
+    """`arms_after` as arrays (``now`` and ``change`` as in `swept_obstacles`; compiled,
+    the same bits as `_obstacles_after_numpy`)."""
+    if not _comparable(previous, current):
+        return now
+    change = _change(previous, current) if change is None else change
+    start, end = kernels.moved(now.start, now.end, change,
+                               horizon / (current.stamp - previous.stamp), max_speed * horizon)
+    return HumanObstacles(start, end, now.radius)
+
+
+def _obstacles_after_numpy(previous: HumanArmsState | None, current: HumanArmsState,
+                           now: HumanObstacles, horizon: float, max_speed: float,
+                           change: np.ndarray | None = None) -> HumanObstacles:
+    """The numpy form of `obstacles_after` (the reference of the compiled one)."""
     displacements = _displacements(previous, current, horizon, max_speed, change)
     if displacements is None:
         return now

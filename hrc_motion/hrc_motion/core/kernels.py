@@ -444,3 +444,82 @@ def warm_up() -> None:
     path_hits(qs, 0.04, 0.0, -one.repeat(3), one.repeat(3), point, point + 0.1, one * 0.05,
               point, one, 0.02, 0.05, pairs)
     clearances_or_self_hit(qs, 0.04, point, point + 0.1, one * 0.05, 0.05, pairs)
+    change = np.full((2, 3), 0.01)
+    swept(point, point, one, change, 1.0, 0.005, 2, 1e-6)
+    moved(point, point, change, 1.0, 0.005)
+
+
+@numba.njit(cache=True, nogil=True)
+def _capped_moves(change, scale, cap):
+    """(R, 3) ``change * scale``, each row shortened to length ``cap`` when longer
+    (arm_prediction.py's ``_displacements``, in its operation order)."""
+    moves = np.empty_like(change)
+    for r in range(change.shape[0]):
+        s0, s1, s2 = change[r, 0] * scale, change[r, 1] * scale, change[r, 2] * scale
+        length = np.sqrt((s0 * s0 + s1 * s1) + s2 * s2)
+        if length > cap:
+            factor = cap / length
+            s0, s1, s2 = s0 * factor, s1 * factor, s2 * factor
+        moves[r, 0], moves[r, 1], moves[r, 2] = s0, s1, s2
+    return moves
+
+
+@numba.njit(cache=True, nogil=True)
+def _norm3(v):
+    return np.sqrt((v[0] * v[0] + v[1] * v[1]) + v[2] * v[2])
+
+
+@numba.njit(cache=True, nogil=True)
+def _swept(start, end, radius, change, scale, cap, copies, still):
+    """The primitives (start, end, radius) plus each one that moves more than ``still`` moved
+    on by k / copies of its capped displacement, k = 1 .. copies (arm_prediction.py's
+    ``swept_obstacles``, same rows, same values)."""
+    h = start.shape[0]
+    moves = _capped_moves(change, scale, cap)
+    moving = np.zeros(h, dtype=np.bool_)
+    count = 0
+    for i in range(h):
+        if max(_norm3(moves[2 * i]), _norm3(moves[2 * i + 1])) > still:
+            moving[i] = True
+            count += 1
+    rows = h + count * copies
+    out_start, out_end, out_radius = np.empty((rows, 3)), np.empty((rows, 3)), np.empty(rows)
+    out_start[:h], out_end[:h], out_radius[:h] = start, end, radius
+    row = h
+    for i in range(h):
+        if not moving[i]:
+            continue
+        for k in range(1, copies + 1):
+            fraction = k / copies
+            for c in range(3):
+                out_start[row, c] = start[i, c] + fraction * moves[2 * i, c]
+                out_end[row, c] = end[i, c] + fraction * moves[2 * i + 1, c]
+            out_radius[row] = radius[i]
+            row += 1
+    return out_start, out_end, out_radius
+
+
+@numba.njit(cache=True, nogil=True)
+def _moved(start, end, change, scale, cap):
+    """Every primitive moved on by its capped displacement (arm_prediction.py's
+    ``obstacles_after``)."""
+    moves = _capped_moves(change, scale, cap)
+    out_start, out_end = np.empty_like(start), np.empty_like(end)
+    for i in range(start.shape[0]):
+        for c in range(3):
+            out_start[i, c] = start[i, c] + moves[2 * i, c]
+            out_end[i, c] = end[i, c] + moves[2 * i + 1, c]
+    return out_start, out_end
+
+
+def swept(start: np.ndarray, end: np.ndarray, radius: np.ndarray, change: np.ndarray,
+          scale: float, cap: float, copies: int, still: float):
+    """`_swept` of H primitives ((H, 3), (H, 3), (H,)) and their end points' (2H, 3) change
+    (rows start_0, end_0, start_1, ...)."""
+    return _swept(start, end, radius, change, float(scale), float(cap), int(copies),
+                  float(still))
+
+
+def moved(start: np.ndarray, end: np.ndarray, change: np.ndarray, scale: float, cap: float):
+    """`_moved` of H primitives and their end points' (2H, 3) change."""
+    return _moved(start, end, change, float(scale), float(cap))
