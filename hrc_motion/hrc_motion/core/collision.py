@@ -10,9 +10,9 @@ Geometry (robot base frame = world, metres):
   by ``static_margin`` — the gripper drops blocks from above its rim, never inside.
 
 Two checkers answer the same question on the same geometry:
-- fast, numpy: ``in_collision``, ``path_in_collision`` (batched over configurations, the
-  planner's path), ``edge_valid`` (a whole straight joint-space edge in one call),
-  ``min_distance``;
+- fast: ``in_collision`` (Python floats, one configuration), ``path_in_collision`` (batched
+  over configurations, one compiled call: kernels.py), ``edge_valid`` (a whole straight
+  joint-space edge in one call), ``min_distance``;
 - exact, python-fcl (the paper's Collision_Check): ``in_collision_exact``,
   ``min_distance_exact``; its FCL objects are built lazily, on the first exact query after
   ``set_human_arms`` (the fast path never pays for them). (``fcl.distance`` with a Halfspace
@@ -21,8 +21,9 @@ Two checkers answer the same question on the same geometry:
 API
 ---
 ``model = CollisionModel(scene=default_cell(), inflation=0.02, static_margin=0.0,
-finger_opening=FINGER_MAX)``; ``model.set_human_arms(capsules_or_HumanArmsState)`` (an empty
-sequence means no human); ``model.set_finger_opening(metres)`` follows the gripper;
+finger_opening=FINGER_MAX)``; ``model.set_human_arms(capsules_or_HumanArmsState)`` (or a
+``obstacles.HumanObstacles``; an empty sequence means no human);
+``model.set_finger_opening(metres)`` follows the gripper;
 ``model.set_held_object(held_block_radius(scene.block_size))``
 while carrying a block (None after releasing it: a sphere about the grasp target, checked
 against arms and bin); then
@@ -37,6 +38,9 @@ against arms and bin); then
 - ``model.min_distance(q) -> float`` (batched: ``min_distances(qs) -> (N,)``): metres of
   clearance between the robot capsules and the human primitives, inflation NOT subtracted
   (inf with no human; negative = penetration).
+The batched checks (``path_in_collision``, ``min_distances``, ``clearances_or_self_hit``) also
+take ``obstacles=`` (a HumanObstacles) to check against other arms than the model's without
+replacing them (the executor's predicted and swept arms, arms_view.py).
 """
 
 from __future__ import annotations
