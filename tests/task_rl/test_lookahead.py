@@ -12,8 +12,9 @@ from hrc_task_rl.core.grid import ActionMap
 from hrc_task_rl.core.inproc import make_inproc_env
 from hrc_task_rl.core.lookahead import preview_step
 from hrc_task_rl.core.strategies import LogicalStrategy, PlannerView, make_strategy
-from hrc_task_rl import paired
 from hrc_task_rl.paired import PROTOCOL_MOTION
+
+from hrc_task_rl import paired
 
 SEED = 5003
 

@@ -10,13 +10,14 @@ import numpy as np
 import pytest
 from hrc_domain.scene import default_cell
 from hrc_domain.types import Block, Capsule, CapsuleKind, HumanArmsState, Side
-from hrc_task_rl import learn_success, paired
 from hrc_task_rl.core.block_features import FAR, FEATURE_NAMES, BlockFeatures
 from hrc_task_rl.core.goal_check import GripperColumnCheck
 from hrc_task_rl.core.grid import ActionMap
 from hrc_task_rl.core.strategies import PlannerView, make_strategy
 from hrc_task_rl.core.success_model import SuccessModel
 from hrc_task_rl.core.task import nearest_block
+
+from hrc_task_rl import learn_success, paired
 
 SCENE = default_cell()
 NEAR, FAR_BLOCK = Block(0, (0.50, 0.10, 0.025)), Block(1, (0.40, -0.25, 0.025))
