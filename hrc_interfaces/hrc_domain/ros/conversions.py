@@ -24,11 +24,24 @@ def _vec(point) -> np.ndarray:
 
 def human_arms_from_msg(msg: HumanArms) -> HumanArmsState:
     """HumanArms -> HumanArmsState (stamp from the header, seconds). Raises ValueError."""
-    capsules = []
-    for i, capsule in enumerate(msg.capsules):
+    capsules = msg.capsules
+    try:
+        parsed = Capsule.many(
+            [capsule.side for capsule in capsules], [capsule.kind for capsule in capsules],
+            [(c.start.x, c.start.y, c.start.z) for c in capsules],
+            [(c.end.x, c.end.y, c.end.z) for c in capsules],
+            [capsule.radius for capsule in capsules])
+    except ValueError:
+        parsed = _capsules_one_by_one(capsules)  # raises, saying which capsule is wrong
+    return HumanArmsState(stamp_seconds(msg.header.stamp), parsed)
+
+
+def _capsules_one_by_one(capsules) -> tuple[Capsule, ...]:
+    parsed = []
+    for i, capsule in enumerate(capsules):
         try:
-            capsules.append(Capsule(capsule.side, capsule.kind, _vec(capsule.start),
-                                    _vec(capsule.end), capsule.radius))
+            parsed.append(Capsule(capsule.side, capsule.kind, _vec(capsule.start),
+                                  _vec(capsule.end), capsule.radius))
         except ValueError as exc:  # Side/CapsuleKind enum errors are ValueErrors too
             raise ValueError(f"capsule {i}: {exc}") from exc
-    return HumanArmsState(stamp_seconds(msg.header.stamp), tuple(capsules))
+    return tuple(parsed)

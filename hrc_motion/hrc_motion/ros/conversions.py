@@ -70,16 +70,33 @@ def arm_positions_from_joint_state(msg: JointState) -> np.ndarray:
 
     Raises ValueError when a joint is missing, sizes disagree or a value is not finite.
     """
-    if len(msg.name) != len(msg.position):
-        raise ValueError(f"JointState has {len(msg.name)} names but {len(msg.position)} positions")
-    index = {name: i for i, name in enumerate(msg.name)}
-    missing = [name for name in ARM_JOINT_NAMES if name not in index]
-    if missing:
-        raise ValueError(f"JointState lacks joints {missing}")
-    q = np.array([msg.position[index[name]] for name in ARM_JOINT_NAMES], dtype=float)
-    if not np.all(np.isfinite(q)):
-        raise ValueError("JointState arm positions contain NaN or inf")
-    return q
+    return JointStateReader().arm_positions(msg)
+
+
+class JointStateReader:
+    """`arm_positions_from_joint_state` for a stream of JointStates: the column of each arm
+    joint is looked up again only when the names differ from the previous message's (a
+    driver sends the same names every time)."""
+
+    def __init__(self) -> None:
+        self._names: list[str] | None = None
+        self._columns: list[int] = []
+
+    def arm_positions(self, msg: JointState) -> np.ndarray:
+        names = msg.name
+        if len(names) != len(msg.position):
+            raise ValueError(f"JointState has {len(names)} names but {len(msg.position)} "
+                             "positions")
+        if names != self._names:
+            index = {name: i for i, name in enumerate(names)}
+            missing = [name for name in ARM_JOINT_NAMES if name not in index]
+            if missing:
+                raise ValueError(f"JointState lacks joints {missing}")
+            self._names, self._columns = list(names), [index[name] for name in ARM_JOINT_NAMES]
+        q = np.asarray(msg.position, dtype=float)[self._columns]
+        if not np.isfinite(q).all():
+            raise ValueError("JointState arm positions contain NaN or inf")
+        return q
 
 
 def blocks_from_msg(msg: TaskObjectArray) -> dict[int, Block]:

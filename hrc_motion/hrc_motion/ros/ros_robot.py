@@ -65,6 +65,9 @@ from hrc_interfaces.srv import GripperCommand
 from ..core.robot_interface import GripperOutcome, SafetySample, hold_configuration
 from . import conversions
 
+# Positions in RosRobot._subscriptions.
+_JOINT_STATES, _HUMAN_ARMS, _SIM_SAFETY = 0, 1, 2
+
 
 class RobotTimeout(RuntimeError):
     """The robot (driver or sim) stopped answering."""
@@ -113,6 +116,7 @@ class RosRobot:
         self._pending: np.ndarray | None = None
         self._trajectory = conversions.TrajectoryBuffer(self._period)
         self.dropped_messages = 0
+        self._joint_state_reader = conversions.JointStateReader()
         self._trajectory_pub = lean_publisher(
             node, JointTrajectory, "/arm_controller/joint_trajectory", 10)
         self._ack_pub = lean_publisher(node, Header, "/sim/tick_ack", 10)
@@ -176,10 +180,15 @@ class RosRobot:
                             subscription.msg_type, subscription.raw)) is not None:
                         callback(taken[0])
 
-    def _read_until(self, predicate, timeout: float) -> bool:
+    def _read_until(self, predicate, timeout: float, wait_on: int | None = None) -> bool:
         """Take messages until ``predicate()`` (evaluated under the lock) holds; False if it
-        still does not after ``timeout`` wall seconds."""
+        still does not after ``timeout`` wall seconds. Between takes it waits on the
+        subscription number ``wait_on`` (the one the predicate waits for) or on all: the sim
+        publishes a tick's arms and safety truth before its joint state, so waiting on the
+        joint state alone wakes once per tick rather than once per message."""
         deadline = time.monotonic() + timeout
+        waited = (self._subscriptions if wait_on is None
+                  else self._subscriptions[wait_on:wait_on + 1])
         while True:
             self._take_all()
             with self._condition:
@@ -190,7 +199,7 @@ class RosRobot:
                 return False
             with self._io_lock, contextlib.ExitStack() as handles:
                 self._wait_set.clear_entities()
-                for subscription, _ in self._subscriptions:
+                for subscription, _ in waited:
                     handles.enter_context(subscription.handle)
                     self._wait_set.add_subscription(subscription.handle)
                 self._wait_set.wait(int(min(remaining, self._WAIT_SLICE) * 1e9))
@@ -198,7 +207,7 @@ class RosRobot:
     # ------------------------------------------------------------------ callbacks
     def _on_joint_state(self, msg: JointState) -> None:
         try:
-            q = conversions.arm_positions_from_joint_state(msg)
+            q = self._joint_state_reader.arm_positions(msg)
         except ValueError as exc:
             self.dropped_messages += 1
             self._node.get_logger().warning(f"dropping /joint_states: {exc}",
@@ -322,16 +331,17 @@ class RosRobot:
         newer = self._read_until(
             lambda: self._stamp >= start + 0.5 * self._period or (
                 self._states_received > count and self._stamp < start - 0.5 * self._period),
-            self._state_timeout)
+            self._state_timeout, _JOINT_STATES)
         if not newer:
             raise RobotTimeout(f"no new /joint_states for {self._state_timeout:.1f} s "
                                f"({self.publishers_of(self._subscriptions[0][0].topic_name)})")
         with self._condition:
             target = self._stamp - 0.5 * self._period
         self._read_until(lambda: self._arms is not None and self._arms.stamp >= target,
-                         self._arms_wait)
+                         self._arms_wait, _HUMAN_ARMS)
         if self._safety_ticks:  # the sim publishes safety truth: wait for this tick's
-            self._read_until(lambda: self._safety_ticks[-1][0] >= target, self._arms_wait)
+            self._read_until(lambda: self._safety_ticks[-1][0] >= target, self._arms_wait,
+                             _SIM_SAFETY)
         with self._condition:
             self._last_safety = self._collect_safety(start)
 

@@ -110,12 +110,32 @@ def trajectory_from_msg(msg: JointTrajectory):
 
 
 # --------------------------------------------------------------------------------- humans
+class HumanArmsBuffer:
+    """One HumanArms (ground truth), refilled every tick: the header, the capsules and their
+    points are built once and their fields overwritten (building 4 capsules with 8 points per
+    tick costs about ten times the refill; rclpy copies the message when it is published)."""
+
+    def __init__(self, frame_id: str) -> None:
+        self.msg = HumanArms(header=header(0, frame_id), source=HumanArms.SOURCE_GROUND_TRUTH)
+
+    def fill(self, arms: HumanArmsState, stamp_ns: int) -> HumanArms:
+        """The message of ``arms`` (metres) stamped ``stamp_ns``."""
+        msg = self.msg
+        if len(msg.capsules) != len(arms.capsules):
+            msg.capsules = [ArmCapsule() for _ in arms.capsules]
+        for out, capsule in zip(msg.capsules, arms.capsules):
+            out.side, out.kind, out.radius = int(capsule.side), int(capsule.kind), float(
+                capsule.radius)
+            start, end = out.start, out.end
+            start.x, start.y, start.z = capsule.start.tolist()
+            end.x, end.y, end.z = capsule.end.tolist()
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(stamp_ns), NANO)
+        return msg
+
+
 def human_arms_msg(arms: HumanArmsState, stamp_ns: int, frame_id: str) -> HumanArms:
     """HumanArms (ground truth) from the core state; the stamp is passed explicitly."""
-    return HumanArms(
-        header=header(stamp_ns, frame_id), source=HumanArms.SOURCE_GROUND_TRUTH,
-        capsules=[ArmCapsule(side=int(c.side), kind=int(c.kind), start=_point(c.start),
-                             end=_point(c.end), radius=float(c.radius)) for c in arms.capsules])
+    return HumanArmsBuffer(frame_id).fill(arms, stamp_ns)
 
 
 def skeleton_msg(keypoints: np.ndarray, confidences: np.ndarray, stamp_ns: int,
@@ -131,11 +151,25 @@ def sim_safety_msg(tick_contacts: int, tick_min_distance: float, episode: Safety
                    stamp_ns: int, frame_id: str) -> SimSafety:
     """SimSafety of one tick: ``World.contacts_this_step()``, ``World.min_human_distance()``
     (metres, inf beyond the horizon) and the episode's ``World.safety`` accumulators."""
-    return SimSafety(header=header(stamp_ns, frame_id), tick_contacts=int(tick_contacts),
-                     episode_contacts=int(episode.contact_events),
-                     episode_contact_ticks=int(episode.contact_ticks),
-                     tick_min_distance=float(tick_min_distance),
-                     episode_min_distance=float(episode.min_distance))
+    return SimSafetyBuffer(frame_id).fill(tick_contacts, tick_min_distance, episode, stamp_ns)
+
+
+class SimSafetyBuffer:
+    """One SimSafety refilled in place every tick (header and message built once)."""
+
+    def __init__(self, frame_id: str) -> None:
+        self.msg = SimSafety(header=header(0, frame_id))
+
+    def fill(self, tick_contacts: int, tick_min_distance: float, episode: SafetyStats,
+             stamp_ns: int) -> SimSafety:
+        msg = self.msg
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(stamp_ns), NANO)
+        msg.tick_contacts = int(tick_contacts)
+        msg.episode_contacts = int(episode.contact_events)
+        msg.episode_contact_ticks = int(episode.contact_ticks)
+        msg.tick_min_distance = float(tick_min_distance)
+        msg.episode_min_distance = float(episode.min_distance)
+        return msg
 
 
 # --------------------------------------------------------------------------------- blocks

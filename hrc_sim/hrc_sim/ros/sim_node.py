@@ -32,6 +32,9 @@ Sim time is monotonic across episodes: a reset starts the new episode one tick l
 
 from __future__ import annotations
 
+import contextlib
+import threading
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -42,7 +45,8 @@ from hrc_domain.startup import cell_from_parameter, exit_on_bad_configuration
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -81,6 +85,10 @@ MIN_RESAMPLE_PERIOD, MAX_RESAMPLE_PERIOD = 1e-3, 1e4
 # blocks every tick for every subscriber; transient-local durability serves late joiners that
 # ask for it, this period the others.
 TASKS_HEARTBEAT = 1.0
+
+# Wall nanoseconds the sync tick loop waits at most before it looks at the context again (a
+# shutdown is noticed within it).
+_WAIT_SLICE_NS = 100_000_000
 
 
 @dataclass(frozen=True)
@@ -160,7 +168,12 @@ class SimNode(Node):
         self._tasks_key = None  # what the last /sim/tasks said (see _tasks_changed)
         self._next_tasks = 0.0
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        # The World is stepped by the tick loop and commanded by the gripper and reset services,
+        # which in sync mode run in another thread (see spin).
+        self._world_lock = threading.RLock()
         self._joint_state = cv.JointStateBuffer()
+        self._safety = cv.SimSafetyBuffer(cfg.frame_id)
+        self._arms = cv.HumanArmsBuffer(cfg.frame_id)
 
         latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.joint_pub = lean_publisher(self, JointState, "/joint_states", 10)
@@ -173,9 +186,19 @@ class SimNode(Node):
         self.image_pub = lean_publisher(self, Image, "/camera/image_raw", 2)
         self.info_pub = lean_publisher(self, CameraInfo, "/camera/camera_info", 2)
         self.camera_pose_pub = lean_publisher(self, PoseStamped, "/camera/pose", latched)
-        lean_subscription(self, JointTrajectory, "/arm_controller/joint_trajectory",
-                          self._on_trajectory, 10)
-        lean_subscription(self, Header, "/sim/tick_ack", self._on_tick_ack, 10)
+        # The acknowledgements (a command or a tick ack) are the only entities a sync tick
+        # waits on: they belong to a node of their own (no parameter services, no /rosout)
+        # that the sync tick loop waits on alone; topic names are resolved (remapped) by this
+        # node.
+        self._tick_node = rclpy.create_node(
+            f"{self.get_name()}_ticks", namespace=self.get_namespace(), context=self.context,
+            use_global_arguments=False, start_parameter_services=False, enable_rosout=False)
+        self._tick_subscriptions = (
+            (lean_subscription(self._tick_node, JointTrajectory,
+                               self.resolve_topic_name("/arm_controller/joint_trajectory"),
+                               self._on_trajectory, 10), self._on_trajectory),
+            (lean_subscription(self._tick_node, Header, self.resolve_topic_name("/sim/tick_ack"),
+                               self._on_tick_ack, 10), self._on_tick_ack))
         self.create_service(GripperCommand, "/gripper/command", self._on_gripper)
         self.create_service(ResetEpisode, "/sim/reset_episode", self._on_reset)
 
@@ -188,8 +211,6 @@ class SimNode(Node):
         if cfg.clock_mode == "realtime":
             self.create_timer(self.world.control_period / cfg.real_time_factor, self._advance,
                               clock=self._steady)
-        else:
-            self.create_timer(cfg.republish_period, self._on_sync_timer, clock=self._steady)
         self._publish_state()
         self.get_logger().info(
             f"sim ready: {cfg.clock_mode} mode, control period {self.world.control_period:.4f}"
@@ -202,10 +223,70 @@ class SimNode(Node):
         return self._ticks * self._period_ns
 
     def _advance(self) -> None:
-        self.world.step_control_period()
-        self._ticks += 1
-        self._publish_state()
-        self._publish_worker_frame()
+        with self._world_lock:
+            self.world.step_control_period()
+            self._ticks += 1
+            self._publish_state()
+            self._publish_worker_frame()
+
+    # ------------------------------------------------------------------------- serving
+    def spin(self, executor=None) -> None:
+        """Serve until the context shuts down.
+
+        ``executor`` (default: a SingleThreadedExecutor) spins this node: services, parameter
+        services and, in realtime mode, the tick timer and the acknowledgement subscriptions
+        too. In sync mode it spins in a thread of its own, and this thread serves the ticks
+        (`_serve_ticks`), so a tick's wait set holds the two acknowledgement subscriptions
+        and not every entity of the node.
+        """
+        executor = executor or SingleThreadedExecutor(context=self.context)
+        executor.add_node(self)
+        if self.config.clock_mode == "realtime":
+            executor.add_node(self._tick_node)
+            executor.spin()
+            return
+        services = threading.Thread(target=self._spin_services, args=(executor,),
+                                    name="sim_node_services", daemon=True)
+        services.start()
+        try:
+            self._serve_ticks()
+        finally:
+            executor.shutdown(timeout_sec=2.0)
+            services.join(timeout=2.0)
+
+    def _spin_services(self, executor) -> None:
+        with contextlib.suppress(ExternalShutdownException):
+            executor.spin()
+
+    def _serve_ticks(self) -> None:
+        """Sync mode: take the acknowledgements as they arrive (each may advance a tick) and
+        re-publish the state waited on every ``sync.republish_period`` wall seconds."""
+        subscriptions = self._tick_subscriptions
+        wait_set = _rclpy.WaitSet(len(subscriptions), 0, 0, 0, 0, 0, self.context.handle)
+        period_ns = int(self.config.republish_period * cv.NANO)
+        next_republish = time.monotonic_ns() + period_ns
+        while self.context.ok():
+            for subscription, callback in subscriptions:
+                with subscription.handle:
+                    while (taken := subscription.handle.take_message(
+                            subscription.msg_type, subscription.raw)) is not None:
+                        callback(taken[0])
+            now = time.monotonic_ns()
+            if now >= next_republish:
+                next_republish = now + period_ns
+                self._on_sync_timer()
+                continue
+            try:
+                with contextlib.ExitStack() as handles:
+                    wait_set.clear_entities()
+                    for subscription, _ in subscriptions:
+                        handles.enter_context(subscription.handle)
+                        wait_set.add_subscription(subscription.handle)
+                    wait_set.wait(min(next_republish - now, _WAIT_SLICE_NS))
+            except Exception:
+                if self.context.ok():
+                    raise
+                return  # shut down while waiting
 
     def _reset_world(self, kwargs: dict) -> None:
         """World.reset(**kwargs) (raises ValueError untouched), mirrored to the camera worker."""
@@ -220,21 +301,23 @@ class SimNode(Node):
     def _on_tick_ack(self, msg: Header) -> None:
         if self.config.clock_mode != "sync":
             return
-        if cv.time_ns(msg.stamp) != self.stamp_ns:
-            self.get_logger().debug("ignoring a tick ack for another state")
-            return
-        self._acknowledged()
+        with self._world_lock:
+            if cv.time_ns(msg.stamp) != self.stamp_ns:
+                self.get_logger().debug("ignoring a tick ack for another state")
+                return
+            self._acknowledged()
 
     def _on_sync_timer(self) -> None:
-        if not self._awaiting_ack:
-            return
-        waited = (self._steady.now().nanoseconds - self._ack_wait_started) / cv.NANO
-        if self.config.sync_timeout > 0 and waited >= self.config.sync_timeout:
-            self.get_logger().warning("no tick acknowledgement: advancing (sync.timeout)",
-                                      throttle_duration_sec=5.0)
-            self._advance()
-        else:
-            self._publish_state(republish=True)
+        with self._world_lock:
+            if not self._awaiting_ack:
+                return
+            waited = (self._steady.now().nanoseconds - self._ack_wait_started) / cv.NANO
+            if self.config.sync_timeout > 0 and waited >= self.config.sync_timeout:
+                self.get_logger().warning("no tick acknowledgement: advancing (sync.timeout)",
+                                          throttle_duration_sec=5.0)
+                self._advance()
+            else:
+                self._publish_state(republish=True)
 
     # -------------------------------------------------------------------------- publish
     def _publish_state(self, republish: bool = False, reset: bool = False) -> None:
@@ -244,16 +327,15 @@ class SimNode(Node):
         # published every tick regardless.
         if self.clock_pub.get_subscription_count():
             self.clock_pub.publish(cv.clock_msg(stamp))
-        # Before /joint_states: a controller that wakes on the joint state of a tick then
-        # (almost always) already holds that tick's safety truth.
-        self.safety_pub.publish(cv.sim_safety_msg(
-            world.contacts_this_step(), world.min_human_distance(), world.safety, stamp,
-            cfg.frame_id))
+        # Safety truth and arms before /joint_states: a controller that wakes on the joint
+        # state of a tick then (almost always) already holds that tick's arms and truth.
+        self.safety_pub.publish(self._safety.fill(
+            world.contacts_this_step(), world.min_human_distance(), world.safety, stamp))
+        arms = world.human_arms()
+        self.arms_pub.publish(self._arms.fill(arms, stamp))
         self.joint_pub.publish(self._joint_state.fill(
             stamp, world.joint_positions(), world.joint_velocities(), world.finger_positions(),
             world.finger_velocities()))
-        arms = world.human_arms()
-        self.arms_pub.publish(cv.human_arms_msg(arms, stamp, cfg.frame_id))
         if self.skeleton_pub.get_subscription_count():
             keypoints, confidences = body18_keypoints(world.arm_poses())
             self.skeleton_pub.publish(cv.skeleton_msg(keypoints, confidences, stamp,
@@ -305,19 +387,32 @@ class SimNode(Node):
     def _on_trajectory(self, msg: JointTrajectory) -> None:
         try:
             start_ns, times, positions, velocities = cv.trajectory_from_msg(msg)
-            start_time = None
-            if start_ns is not None:
-                if start_ns < self._episode_start_tick * self._period_ns:
-                    raise ValueError("stamped before the current episode began")
-                start_time = (start_ns - self._episode_start_tick * self._period_ns) / cv.NANO
-            self.world.follow_trajectory(times, positions, velocities, start_time=start_time)
         except ValueError as exc:
-            self.get_logger().warning(f"dropping joint trajectory: {exc}",
-                                      throttle_duration_sec=1.0)
+            self._drop_trajectory(exc)
             return
-        self._acknowledged()
+        with self._world_lock:
+            try:
+                start_time = None
+                if start_ns is not None:
+                    if start_ns < self._episode_start_tick * self._period_ns:
+                        raise ValueError("stamped before the current episode began")
+                    start_time = (start_ns - self._episode_start_tick * self._period_ns
+                                  ) / cv.NANO
+                self.world.follow_trajectory(times, positions, velocities,
+                                             start_time=start_time)
+            except ValueError as exc:
+                self._drop_trajectory(exc)
+                return
+            self._acknowledged()
+
+    def _drop_trajectory(self, exc: ValueError) -> None:
+        self.get_logger().warning(f"dropping joint trajectory: {exc}", throttle_duration_sec=1.0)
 
     def _on_gripper(self, request, response):
+        with self._world_lock:
+            return self._serve_gripper(request, response)
+
+    def _serve_gripper(self, request, response):
         response.success = False
         if request.command == GripperCommand.Request.CLOSE:
             held = self.world.gripper_close()
@@ -339,6 +434,10 @@ class SimNode(Node):
         return response
 
     def _on_reset(self, request, response):
+        with self._world_lock:
+            return self._serve_reset(request, response)
+
+    def _serve_reset(self, request, response):
         cfg = self.config
         num_blocks = request.num_blocks or cfg.num_blocks
         static = list(request.static_positions) or list(cfg.static_positions)
@@ -389,7 +488,9 @@ class SimNode(Node):
     def destroy_node(self) -> None:
         if self._camera_worker is not None:
             self._camera_worker.close()
-        self.world.close()
+        with self._world_lock:
+            self.world.close()
+        self._tick_node.destroy_node()
         super().destroy_node()
 
 
@@ -399,7 +500,7 @@ def main(args=None) -> None:
     try:
         with exit_on_bad_configuration("sim_node", ParameterException):
             node = SimNode()
-        rclpy.spin(node)
+        node.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
