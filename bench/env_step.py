@@ -8,6 +8,7 @@
     python bench/env_step.py --backend both  # both backends, in one run: ratios of steps/s and CPU
     python bench/env_step.py --backend ros --executor single --motion-executor rclpy
     python bench/env_step.py --backend ros --sim-executor events
+    python bench/env_step.py --backend ros --profile-nodes /tmp/prof  # cProfile of each node
 
 Prints a table: steps, wall seconds, steps/s, step time percentiles, reset time, and (with
 --profile or --full) where the time goes by function (cumulative seconds). Through ROS it also
@@ -43,22 +44,24 @@ MOTION_EXECUTORS = ("project", "rclpy")
 # sim_node spins with rclpy.spin (a SingleThreadedExecutor); "events": rclpy's EventsExecutor.
 SIM_EXECUTORS = ("single", "events")
 
-# motion_server's main() with rclpy's MultiThreadedExecutor in place of the project's.
-_MOTION_WITH_RCLPY_EXECUTOR = (
-    "import sys, rclpy.executors, hrc_motion.ros.motion_server as m; "
-    "m.MultiThreadedExecutor = rclpy.executors.MultiThreadedExecutor; sys.exit(m.main())")
-
-
-# sim_node's main() spinning with rclpy's experimental EventsExecutor.
-_SIM_WITH_EVENTS_EXECUTOR = "\n".join([
-    "import sys, rclpy, hrc_sim.ros.sim_node as m",
-    "from rclpy.experimental import EventsExecutor",
-    "def spin(node):",
-    "    executor = EventsExecutor(context=node.context)",
-    "    executor.add_node(node)",
-    "    executor.spin()",
-    "rclpy.spin = spin",
-    "sys.exit(m.main())"])
+# Each node process runs one of these (python -c): its main(), with the executor swapped in.
+NODE_MAINS = {
+    ("sim_node", "single"): "import sys, hrc_sim.ros.sim_node as m; sys.exit(m.main())",
+    # sim_node's own executor (its services; in realtime mode its ticks too) an EventsExecutor.
+    ("sim_node", "events"): "\n".join([
+        "import sys, hrc_sim.ros.sim_node as m",
+        "from rclpy.experimental import EventsExecutor",
+        "spin = m.SimNode.spin",
+        "m.SimNode.spin = lambda node, executor=None: spin(node, EventsExecutor(",
+        "    context=node.context))",
+        "sys.exit(m.main())"]),
+    ("motion_server", "project"):
+        "import sys, hrc_motion.ros.motion_server as m; sys.exit(m.main())",
+    # motion_server's main() with rclpy's MultiThreadedExecutor in place of the project's.
+    ("motion_server", "rclpy"):
+        "import sys, rclpy.executors, hrc_motion.ros.motion_server as m; "
+        "m.MultiThreadedExecutor = rclpy.executors.MultiThreadedExecutor; sys.exit(m.main())",
+}
 
 
 def make_executor(name: str, context):
@@ -81,10 +84,13 @@ def make_executor(name: str, context):
 
 @contextlib.contextmanager
 def ros_env(env_kwargs: dict, process_cpu: dict | None = None, executor_name: str = "project",
-            motion_executor: str = "project", sim_executor: str = "single"):
+            motion_executor: str = "project", sim_executor: str = "single",
+            profile_dir: str | None = None):
     """HrcRosEnv against a sim_node (sync clock) + motion_server graph of its own.
 
-    ``process_cpu`` (if given) receives each node process's CPU seconds at the end."""
+    ``process_cpu`` (if given) receives each node process's CPU seconds at the end; with
+    ``profile_dir`` each node runs under bench/node_profile.py and writes
+    ``profile_dir/<node>.prof`` when it stops."""
     import os
     import sys
     import tempfile
@@ -103,25 +109,18 @@ def ros_env(env_kwargs: dict, process_cpu: dict | None = None, executor_name: st
         env_kwargs = dict(env_kwargs)
         if "physics" in env_kwargs:  # the World's fidelity is the sim node's, not the env's
             sim_params["physics"] = env_kwargs.pop("physics")
-        if sim_executor == "single":
-            processes = {"sim_node": graph.start("hrc_sim", "sim_node", params=sim_params)}
-        elif sim_executor == "events":
-            processes = {"sim_node": graph.start_command("sim_node", [
-                sys.executable, "-c", _SIM_WITH_EVENTS_EXECUTOR,
-                *ros_args(params=sim_params)])}
-        else:
-            raise ValueError(f"unknown sim executor {sim_executor!r}")
         motion_remaps = {"/perception/human_arms": "/sim/human_arms",
                          "/perception/tasks": "/sim/tasks"}
-        if motion_executor == "project":
-            processes["motion_server"] = graph.start("hrc_motion", "motion_server",
-                                                     remaps=motion_remaps)
-        elif motion_executor == "rclpy":
-            processes["motion_server"] = graph.start_command("motion_server", [
-                sys.executable, "-c", _MOTION_WITH_RCLPY_EXECUTOR,
-                *ros_args(remaps=motion_remaps)])
-        else:
-            raise ValueError(f"unknown motion executor {motion_executor!r}")
+        processes = {}
+        for name, executor_choice, args in (
+                ("sim_node", sim_executor, ros_args(params=sim_params)),
+                ("motion_server", motion_executor, ros_args(remaps=motion_remaps))):
+            if (name, executor_choice) not in NODE_MAINS:
+                raise ValueError(f"unknown {name} executor {executor_choice!r}")
+            profiler = ([str(Path(__file__).with_name("node_profile.py")),
+                         str(Path(profile_dir) / f"{name}.prof")] if profile_dir else [])
+            processes[name] = graph.start_command(name, [
+                sys.executable, *profiler, "-c", NODE_MAINS[name, executor_choice], *args])
         context = rclpy.Context()
         rclpy.init(context=context, domain_id=domain)
         node = rclpy.create_node("bench_env_step", context=context)
@@ -155,14 +154,14 @@ def cpu_seconds(pid: int) -> float:
 def run(env_id: str, env_kwargs: dict, steps: int, seed: int, strategy_name: str,
         backend: str = "inproc", process_cpu: dict | None = None,
         executor_name: str = "project", motion_executor: str = "project",
-        sim_executor: str = "single"):
+        sim_executor: str = "single", profile_dir: str | None = None):
     import gymnasium as gym
 
     import hrc_task_rl  # noqa: F401  (registers the ids)
 
     if backend == "ros":
         with ros_env(env_kwargs, process_cpu, executor_name, motion_executor,
-                     sim_executor) as env:
+                     sim_executor, profile_dir) as env:
             return timed_steps(env, steps, seed, strategy_name)
     return timed_steps(gym.make(env_id, **env_kwargs).unwrapped, steps, seed, strategy_name)
 
@@ -318,6 +317,9 @@ def main() -> None:
                         help="executor of the motion server (ROS backend)")
     parser.add_argument("--sim-executor", choices=SIM_EXECUTORS, default="single",
                         help="executor of sim_node (ROS backend)")
+    parser.add_argument("--profile-nodes", metavar="DIR", default=None,
+                        help="ROS backend: run each node under cProfile (all threads), write "
+                             "DIR/<node>.prof and print each node's top functions")
     args = parser.parse_args()
     steps = args.steps or (60 if args.full else 12)
     profile = args.profile or args.full
@@ -340,13 +342,15 @@ def main() -> None:
         process_cpu: dict = {}
         rows[backend] = (run(args.env_id, args.env_kwargs, steps, args.seed, args.strategy,
                              backend, process_cpu, args.executor, args.motion_executor,
-                             args.sim_executor),
+                             args.sim_executor, args.profile_nodes),
                          process_cpu)
         if profiler:
             profiler.disable()
         print_row(backend, args, *rows[backend])
         if profiler:
             print_profile(profiler)
+        if backend == "ros" and args.profile_nodes:
+            print_node_profiles(args.profile_nodes, process_cpu)
     if len(rows) == 2:
         (inproc, _), (ros, ros_cpu) = rows["inproc"], rows["ros"]
         inproc_rate, ros_rate = len(inproc[2]) / inproc[0], len(ros[2]) / ros[0]
@@ -376,6 +380,22 @@ def print_row(backend: str, args, result, process_cpu: dict) -> None:
         print("CPU seconds by process: this env process "
               f"{cpu:.2f}, " + ", ".join(f"{k} {v:.2f}" for k, v in process_cpu.items())
               + f"; all {cpu + sum(process_cpu.values()):.2f}")
+
+
+def print_node_profiles(directory: str, process_cpu: dict, top: int = 25) -> None:
+    """Each node's functions by own time (cProfile in all threads: shares, not figures)."""
+    from pathlib import Path
+
+    for name in process_cpu:
+        path = Path(directory) / f"{name}.prof"
+        if not path.exists():
+            print(f"\n{name}: no profile written ({path})")
+            continue
+        stream = io.StringIO()
+        pstats.Stats(str(path), stream=stream).sort_stats("tottime").print_stats(top)
+        print(f"\n{name} (own time, top {top}; {path}):")
+        print("\n".join(line for line in stream.getvalue().splitlines()
+                        if line.strip() and not line.startswith(("   Ordered", "   List"))))
 
 
 def print_profile(profiler) -> None:

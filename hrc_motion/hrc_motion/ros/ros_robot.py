@@ -182,13 +182,17 @@ class RosRobot:
 
     def _read_until(self, predicate, timeout: float, wait_on: int | None = None) -> bool:
         """Take messages until ``predicate()`` (evaluated under the lock) holds; False if it
-        still does not after ``timeout`` wall seconds. Between takes it waits on the
-        subscription number ``wait_on`` (the one the predicate waits for) or on all: the sim
-        publishes a tick's arms and safety truth before its joint state, so waiting on the
-        joint state alone wakes once per tick rather than once per message."""
+        still does not after ``timeout`` wall seconds; True at once if it already holds. Between
+        takes it waits on the subscription number ``wait_on`` (the one the predicate waits
+        for) or on all: the sim publishes a tick's arms and safety truth before its joint
+        state, so waiting on the joint state alone wakes once per tick rather than once per
+        message, and the take after it usually holds the tick's arms and truth as well."""
         deadline = time.monotonic() + timeout
         waited = (self._subscriptions if wait_on is None
                   else self._subscriptions[wait_on:wait_on + 1])
+        with self._condition:
+            if predicate():
+                return True
         while True:
             self._take_all()
             with self._condition:
