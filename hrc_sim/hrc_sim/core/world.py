@@ -19,6 +19,7 @@ Public API (stable; hrc_motion, hrc_task_rl and the sim node code against it):
     world.arm_poses()              # keypoints of both arms (core/arms.ArmPose)
     world.blocks()                 # list[Block] still to do (on the table or held)
     world.all_blocks()             # list[Block] of the episode, any state
+    world.block_poses()            # [(id, state, position, quaternion)] of the same, raw
     world.gripper_open(width=0.0)  # releases a held block (into the bin when above it)
     world.gripper_close()          # -> held block id or None
     world.held_block()             # -> id or None
@@ -632,6 +633,13 @@ class World:
             yaw = self.pb.getEulerFromQuaternion(orientation)[2]
             result.append(Block(block_id, np.array(position), yaw, self._block_states[block_id]))
         return result
+
+    def block_poses(self) -> list[tuple[int, BlockState, tuple, tuple]]:
+        """(id, state, position, orientation quaternion x y z w) of every block, by id: what
+        `all_blocks` is made of, without building Blocks (a cheap per-tick change test)."""
+        states, base_pose = self._block_states, self.pb.getBasePositionAndOrientation
+        return [(block_id, states[block_id], *base_pose(body))
+                for block_id, body in self._block_bodies.items()]
 
     def blocks(self) -> list[Block]:
         """The task list: blocks on the table or held (not in the bin, not fallen off)."""
