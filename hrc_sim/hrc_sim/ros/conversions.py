@@ -77,12 +77,14 @@ class JointStateBuffer:
         return msg
 
 
-def trajectory_from_msg(msg: JointTrajectory):
+def trajectory_from_msg(msg: JointTrajectory, validate: bool = True):
     """Validated (start stamp ns or None, times (N,), positions (N, 7), velocities or None).
 
     Joint names must be the seven arm joints in any order (columns are reordered to
     panda_joint1..7). Velocities are used only when every point carries all seven. A zero
     header stamp means "start on receipt" (returned as None). Raises ValueError.
+    ``validate=False`` leaves the waypoint checks (finite, increasing, within the limits) to
+    ``World.follow_trajectory``, which runs the same ones before it changes anything.
     """
     names = list(msg.joint_names)
     if sorted(names) != sorted(ARM_JOINT_NAMES) or len(names) != len(set(names)):
@@ -103,9 +105,12 @@ def trajectory_from_msg(msg: JointTrajectory):
     start = None if stamp == 0 else stamp
     if not times:
         return start, np.zeros(0), np.zeros((0, 7)), None
-    use_velocities = all(v is not None for v in velocities)
+    velocities = velocities if all(v is not None for v in velocities) else None
+    if not validate:
+        return (start, np.array(times), np.array(positions),
+                None if velocities is None else np.array(velocities))
     times_a, positions_a, velocities_a = validate_waypoints(
-        times, positions, velocities if use_velocities else None, q_min=Q_MIN, q_max=Q_MAX)
+        times, positions, velocities, q_min=Q_MIN, q_max=Q_MAX)
     return start, times_a, positions_a, velocities_a
 
 
@@ -184,6 +189,15 @@ def task_list_key(blocks: list[Block]) -> tuple:
     into the bin: their poses are not the task list's news). Equal keys, same news."""
     return tuple((b.id, int(b.state), tuple(b.position.tolist()), b.yaw)
                  if b.state == BlockState.ON_TABLE else (b.id, int(b.state)) for b in blocks)
+
+
+def block_poses_key(poses) -> tuple:
+    """`task_list_key` of ``World.block_poses()`` (raw poses, quaternions for yaws): equal
+    raw keys mean equal task list keys (a yaw is a function of its quaternion), so a tick
+    whose raw key is unchanged needs no Blocks built to know its task list is not news."""
+    return tuple((block_id, int(state), position, orientation)
+                 if state == BlockState.ON_TABLE else (block_id, int(state))
+                 for block_id, state, position, orientation in poses)
 
 
 def tasks_msg(blocks: list[Block], stamp_ns: int, frame_id: str) -> TaskObjectArray:

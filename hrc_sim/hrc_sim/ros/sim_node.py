@@ -165,7 +165,8 @@ class SimNode(Node):
         self._ack_wait_started = 0.0
         self._next_camera = self._next_markers = 0.0
         self._clear_markers = True
-        self._tasks_key = None  # what the last /sim/tasks said (see _tasks_changed)
+        self._tasks_key = None  # what the last /sim/tasks said (cv.task_list_key)
+        self._poses_key = None  # cv.block_poses_key when _tasks_key was last computed
         self._next_tasks = 0.0
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         # The World is stepped by the tick loop and commanded by the gripper and reset services,
@@ -340,18 +341,26 @@ class SimNode(Node):
             keypoints, confidences = body18_keypoints(world.arm_poses())
             self.skeleton_pub.publish(cv.skeleton_msg(keypoints, confidences, stamp,
                                                       cfg.frame_id))
-        blocks = world.all_blocks()
-        key = cv.task_list_key(blocks)
-        if reset or republish or key != self._tasks_key or world.time >= self._next_tasks - 1e-9:
-            self._tasks_key = key
-            self._next_tasks = world.time + TASKS_HEARTBEAT
-            self.tasks_pub.publish(cv.tasks_msg(blocks, stamp, cfg.frame_id))
+        # The Blocks (and their task list key) only when a raw pose or a state moved since
+        # they were last built, or a message is due anyway.
+        tasks_due = reset or republish or world.time >= self._next_tasks - 1e-9
+        poses_key = cv.block_poses_key(world.block_poses())
+        blocks = None
+        if tasks_due or poses_key != self._poses_key:
+            blocks = world.all_blocks()
+            key = cv.task_list_key(blocks)
+            self._poses_key = poses_key
+            if tasks_due or key != self._tasks_key:
+                self._tasks_key = key
+                self._next_tasks = world.time + TASKS_HEARTBEAT
+                self.tasks_pub.publish(cv.tasks_msg(blocks, stamp, cfg.frame_id))
         if not republish:
             if cfg.markers_rate > 0 and world.time >= self._next_markers - 1e-9:
                 self._next_markers = world.time + 1.0 / cfg.markers_rate
                 if self.markers_pub.get_subscription_count():
                     self.markers_pub.publish(cv.scene_markers(
-                        world.scene, blocks, arms, stamp, cfg.frame_id, self._clear_markers))
+                        world.scene, blocks if blocks is not None else world.all_blocks(),
+                        arms, stamp, cfg.frame_id, self._clear_markers))
                     self._clear_markers = False
             if cfg.camera_rate > 0 and world.time >= self._next_camera - 1e-9:
                 self._next_camera = world.time + 1.0 / cfg.camera_rate
@@ -386,7 +395,8 @@ class SimNode(Node):
     # ------------------------------------------------------------------------- commands
     def _on_trajectory(self, msg: JointTrajectory) -> None:
         try:
-            start_ns, times, positions, velocities = cv.trajectory_from_msg(msg)
+            # (the World checks the waypoints before it changes anything)
+            start_ns, times, positions, velocities = cv.trajectory_from_msg(msg, validate=False)
         except ValueError as exc:
             self._drop_trajectory(exc)
             return
