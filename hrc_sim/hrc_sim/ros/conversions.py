@@ -201,8 +201,29 @@ def block_poses_key(poses) -> tuple:
 
 
 def tasks_msg(blocks: list[Block], stamp_ns: int, frame_id: str) -> TaskObjectArray:
-    return TaskObjectArray(header=header(stamp_ns, frame_id),
-                           objects=[task_object(b) for b in blocks])
+    return TasksBuffer(frame_id).fill(blocks, stamp_ns)
+
+
+class TasksBuffer:
+    """One TaskObjectArray refilled in place: its objects (a pose each) are built once per
+    number of blocks and overwritten (building a dozen poses costs about five times the
+    refill; rclpy copies the message when it is published)."""
+
+    def __init__(self, frame_id: str) -> None:
+        self.msg = TaskObjectArray(header=header(0, frame_id))
+
+    def fill(self, blocks: list[Block], stamp_ns: int) -> TaskObjectArray:
+        msg = self.msg
+        if len(msg.objects) != len(blocks):
+            msg.objects = [TaskObject() for _ in blocks]
+        for out, block in zip(msg.objects, blocks):
+            out.id, out.state = int(block.id), int(block.state)
+            position, orientation = out.pose.position, out.pose.orientation
+            position.x, position.y, position.z = block.position.tolist()
+            orientation.x, orientation.y, orientation.z, orientation.w = _yaw_quaternion(
+                block.yaw)
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(stamp_ns), NANO)
+        return msg
 
 
 # --------------------------------------------------------------------------------- camera

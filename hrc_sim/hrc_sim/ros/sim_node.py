@@ -175,6 +175,7 @@ class SimNode(Node):
         self._joint_state = cv.JointStateBuffer()
         self._safety = cv.SimSafetyBuffer(cfg.frame_id)
         self._arms = cv.HumanArmsBuffer(cfg.frame_id)
+        self._tasks = cv.TasksBuffer(cfg.frame_id)
 
         latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.joint_pub = lean_publisher(self, JointState, "/joint_states", 10)
@@ -353,7 +354,7 @@ class SimNode(Node):
             if tasks_due or key != self._tasks_key:
                 self._tasks_key = key
                 self._next_tasks = world.time + TASKS_HEARTBEAT
-                self.tasks_pub.publish(cv.tasks_msg(blocks, stamp, cfg.frame_id))
+                self.tasks_pub.publish(self._tasks.fill(blocks, stamp))
         if not republish:
             if cfg.markers_rate > 0 and world.time >= self._next_markers - 1e-9:
                 self._next_markers = world.time + 1.0 / cfg.markers_rate
