@@ -1,4 +1,5 @@
-"""Publishers and subscriptions for topics a node handles every control tick.
+"""Publishers and subscriptions for topics a node handles every control tick, and
+subscriptions read only when asked (`PolledTopic`).
 
 rclpy gives every publisher and subscription default QoS-event handlers (they log an
 incompatible QoS or type), and each is one more waitable in the wait set that the executor
@@ -10,7 +11,12 @@ would have nothing to report.
 
 from __future__ import annotations
 
+import threading
+import time
+
+import rclpy
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
+from rclpy.qos import QoSProfile
 
 
 def lean_publisher(node, msg_type, topic: str, qos, **kwargs):
@@ -25,3 +31,45 @@ def lean_subscription(node, msg_type, topic: str, callback, qos, **kwargs):
     return node.create_subscription(
         msg_type, topic, callback, qos,
         event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False), **kwargs)
+
+
+class PolledTopic:
+    """The newest message of a per-tick topic, read when its owner asks for it.
+
+    A node that reads a topic only at its own moments (the env once per RL step, a hundred
+    control ticks; the motion server a task list once per goal) would otherwise pay for every
+    message a take, a deserialisation, a callback and a wait-set rebuild of its executor, for
+    a value read once. The subscription (history depth 1) belongs to a private node that no
+    executor spins: DDS keeps the newest sample, and :meth:`take` takes what arrived since the
+    last call. The topic is resolved (remapped) by ``node``, the owner.
+    """
+
+    def __init__(self, node, msg_type, topic: str, suffix: str) -> None:
+        self.topic = node.resolve_topic_name(topic)
+        self._node = rclpy.create_node(
+            f"{node.get_name()}_{suffix}", namespace=node.get_namespace(),
+            context=node.context, use_global_arguments=False,
+            start_parameter_services=False, enable_rosout=False)
+        self._subscription = lean_subscription(self._node, msg_type, self.topic,
+                                               lambda _: None, QoSProfile(depth=1))
+        self._lock = threading.Lock()
+
+    def take(self):
+        """The newest message received since the last call, or None."""
+        latest = None
+        subscription = self._subscription
+        with self._lock, subscription.handle:
+            while (taken := subscription.handle.take_message(subscription.msg_type,
+                                                             subscription.raw)) is not None:
+                latest = taken[0]
+        return latest
+
+    def wait(self, timeout: float, poll_period: float = 0.002):
+        """The first message arriving within ``timeout`` wall seconds, or None."""
+        deadline = time.monotonic() + timeout
+        while (msg := self.take()) is None and time.monotonic() < deadline:
+            time.sleep(poll_period)
+        return msg
+
+    def destroy(self) -> None:
+        self._node.destroy_node()

@@ -34,10 +34,11 @@ from __future__ import annotations
 
 import math
 import threading
+import time
 
 import numpy as np
 import rclpy
-from hrc_domain.ros.entities import lean_publisher, lean_subscription
+from hrc_domain.ros.entities import PolledTopic, lean_publisher
 from hrc_domain.startup import cell_from_parameter, exit_on_bad_configuration
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
@@ -114,6 +115,9 @@ def node_settings_error(value: dict) -> str:
 # sim only re-publishes its state every sync.republish_period).
 SYNCHRONISE_WAIT = 0.1
 
+# Wall seconds between two looks at the task list while a goal waits for its task id.
+TASK_POLL_PERIOD = 0.002
+
 
 class MotionServer(Node):
     """Serves ExecuteTask with the re-RRT* (or fixed-k) pick-and-drop."""
@@ -155,8 +159,9 @@ class MotionServer(Node):
         self.pick_and_drop = stack.pick_and_drop
 
         self.marker_pub = lean_publisher(self, MarkerArray, "/motion/path_markers", 10)
-        lean_subscription(self, TaskObjectArray, "/perception/tasks", self._on_tasks, 10,
-                          callback_group=self.group)
+        # The task list is read when a goal arrives, not on every message (with a settling
+        # block, the sim's changes on most ticks).
+        self._tasks_topic = PolledTopic(self, TaskObjectArray, "/perception/tasks", "tasks")
         self.action_server = ActionServer(
             self, ExecuteTask, "/motion/execute_task",
             execute_callback=self._gated(self._run_goal),
@@ -175,6 +180,7 @@ class MotionServer(Node):
 
     def destroy_node(self) -> None:
         self.robot.close()
+        self._tasks_topic.destroy()
         super().destroy_node()
 
     def _on_set_parameters(self, params) -> SetParametersResult:
@@ -244,15 +250,23 @@ class MotionServer(Node):
         error = self.pick_and_drop.target_error(target)
         if error:
             return error, None
-        with self._blocks_changed:
-            self._blocks_changed.wait_for(lambda: int(goal.task_id) in self._blocks,
-                                          self.task_wait)
-            block = self._blocks.get(int(goal.task_id))
+        deadline = time.monotonic() + self.task_wait
+        while True:
+            msg = self._tasks_topic.take()
+            if msg is not None:
+                self._on_tasks(msg)
+            with self._blocks_changed:
+                block = self._blocks.get(int(goal.task_id))
+            if block is not None or time.monotonic() >= deadline:
+                break
+            time.sleep(TASK_POLL_PERIOD)
         if block is None:
-            if not self._blocks:
+            with self._blocks_changed:
+                known = sorted(self._blocks)
+            if not known:
                 return (f"unknown task id {goal.task_id}: no task list received on "
                         "/perception/tasks yet"), None
-            return f"unknown task id {goal.task_id} (known ids: {sorted(self._blocks)})", None
+            return f"unknown task id {goal.task_id} (known ids: {known})", None
         return "", float(block.yaw)
 
     def _robot_ready(self) -> str:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import time
 
-from hrc_domain.ros.entities import lean_subscription
 from hrc_domain.types import Block, HumanArmsState
 from rclpy.node import Node
 from std_srvs.srv import Trigger
@@ -46,10 +45,15 @@ class RosTaskWorld:
         self._perception_reset_client = (
             node.create_client(Trigger, perception_reset_service, callback_group=callback_group)
             if perception_reset_service else None)
-        lean_subscription(node, TaskObjectArray, tasks_topic, self._on_tasks, 10,
-                          callback_group=callback_group)
-        # The arms are read once per RL step (when the env decides), not on every tick.
+        # The task list and the arms are read when the env decides (once per RL step), not on
+        # every message.
+        self._tasks_topic = PolledTopic(node, TaskObjectArray, tasks_topic, "tasks")
         self._arms_topic = PolledTopic(node, HumanArms, arms_topic, "arms")
+
+    def _read_tasks(self) -> None:
+        msg = self._tasks_topic.take()
+        if msg is not None:
+            self._on_tasks(msg)
 
     def _on_tasks(self, msg: TaskObjectArray) -> None:
         try:
@@ -84,6 +88,7 @@ class RosTaskWorld:
             raise RuntimeError(f"{name} refused the episode: {response.message}")
         self._reset_blocks = conversions.blocks_from_reset(response)
         self._reset_perception()
+        self._read_tasks()  # what arrived up to the reset's answer is not this episode's news
         self._tasks_at_reset = self._tasks.count
         self.picked = set()
         arms = self._arms_topic.wait(self.timeout)
@@ -123,13 +128,15 @@ class RosTaskWorld:
             raise RuntimeError(f"{client.srv_name} failed: {reply.message}")
 
     def remaining_blocks(self) -> tuple[Block, ...]:
+        self._read_tasks()
         with self._tasks.condition:
             fresh = self._tasks.count > self._tasks_at_reset
             blocks = self._tasks.value if fresh else self._reset_blocks
         return tuple(b for b in blocks if b.id not in self.picked)
 
     def close(self) -> None:
-        """Release the polled arms subscription (the node itself is the caller's)."""
+        """Release the polled subscriptions (the node itself is the caller's)."""
+        self._tasks_topic.destroy()
         self._arms_topic.destroy()
 
     def human_arms(self) -> HumanArmsState:

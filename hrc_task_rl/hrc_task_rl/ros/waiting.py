@@ -10,9 +10,9 @@ from __future__ import annotations
 import threading
 import time
 
-import rclpy
-from hrc_domain.ros.entities import lean_subscription
-from rclpy.qos import QoSProfile
+from hrc_domain.ros.entities import PolledTopic
+
+__all__ = ["Latest", "PolledTopic", "ServerLost", "wait_future"]
 
 
 class ServerLost(RuntimeError):
@@ -57,44 +57,3 @@ class Latest:
     def wait_newer(self, count: int, timeout: float) -> bool:
         with self.condition:
             return self.condition.wait_for(lambda: self.count > count, timeout)
-
-
-class PolledTopic:
-    """The newest message of a per-tick topic, read when the env asks for it.
-
-    The env decides once per RL step (a hundred control ticks), so waking its executor for
-    every tick's message would cost it a take, a callback and a wait-set rebuild per tick for
-    a value read once. The subscription (history depth 1) belongs to a private node that no
-    executor spins: DDS keeps the newest sample, and :meth:`take` takes what arrived since the
-    last call. The topic is resolved (remapped) by ``node``, the owner.
-    """
-
-    def __init__(self, node, msg_type, topic: str, suffix: str) -> None:
-        self.topic = node.resolve_topic_name(topic)
-        self._node = rclpy.create_node(
-            f"{node.get_name()}_{suffix}", namespace=node.get_namespace(),
-            context=node.context, use_global_arguments=False,
-            start_parameter_services=False, enable_rosout=False)
-        self._subscription = lean_subscription(self._node, msg_type, self.topic,
-                                               lambda _: None, QoSProfile(depth=1))
-        self._lock = threading.Lock()
-
-    def take(self):
-        """The newest message received since the last call, or None."""
-        latest = None
-        subscription = self._subscription
-        with self._lock, subscription.handle:
-            while (taken := subscription.handle.take_message(subscription.msg_type,
-                                                             subscription.raw)) is not None:
-                latest = taken[0]
-        return latest
-
-    def wait(self, timeout: float, poll_period: float = 0.002):
-        """The first message arriving within ``timeout`` wall seconds, or None."""
-        deadline = time.monotonic() + timeout
-        while (msg := self.take()) is None and time.monotonic() < deadline:
-            time.sleep(poll_period)
-        return msg
-
-    def destroy(self) -> None:
-        self._node.destroy_node()
