@@ -22,9 +22,9 @@ one is accepted and ABORTED with a message. Feedback counts the ticks done; canc
 goal CANCELED at the next tick; a robot that stops answering ABORTs it with ``fault`` set.
 
 Topics: subscribes ``/joint_states``, ``/perception/human_arms`` (remap to ``/sim/human_arms``
-for ground truth) and ``/perception/tasks`` (remap to ``/sim/tasks``) — arms and task lists
-must be in ``frame_id`` (or carry an empty frame), bad ones are dropped with a throttled
-warning; publishes
+for ground truth) and ``/perception/tasks`` (remap to ``/sim/tasks``; the newest list is taken
+when a goal arrives) — arms and task lists must be in ``frame_id`` (or carry an empty frame),
+bad ones are dropped with a throttled warning; publishes
 ``/arm_controller/joint_trajectory`` and the current end-effector path on
 ``/motion/path_markers`` (visualization_msgs/MarkerArray); calls ``/gripper/command``.
 The same code runs with the sim in ``realtime`` and ``sync`` clock mode (see ros_robot.py).

@@ -34,10 +34,12 @@ the executor's loop (the motion server's action callback), not by the node's exe
 subscriptions belong to a private node (``<node>_robot_io``, topic names resolved — remapped —
 by ``node``) that no executor spins, and `tick()`, `wait_for_state()` and `synchronise()` wait
 on exactly those three and take what arrived. A tick so costs its three messages and no
-executor wake-ups or thread hand-offs. Between those calls the robot's state is the one read
-last (a realtime robot's newer states wait in the subscriptions' queues; the safety truth's
-holds ``SAFETY_HISTORY`` ticks). The gripper's service client stays on ``node``, in the given
-callback group: `gripper()` waits for the response that the node's executor receives.
+executor wake-ups or thread hand-offs; `tick()` waits on the joint state alone (the sim
+publishes a tick's arms and safety truth before it) and then takes all three. Between those
+calls the robot's state is the one read last (a realtime robot's newer states wait in the
+subscriptions' queues; the safety truth's holds ``SAFETY_HISTORY`` ticks). The gripper's
+service client stays on ``node``, in the given callback group: `gripper()` waits for the
+response that the node's executor receives.
 """
 
 from __future__ import annotations

@@ -26,7 +26,11 @@ Clock modes (parameter ``clock_mode``):
     controller calls the gripper, waits for the response, then acknowledges. While waiting
     the state is re-published (same stamp) every ``sync.republish_period`` wall seconds so a
     late controller sees it; ``sync.timeout`` > 0 advances anyway after that long (non-
-    deterministic; 0 = wait forever).
+    deterministic; 0 = wait forever). The acknowledgement subscriptions belong to a node of
+    their own (``<name>_ticks``) that the main thread waits on alone; the services run in the
+    executor's thread (see ``SimNode.spin``).
+A tick publishes /sim/safety, /sim/human_arms, then /joint_states (a controller waking on the
+joint state holds the tick's arms and truth).
 Sim time is monotonic across episodes: a reset starts the new episode one tick later.
 """
 
