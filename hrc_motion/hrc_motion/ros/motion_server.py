@@ -18,8 +18,9 @@ Action ``/motion/stand_by`` (hrc_interfaces/StandBy): the executor's ``stand_by(
 the wait of the task planner after an occupied goal — every control tick the robot holds, or,
 on fresh arm data closer than ``retreat_margin``, takes a checked retreat step away from the
 arm (as in-process). ``duration`` (robot s) must be finite and in [0, ``max_stand_by``]; a bad
-one is accepted and ABORTED with a message. Feedback counts the ticks done; cancel ends the
-goal CANCELED at the next tick; a robot that stops answering ABORTs it with ``fault`` set.
+one is accepted and ABORTED with a message. Feedback counts the ticks done (sent after the
+first tick and every 0.5 s of robot time); cancel ends the goal CANCELED at the next tick; a
+robot that stops answering ABORTs it with ``fault`` set.
 
 Topics: subscribes ``/joint_states``, ``/perception/human_arms`` (remap to ``/sim/human_arms``
 for ground truth) and ``/perception/tasks`` (remap to ``/sim/tasks``; the newest list is taken
@@ -117,6 +118,10 @@ SYNCHRONISE_WAIT = 0.1
 
 # Wall seconds between two looks at the task list while a goal waits for its task id.
 TASK_POLL_PERIOD = 0.002
+
+# Robot seconds between two StandBy feedbacks (after the first tick's): a feedback every tick
+# would be one more message per control tick for the client's executor to take.
+STAND_BY_FEEDBACK_PERIOD = 0.5
 
 
 class MotionServer(Node):
@@ -327,10 +332,11 @@ class MotionServer(Node):
             goal_handle.abort()
             return conversions.stand_by_rejection_msg(reason, fault=True)
         polls = 0
+        every = max(1, round(STAND_BY_FEEDBACK_PERIOD / self.robot.control_period))
 
         def feedback() -> None:  # polled before each tick: the ticks done so far
             nonlocal polls
-            if polls:
+            if polls == 1 or (polls and polls % every == 0):
                 goal_handle.publish_feedback(StandBy.Feedback(ticks_done=polls))
             polls += 1
 
