@@ -6,6 +6,7 @@ ROS shells' :mod:`hrc_domain.ros`, imported only by node code).
 - :mod:`hrc_domain.scene`: the cell's geometry (SceneConfig), loaded from a YAML cell file.
 - :mod:`hrc_domain.skeleton`: the ZED BODY_18 keypoint layout and the hand convention.
 - :mod:`hrc_domain.ros`: message conversions shared by the node packages (``stamp_seconds``,
-  ``human_arms_from_msg``) and lean per-tick publishers/subscriptions.
+  ``human_arms_from_msg``), readers of the per-tick HumanArms and SimSafety bytes
+  (:mod:`hrc_domain.ros.cdr`), lean per-tick publishers/subscriptions and polled topics.
 - :mod:`hrc_domain.startup`: a node's start-up: exit code 2 naming the key of a bad configuration.
 """

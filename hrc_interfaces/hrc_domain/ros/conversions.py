@@ -9,39 +9,60 @@ from __future__ import annotations
 import numpy as np
 from builtin_interfaces.msg import Time
 
+from hrc_domain.ros import cdr
 from hrc_domain.types import Capsule, HumanArmsState
 from hrc_interfaces.msg import HumanArms
 
 
 def stamp_seconds(stamp: Time) -> float:
     """builtin_interfaces/Time -> seconds."""
-    return float(stamp.sec) + 1e-9 * float(stamp.nanosec)
+    return seconds(stamp.sec, stamp.nanosec)
 
 
-def _vec(point) -> np.ndarray:
-    return np.array([point.x, point.y, point.z], dtype=float)
+def seconds(sec: int, nanosec: int) -> float:
+    """A Time's two fields -> seconds."""
+    return float(sec) + 1e-9 * float(nanosec)
 
 
 def human_arms_from_msg(msg: HumanArms) -> HumanArmsState:
     """HumanArms -> HumanArmsState (stamp from the header, seconds). Raises ValueError."""
-    capsules = msg.capsules
+    return human_arms_from_fields(
+        msg.header.stamp.sec, msg.header.stamp.nanosec,
+        [(c.side, c.kind, (c.start.x, c.start.y, c.start.z, c.end.x, c.end.y, c.end.z,
+                           c.radius)) for c in msg.capsules])
+
+
+def human_arms_from_fields(sec: int, nanosec: int, rows) -> HumanArmsState:
+    """HumanArmsState from a HumanArms' stamp and its capsules as rows (side, kind, (start x,
+    y, z, end x, y, z, radius)). Raises ValueError naming the bad capsule."""
     try:
-        parsed = Capsule.many(
-            [capsule.side for capsule in capsules], [capsule.kind for capsule in capsules],
-            [(c.start.x, c.start.y, c.start.z) for c in capsules],
-            [(c.end.x, c.end.y, c.end.z) for c in capsules],
-            [capsule.radius for capsule in capsules])
+        capsules = Capsule.many([row[0] for row in rows], [row[1] for row in rows],
+                                [row[2][:3] for row in rows], [row[2][3:6] for row in rows],
+                                [row[2][6] for row in rows])
     except ValueError:
-        parsed = _capsules_one_by_one(capsules)  # raises, saying which capsule is wrong
-    return HumanArmsState(stamp_seconds(msg.header.stamp), parsed)
+        capsules = _capsules_one_by_one(rows)  # raises, saying which capsule is wrong
+    return HumanArmsState(seconds(sec, nanosec), capsules)
 
 
-def _capsules_one_by_one(capsules) -> tuple[Capsule, ...]:
+def read_human_arms(msg: HumanArms | bytes) -> tuple[str, HumanArmsState]:
+    """(frame_id, arms) of a HumanArms, given as a message or as its serialized bytes (what a
+    ``raw=True`` subscription takes: read by `hrc_domain.ros.cdr` when it can, else by
+    rclpy). Raises ValueError."""
+    if isinstance(msg, bytes):
+        fields = cdr.human_arms_fields(msg)
+        if fields is not None:
+            sec, nanosec, frame_id, _, rows = fields
+            return frame_id, human_arms_from_fields(sec, nanosec, rows)
+        msg = cdr.deserialize(msg, HumanArms)
+    return msg.header.frame_id, human_arms_from_msg(msg)
+
+
+def _capsules_one_by_one(rows) -> tuple[Capsule, ...]:
     parsed = []
-    for i, capsule in enumerate(capsules):
+    for i, (side, kind, numbers) in enumerate(rows):
         try:
-            parsed.append(Capsule(capsule.side, capsule.kind, _vec(capsule.start),
-                                  _vec(capsule.end), capsule.radius))
+            parsed.append(Capsule(side, kind, np.array(numbers[:3], dtype=float),
+                                  np.array(numbers[3:6], dtype=float), numbers[6]))
         except ValueError as exc:  # Side/CapsuleKind enum errors are ValueErrors too
             raise ValueError(f"capsule {i}: {exc}") from exc
     return tuple(parsed)

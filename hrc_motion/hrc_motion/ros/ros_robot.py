@@ -52,7 +52,8 @@ import time
 
 import numpy as np
 import rclpy
-from hrc_domain.ros.conversions import human_arms_from_msg, stamp_seconds
+from hrc_domain.ros import cdr
+from hrc_domain.ros.conversions import read_human_arms, seconds, stamp_seconds
 from hrc_domain.ros.entities import lean_publisher, lean_subscription
 from hrc_domain.types import HumanArmsState
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
@@ -128,7 +129,8 @@ class RosRobot:
         self._io_lock = threading.Lock()
         self._subscriptions = [
             (self._subscribe(JointState, "/joint_states", 10), self._on_joint_state),
-            (self._subscribe(HumanArms, "/perception/human_arms", 10), self._on_human_arms)]
+            (self._subscribe(HumanArms, "/perception/human_arms", 10, raw=True),
+             self._on_human_arms)]
         self._gripper_client = node.create_client(GripperCommand, "/gripper/command",
                                                   callback_group=callback_group)
         # Safety truth: (stamp s, tick min distance m, contact during the tick), oldest first.
@@ -141,15 +143,16 @@ class RosRobot:
         self.safety_topic = safety_topic
         if safety_topic:
             self._subscriptions.append((self._subscribe(SimSafety, safety_topic,
-                                                        self.SAFETY_HISTORY),
+                                                        self.SAFETY_HISTORY, raw=True),
                                         self._on_sim_safety))
         self._wait_set = _rclpy.WaitSet(len(self._subscriptions), 0, 0, 0, 0, 0,
                                         node.context.handle)
 
-    def _subscribe(self, msg_type, topic: str, depth: int):
-        """A subscription of the private node to ``topic`` as ``node`` resolves it."""
+    def _subscribe(self, msg_type, topic: str, depth: int, raw: bool = False):
+        """A subscription of the private node to ``topic`` as ``node`` resolves it (``raw``:
+        it takes the serialized bytes, read by `hrc_domain.ros.cdr`)."""
         return lean_subscription(self._io_node, msg_type, self._node.resolve_topic_name(topic),
-                                 lambda _: None, QoSProfile(depth=depth))
+                                 lambda _: None, QoSProfile(depth=depth), raw=raw)
 
     @property
     def subscribed_topics(self) -> list[str]:
@@ -226,10 +229,10 @@ class RosRobot:
             self._states_received += 1
             self._condition.notify_all()
 
-    def _on_human_arms(self, msg: HumanArms) -> None:
+    def _on_human_arms(self, msg: HumanArms | bytes) -> None:
         try:
-            conversions.check_frame(msg.header.frame_id, self._frame_id, "human arms")
-            arms = human_arms_from_msg(msg)
+            frame_id, arms = read_human_arms(msg)
+            conversions.check_frame(frame_id, self._frame_id, "human arms")
         except ValueError as exc:
             self.dropped_messages += 1
             self._node.get_logger().warning(f"dropping human arms: {exc}",
@@ -239,13 +242,21 @@ class RosRobot:
             self._arms = arms
             self._condition.notify_all()
 
-    def _on_sim_safety(self, msg: SimSafety) -> None:
-        stamp = stamp_seconds(msg.header.stamp)
+    def _on_sim_safety(self, msg: SimSafety | bytes) -> None:
+        fields = cdr.sim_safety_fields(msg) if isinstance(msg, bytes) else None
+        if fields is not None:
+            sec, nanosec, _, (tick_contacts, _, _), (distance, _) = fields
+            stamp = seconds(sec, nanosec)
+        else:
+            if isinstance(msg, bytes):
+                msg = cdr.deserialize(msg, SimSafety)
+            stamp, distance = stamp_seconds(msg.header.stamp), msg.tick_min_distance
+            tick_contacts = msg.tick_contacts
         # inf is "nothing within range"; -inf or NaN is no distance at all.
-        if not (msg.tick_min_distance > -math.inf and math.isfinite(stamp)):
+        if not (distance > -math.inf and math.isfinite(stamp)):
             self.dropped_messages += 1
             self._node.get_logger().warning(
-                f"dropping sim safety: distance {msg.tick_min_distance} or bad stamp",
+                f"dropping sim safety: distance {distance} or bad stamp",
                 throttle_duration_sec=5.0)
             return
         with self._condition:
@@ -253,8 +264,7 @@ class RosRobot:
                 if stamp == self._safety_ticks[-1][0]:
                     return  # a sync sim re-publishing the state it waits on
                 self._safety_ticks.clear()  # the sim restarted: its clock went back
-            self._safety_ticks.append((stamp, float(msg.tick_min_distance),
-                                       msg.tick_contacts > 0))
+            self._safety_ticks.append((stamp, float(distance), tick_contacts > 0))
             self._condition.notify_all()
 
     # ------------------------------------------------------------------ RobotInterface
