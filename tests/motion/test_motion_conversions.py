@@ -114,3 +114,15 @@ def test_result_message_fields():
     assert msg.ee_path_length == 1.25 and msg.duration == 2.5
     assert math.isfinite(msg.min_distance)
     assert msg.message == "approach: goal occupied by a human arm"
+
+
+def test_joint_state_reader_follows_a_change_of_names():
+    reader = conversions.JointStateReader()
+    names = list(ARM_JOINT_NAMES) + list(FINGER_JOINT_NAMES)
+    values = [1, 2, 3, 4, 5, 6, 7, 0.04, 0.04]
+    np.testing.assert_array_equal(reader.arm_positions(joint_state(names, values)), values[:7])
+    np.testing.assert_array_equal(reader.arm_positions(joint_state(names[::-1], values[::-1])),
+                                  values[:7])
+    with pytest.raises(ValueError, match="lacks"):
+        reader.arm_positions(joint_state(names[1:], values[1:]))
+    np.testing.assert_array_equal(reader.arm_positions(joint_state(names, values)), values[:7])

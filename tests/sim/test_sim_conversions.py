@@ -150,3 +150,57 @@ def test_sim_safety_message_carries_tick_and_episode_truth():
     far = cv.sim_safety_msg(0, math.inf, SafetyStats(), 0, "world")
     assert far.tick_contacts == far.episode_contacts == far.episode_contact_ticks == 0
     assert math.isinf(far.tick_min_distance) and math.isinf(far.episode_min_distance)
+
+
+def test_refilled_messages_equal_messages_built_anew():
+    from geometry_msgs.msg import Pose, Quaternion
+
+    from hrc_interfaces.msg import ArmCapsule, HumanArms, TaskObject, TaskObjectArray
+
+    scene = default_cell()
+    arms_buffer, tasks_buffer = cv.HumanArmsBuffer("world"), cv.TasksBuffer("world")
+    for k, hands in enumerate(([[0.4, -0.1], [0.6, 0.2]], [[0.7, -0.3], [0.5, 0.0]])):
+        state = arms_state(np.array(hands), scene, stamp=k)
+        expected = HumanArms(header=cv.header(k * 10**9 + 7, "world"), source=0, capsules=[
+            ArmCapsule(side=int(c.side), kind=int(c.kind), start=cv._point(c.start),
+                       end=cv._point(c.end), radius=float(c.radius)) for c in state.capsules])
+        assert arms_buffer.fill(state, k * 10**9 + 7) == expected
+    for blocks in ([Block(3, [0.5, 0.1, 0.025], yaw=0.3), Block(4, [0.0, -0.55, 0.035],
+                                                               state=BlockState.IN_BIN)],
+                   [Block(9, [0.45, -0.2, 0.025], yaw=-1.2, state=BlockState.HELD)], []):
+        expected = TaskObjectArray(header=cv.header(10, "world"), objects=[
+            TaskObject(id=b.id, state=int(b.state), pose=Pose(
+                position=cv._point(b.position),
+                orientation=Quaternion(z=math.sin(b.yaw / 2), w=math.cos(b.yaw / 2))))
+            for b in blocks])
+        assert tasks_buffer.fill(blocks, 10) == expected
+
+
+def test_raw_pose_key_changes_whenever_the_task_list_key_does():
+    from hrc_sim.core.world import World
+
+    with World() as world:
+        world.reset(5)  # the blocks settle for the first ticks
+        previous = None
+        changes = 0
+        for _ in range(45):
+            world.step_control_period()
+            poses, blocks = world.block_poses(), world.all_blocks()
+            assert [(i, s, tuple(p)) for i, s, p, _ in poses] == [
+                (b.id, b.state, tuple(b.position)) for b in blocks]
+            keys = (cv.block_poses_key(poses), cv.task_list_key(blocks))
+            if previous is not None and keys[0] == previous[0]:
+                assert keys[1] == previous[1]
+            changes += previous is not None and keys[1] != previous[1]
+            previous = keys
+        assert changes > 0  # settling blocks: the test saw task list changes
+
+
+def test_unchecked_trajectory_parse_gives_the_checked_arrays():
+    msg = JointTrajectory(joint_names=list(reversed(ARM_JOINT_NAMES)),
+                          points=[point(Q_HOME[::-1], 0.5, [0.1] * 7),
+                                  point(Q_HOME[::-1] + 0.1, 1.0, [0.0] * 7)])
+    checked, unchecked = cv.trajectory_from_msg(msg), cv.trajectory_from_msg(msg, False)
+    assert checked[0] == unchecked[0]
+    for a, b in zip(checked[1:], unchecked[1:], strict=True):
+        np.testing.assert_array_equal(a, b)
