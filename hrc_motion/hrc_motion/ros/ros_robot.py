@@ -370,8 +370,12 @@ class RosRobot:
         """
         if self._safety_counted_until > start:
             self._safety_counted_until = start  # the robot clock went back (restart)
-        ticks = [(distance, contact) for stamp, distance, contact in self._safety_ticks
-                 if self._safety_counted_until < stamp <= self._stamp]
+        ticks = []  # (stamps increase along the history: read back from its newest end)
+        for stamp, distance, contact in reversed(self._safety_ticks):
+            if stamp <= self._safety_counted_until:
+                break
+            if stamp <= self._stamp:
+                ticks.append((distance, contact))
         if not ticks:
             if self._safety_ticks:
                 self._node.get_logger().warning(
