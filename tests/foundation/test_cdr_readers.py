@@ -58,27 +58,26 @@ def test_the_readers_are_on():
     assert cdr.sim_safety_fields(serialize_message(SimSafety())) is not None
 
 
-def test_human_arms_fields_equal_rclpys_message():
+def arms_fields(msg: HumanArms) -> tuple:
+    return (msg.header.stamp.sec, msg.header.stamp.nanosec, msg.header.frame_id, msg.source,
+            [(c.side, c.kind, (c.start.x, c.start.y, c.start.z, c.end.x, c.end.y, c.end.z,
+                               c.radius)) for c in msg.capsules])
+
+
+def safety_fields(msg: SimSafety) -> tuple:
+    return (msg.header.stamp.sec, msg.header.stamp.nanosec, msg.header.frame_id,
+            (msg.tick_contacts, msg.episode_contacts, msg.episode_contact_ticks),
+            (msg.tick_min_distance, msg.episode_min_distance))
+
+
+@pytest.mark.parametrize("make, msg_type, read, expected", [
+    (random_arms, HumanArms, cdr.human_arms_fields, arms_fields),
+    (random_safety, SimSafety, cdr.sim_safety_fields, safety_fields)])
+def test_fields_equal_rclpys_message(make, msg_type, read, expected):
     rng = random.Random(0)
     for _ in range(500):
-        data = serialize_message(random_arms(rng))
-        msg = deserialize_message(data, HumanArms)
-        expected = (msg.header.stamp.sec, msg.header.stamp.nanosec, msg.header.frame_id,
-                    msg.source, [(c.side, c.kind, (c.start.x, c.start.y, c.start.z, c.end.x,
-                                                   c.end.y, c.end.z, c.radius))
-                                 for c in msg.capsules])
-        assert same(cdr.human_arms_fields(data), expected)
-
-
-def test_sim_safety_fields_equal_rclpys_message():
-    rng = random.Random(1)
-    for _ in range(500):
-        data = serialize_message(random_safety(rng))
-        msg = deserialize_message(data, SimSafety)
-        expected = (msg.header.stamp.sec, msg.header.stamp.nanosec, msg.header.frame_id,
-                    (msg.tick_contacts, msg.episode_contacts, msg.episode_contact_ticks),
-                    (msg.tick_min_distance, msg.episode_min_distance))
-        assert same(cdr.sim_safety_fields(data), expected)
+        data = serialize_message(make(rng))
+        assert same(read(data), expected(deserialize_message(data, msg_type)))
 
 
 def test_read_human_arms_of_bytes_equals_of_the_message():
