@@ -39,30 +39,37 @@ class PolledTopic:
     A node that reads a topic only at its own moments (the env once per RL step, a hundred
     control ticks; the motion server a task list once per goal) would otherwise pay for every
     message a take, a deserialisation, a callback and a wait-set rebuild of its executor, for
-    a value read once. The subscription (history depth 1) belongs to a private node that no
-    executor spins: DDS keeps the newest sample, and :meth:`take` takes what arrived since the
-    last call. The topic is resolved (remapped) by ``node``, the owner.
+    a value read once. The subscription (history ``depth``, default 1) belongs to a private node
+    that no executor spins: DDS keeps the newest samples, and :meth:`take` / :meth:`take_all`
+    take what arrived since the last call (``raw``: as serialized bytes). The topic is
+    resolved (remapped) by ``node``, the owner.
     """
 
-    def __init__(self, node, msg_type, topic: str, suffix: str) -> None:
+    def __init__(self, node, msg_type, topic: str, suffix: str, depth: int = 1,
+                 raw: bool = False) -> None:
         self.topic = node.resolve_topic_name(topic)
         self._node = rclpy.create_node(
             f"{node.get_name()}_{suffix}", namespace=node.get_namespace(),
             context=node.context, use_global_arguments=False,
             start_parameter_services=False, enable_rosout=False)
         self._subscription = lean_subscription(self._node, msg_type, self.topic,
-                                               lambda _: None, QoSProfile(depth=1))
+                                               lambda _: None, QoSProfile(depth=depth), raw=raw)
         self._lock = threading.Lock()
 
     def take(self):
         """The newest message received since the last call, or None."""
-        latest = None
+        messages = self.take_all()
+        return messages[-1] if messages else None
+
+    def take_all(self) -> list:
+        """Every message received since the last call (at most ``depth``), oldest first."""
+        messages = []
         subscription = self._subscription
         with self._lock, subscription.handle:
             while (taken := subscription.handle.take_message(subscription.msg_type,
                                                              subscription.raw)) is not None:
-                latest = taken[0]
-        return latest
+                messages.append(taken[0])
+        return messages
 
     def wait(self, timeout: float, poll_period: float = 0.002):
         """The first message arriving within ``timeout`` wall seconds, or None."""

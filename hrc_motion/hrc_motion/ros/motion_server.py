@@ -47,6 +47,7 @@ from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from visualization_msgs.msg import MarkerArray
 
 from hrc_interfaces.action import ExecuteTask, StandBy
@@ -119,6 +120,10 @@ SYNCHRONISE_WAIT = 0.1
 # Wall seconds between two looks at the task list while a goal waits for its task id.
 TASK_POLL_PERIOD = 0.002
 
+# Task lists kept between two reads (the newest valid one is used): more than arrive between
+# two goals, a flood of bad ones included.
+TASK_HISTORY = 64
+
 # Robot seconds between two StandBy feedbacks (after the first tick's): a feedback every tick
 # would be one more message per control tick for the client's executor to take.
 STAND_BY_FEEDBACK_PERIOD = 0.5
@@ -165,8 +170,9 @@ class MotionServer(Node):
 
         self.marker_pub = lean_publisher(self, MarkerArray, "/motion/path_markers", 10)
         # The task list is read when a goal arrives, not on every message (with a settling
-        # block, the sim's changes on most ticks).
-        self._tasks_topic = PolledTopic(self, TaskObjectArray, "/perception/tasks", "tasks")
+        # block, the sim's changes on most ticks): the newest valid one of those that arrived.
+        self._tasks_topic = PolledTopic(self, TaskObjectArray, "/perception/tasks", "tasks",
+                                        depth=TASK_HISTORY, raw=True)
         self.action_server = ActionServer(
             self, ExecuteTask, "/motion/execute_task",
             execute_callback=self._gated(self._run_goal),
@@ -196,16 +202,25 @@ class MotionServer(Node):
                                      "restart the node to change them")
 
     # ------------------------------------------------------------------ subscriptions
-    def _on_tasks(self, msg: TaskObjectArray) -> None:
+    def _read_tasks(self) -> None:
+        """Keep the newest valid task list of those that arrived since the last read (read
+        newest first: an older one is superseded, a bad newer one dropped with a warning)."""
+        for data in reversed(self._tasks_topic.take_all()):
+            if self._on_tasks(deserialize_message(data, TaskObjectArray)):
+                return
+
+    def _on_tasks(self, msg: TaskObjectArray) -> bool:
+        """Validate and keep ``msg``; False (with a warning) when it is dropped."""
         try:
             conversions.check_frame(msg.header.frame_id, self.frame_id, "task list")
             blocks = conversions.blocks_from_msg(msg)
         except ValueError as exc:
             self.get_logger().warning(f"dropping task list: {exc}", throttle_duration_sec=5.0)
-            return
+            return False
         with self._blocks_changed:
             self._blocks = blocks
             self._blocks_changed.notify_all()
+        return True
 
     def _publish_path(self, path: np.ndarray) -> None:
         self._path_calls += 1
@@ -257,9 +272,7 @@ class MotionServer(Node):
             return error, None
         deadline = time.monotonic() + self.task_wait
         while True:
-            msg = self._tasks_topic.take()
-            if msg is not None:
-                self._on_tasks(msg)
+            self._read_tasks()
             with self._blocks_changed:
                 block = self._blocks.get(int(goal.task_id))
             if block is not None or time.monotonic() >= deadline:

@@ -6,6 +6,7 @@ import time
 
 from hrc_domain.types import Block, HumanArmsState
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from std_srvs.srv import Trigger
 
 from hrc_interfaces.msg import HumanArms, TaskObjectArray
@@ -15,6 +16,9 @@ from . import conversions
 from .waiting import Latest, PolledTopic, wait_future
 
 RESET_RETRY = 5.0  # wall s before an unanswered reset request is sent again
+# Task lists kept between two reads (the newest valid one is used): more than arrive during an
+# RL step, a flood of bad ones included.
+TASK_HISTORY = 64
 
 
 class RosTaskWorld:
@@ -47,19 +51,25 @@ class RosTaskWorld:
             if perception_reset_service else None)
         # The task list and the arms are read when the env decides (once per RL step), not on
         # every message.
-        self._tasks_topic = PolledTopic(node, TaskObjectArray, tasks_topic, "tasks")
+        self._tasks_topic = PolledTopic(node, TaskObjectArray, tasks_topic, "tasks",
+                                        depth=TASK_HISTORY, raw=True)
         self._arms_topic = PolledTopic(node, HumanArms, arms_topic, "arms")
 
     def _read_tasks(self) -> None:
-        msg = self._tasks_topic.take()
-        if msg is not None:
-            self._on_tasks(msg)
+        """Keep the newest valid task list of those that arrived since the last read (read
+        newest first: an older one is superseded, a bad newer one dropped with a warning)."""
+        for data in reversed(self._tasks_topic.take_all()):
+            if self._on_tasks(deserialize_message(data, TaskObjectArray)):
+                return
 
-    def _on_tasks(self, msg: TaskObjectArray) -> None:
+    def _on_tasks(self, msg: TaskObjectArray) -> bool:
+        """Validate and keep ``msg``; False (with a warning) when it is dropped."""
         try:
             self._tasks.put(conversions.remaining_from_msg(msg))
         except ValueError as exc:
             self.node.get_logger().warn(f"dropping task list: {exc}", throttle_duration_sec=5.0)
+            return False
+        return True
 
     def _on_arms(self, msg: HumanArms | None) -> None:
         if msg is None:
