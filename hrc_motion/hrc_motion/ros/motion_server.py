@@ -23,9 +23,9 @@ first tick and every 0.5 s of robot time); cancel ends the goal CANCELED at the 
 robot that stops answering ABORTs it with ``fault`` set.
 
 Topics: subscribes ``/joint_states``, ``/perception/human_arms`` (remap to ``/sim/human_arms``
-for ground truth) and ``/perception/tasks`` (remap to ``/sim/tasks``; the newest list is taken
-when a goal arrives) — arms and task lists must be in ``frame_id`` (or carry an empty frame),
-bad ones are dropped with a throttled warning; publishes
+for ground truth) and ``/perception/tasks`` (remap to ``/sim/tasks``; the newest valid list
+of those that arrived is taken when a goal arrives) — arms and task lists must be in
+``frame_id`` (or carry an empty frame), bad ones are dropped with a throttled warning; publishes
 ``/arm_controller/joint_trajectory`` and the current end-effector path on
 ``/motion/path_markers`` (visualization_msgs/MarkerArray); calls ``/gripper/command``.
 The same code runs with the sim in ``realtime`` and ``sync`` clock mode (see ros_robot.py).
