@@ -16,9 +16,10 @@ from . import conversions
 from .waiting import Latest, PolledTopic, wait_future
 
 RESET_RETRY = 5.0  # wall s before an unanswered reset request is sent again
-# Task lists kept between two reads (the newest valid one is used): more than arrive during an
-# RL step, a flood of bad ones included.
+# Task lists (and arms) kept between two reads (the newest valid one is used): more than
+# arrive during an RL step, a flood of bad ones included.
 TASK_HISTORY = 64
+ARMS_POLL_PERIOD = 0.002  # wall s between two looks for the first arms after a reset
 
 
 class RosTaskWorld:
@@ -53,7 +54,7 @@ class RosTaskWorld:
         # every message.
         self._tasks_topic = PolledTopic(node, TaskObjectArray, tasks_topic, "tasks",
                                         depth=TASK_HISTORY, raw=True)
-        self._arms_topic = PolledTopic(node, HumanArms, arms_topic, "arms")
+        self._arms_topic = PolledTopic(node, HumanArms, arms_topic, "arms", depth=TASK_HISTORY)
 
     def _read_tasks(self) -> None:
         """Keep the newest valid task list of those that arrived since the last read (read
@@ -71,13 +72,20 @@ class RosTaskWorld:
             return False
         return True
 
-    def _on_arms(self, msg: HumanArms | None) -> None:
+    def _read_arms(self) -> bool:
+        """Keep the newest valid arms of those that arrived since the last read; False when
+        none did."""
+        return any(self._on_arms(msg) for msg in reversed(self._arms_topic.take_all()))
+
+    def _on_arms(self, msg: HumanArms | None) -> bool:
         if msg is None:
-            return
+            return False
         try:
             self._arms.put(conversions.human_arms_from_msg(msg))
         except ValueError as exc:
             self.node.get_logger().warn(f"dropping human arms: {exc}", throttle_duration_sec=5.0)
+            return False
+        return True
 
     def missing(self) -> str | None:
         """What this view still waits for (None when the reset service is up)."""
@@ -92,7 +100,7 @@ class RosTaskWorld:
                                "is sim_node running on this ROS_DOMAIN_ID?")
         request = conversions.reset_request(seed, self.num_blocks, self.num_to_pick,
                                             self.human_model, self.human_params)
-        self._arms_topic.take()  # the previous episode's
+        self._arms_topic.take_all()  # the previous episode's
         response = self._call_reset(request)
         if not response.success:
             raise RuntimeError(f"{name} refused the episode: {response.message}")
@@ -101,11 +109,12 @@ class RosTaskWorld:
         self._read_tasks()  # what arrived up to the reset's answer is not this episode's news
         self._tasks_at_reset = self._tasks.count
         self.picked = set()
-        arms = self._arms_topic.wait(self.timeout)
-        if arms is None:
-            raise TimeoutError(f"no human arms on {self._arms_topic.topic} within "
-                               f"{self.timeout:.0f} s after the reset")
-        self._on_arms(arms)
+        deadline = time.monotonic() + self.timeout
+        while not self._read_arms():
+            if time.monotonic() >= deadline:
+                raise TimeoutError(f"no valid human arms on {self._arms_topic.topic} within "
+                                   f"{self.timeout:.0f} s after the reset")
+            time.sleep(ARMS_POLL_PERIOD)
 
     def _call_reset(self, request: ResetEpisode.Request) -> ResetEpisode.Response:
         """Call the reset service, re-sending an unanswered request every RESET_RETRY s.
@@ -150,7 +159,7 @@ class RosTaskWorld:
         self._arms_topic.destroy()
 
     def human_arms(self) -> HumanArmsState:
-        self._on_arms(self._arms_topic.take())
+        self._read_arms()
         with self._arms.condition:
             if self._arms.value is None:
                 raise RuntimeError(f"no human arms received on {self._arms_topic.topic} yet")
