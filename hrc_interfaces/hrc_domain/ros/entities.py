@@ -17,6 +17,7 @@ import time
 import rclpy
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.qos import QoSProfile
+from rclpy.serialization import deserialize_message
 
 
 def lean_publisher(node, msg_type, topic: str, qos, **kwargs):
@@ -54,7 +55,17 @@ class PolledTopic:
             start_parameter_services=False, enable_rosout=False)
         self._subscription = lean_subscription(self._node, msg_type, self.topic,
                                                lambda _: None, QoSProfile(depth=depth), raw=raw)
+        self._msg_type, self._raw = msg_type, raw
         self._lock = threading.Lock()
+
+    def take_newest(self, accept) -> bool:
+        """Hand what arrived since the last call to ``accept`` newest first (deserialized when
+        taken raw) until it returns True (the newest valid message: older ones are superseded,
+        newer bad ones rejected by ``accept``); False when none was accepted."""
+        for msg in reversed(self.take_all()):
+            if accept(deserialize_message(msg, self._msg_type) if self._raw else msg):
+                return True
+        return False
 
     def take(self):
         """The newest message received since the last call, or None."""

@@ -47,7 +47,6 @@ from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.serialization import deserialize_message
 from visualization_msgs.msg import MarkerArray
 
 from hrc_interfaces.action import ExecuteTask, StandBy
@@ -202,13 +201,6 @@ class MotionServer(Node):
                                      "restart the node to change them")
 
     # ------------------------------------------------------------------ subscriptions
-    def _read_tasks(self) -> None:
-        """Keep the newest valid task list of those that arrived since the last read (read
-        newest first: an older one is superseded, a bad newer one dropped with a warning)."""
-        for data in reversed(self._tasks_topic.take_all()):
-            if self._on_tasks(deserialize_message(data, TaskObjectArray)):
-                return
-
     def _on_tasks(self, msg: TaskObjectArray) -> bool:
         """Validate and keep ``msg``; False (with a warning) when it is dropped."""
         try:
@@ -272,7 +264,7 @@ class MotionServer(Node):
             return error, None
         deadline = time.monotonic() + self.task_wait
         while True:
-            self._read_tasks()
+            self._tasks_topic.take_newest(self._on_tasks)
             with self._blocks_changed:
                 block = self._blocks.get(int(goal.task_id))
             if block is not None or time.monotonic() >= deadline:

@@ -6,7 +6,6 @@ import time
 
 from hrc_domain.types import Block, HumanArmsState
 from rclpy.node import Node
-from rclpy.serialization import deserialize_message
 from std_srvs.srv import Trigger
 
 from hrc_interfaces.msg import HumanArms, TaskObjectArray
@@ -56,13 +55,6 @@ class RosTaskWorld:
                                         depth=TASK_HISTORY, raw=True)
         self._arms_topic = PolledTopic(node, HumanArms, arms_topic, "arms", depth=TASK_HISTORY)
 
-    def _read_tasks(self) -> None:
-        """Keep the newest valid task list of those that arrived since the last read (read
-        newest first: an older one is superseded, a bad newer one dropped with a warning)."""
-        for data in reversed(self._tasks_topic.take_all()):
-            if self._on_tasks(deserialize_message(data, TaskObjectArray)):
-                return
-
     def _on_tasks(self, msg: TaskObjectArray) -> bool:
         """Validate and keep ``msg``; False (with a warning) when it is dropped."""
         try:
@@ -71,11 +63,6 @@ class RosTaskWorld:
             self.node.get_logger().warn(f"dropping task list: {exc}", throttle_duration_sec=5.0)
             return False
         return True
-
-    def _read_arms(self) -> bool:
-        """Keep the newest valid arms of those that arrived since the last read; False when
-        none did."""
-        return any(self._on_arms(msg) for msg in reversed(self._arms_topic.take_all()))
 
     def _on_arms(self, msg: HumanArms | None) -> bool:
         if msg is None:
@@ -106,11 +93,12 @@ class RosTaskWorld:
             raise RuntimeError(f"{name} refused the episode: {response.message}")
         self._reset_blocks = conversions.blocks_from_reset(response)
         self._reset_perception()
-        self._read_tasks()  # what arrived up to the reset's answer is not this episode's news
+        # what arrived up to the reset's answer is not this episode's news
+        self._tasks_topic.take_newest(self._on_tasks)
         self._tasks_at_reset = self._tasks.count
         self.picked = set()
         deadline = time.monotonic() + self.timeout
-        while not self._read_arms():
+        while not self._arms_topic.take_newest(self._on_arms):
             if time.monotonic() >= deadline:
                 raise TimeoutError(f"no valid human arms on {self._arms_topic.topic} within "
                                    f"{self.timeout:.0f} s after the reset")
@@ -147,7 +135,7 @@ class RosTaskWorld:
             raise RuntimeError(f"{client.srv_name} failed: {reply.message}")
 
     def remaining_blocks(self) -> tuple[Block, ...]:
-        self._read_tasks()
+        self._tasks_topic.take_newest(self._on_tasks)
         with self._tasks.condition:
             fresh = self._tasks.count > self._tasks_at_reset
             blocks = self._tasks.value if fresh else self._reset_blocks
@@ -159,7 +147,7 @@ class RosTaskWorld:
         self._arms_topic.destroy()
 
     def human_arms(self) -> HumanArmsState:
-        self._read_arms()
+        self._arms_topic.take_newest(self._on_arms)
         with self._arms.condition:
             if self._arms.value is None:
                 raise RuntimeError(f"no human arms received on {self._arms_topic.topic} yet")
