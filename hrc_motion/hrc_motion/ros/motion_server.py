@@ -18,13 +18,14 @@ Action ``/motion/stand_by`` (hrc_interfaces/StandBy): the executor's ``stand_by(
 the wait of the task planner after an occupied goal — every control tick the robot holds, or,
 on fresh arm data closer than ``retreat_margin``, takes a checked retreat step away from the
 arm (as in-process). ``duration`` (robot s) must be finite and in [0, ``max_stand_by``]; a bad
-one is accepted and ABORTED with a message. Feedback counts the ticks done; cancel ends the
-goal CANCELED at the next tick; a robot that stops answering ABORTs it with ``fault`` set.
+one is accepted and ABORTED with a message. Feedback counts the ticks done (sent after the
+first tick and every 0.5 s of robot time); cancel ends the goal CANCELED at the next tick; a
+robot that stops answering ABORTs it with ``fault`` set.
 
 Topics: subscribes ``/joint_states``, ``/perception/human_arms`` (remap to ``/sim/human_arms``
-for ground truth) and ``/perception/tasks`` (remap to ``/sim/tasks``) — arms and task lists
-must be in ``frame_id`` (or carry an empty frame), bad ones are dropped with a throttled
-warning; publishes
+for ground truth) and ``/perception/tasks`` (remap to ``/sim/tasks``; the newest valid list
+of those that arrived is taken when a goal arrives) — arms and task lists must be in
+``frame_id`` (or carry an empty frame), bad ones are dropped with a throttled warning; publishes
 ``/arm_controller/joint_trajectory`` and the current end-effector path on
 ``/motion/path_markers`` (visualization_msgs/MarkerArray); calls ``/gripper/command``.
 The same code runs with the sim in ``realtime`` and ``sync`` clock mode (see ros_robot.py).
@@ -34,10 +35,11 @@ from __future__ import annotations
 
 import math
 import threading
+import time
 
 import numpy as np
 import rclpy
-from hrc_domain.ros.entities import lean_publisher, lean_subscription
+from hrc_domain.ros.entities import PolledTopic, lean_publisher
 from hrc_domain.startup import cell_from_parameter, exit_on_bad_configuration
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
@@ -114,6 +116,17 @@ def node_settings_error(value: dict) -> str:
 # sim only re-publishes its state every sync.republish_period).
 SYNCHRONISE_WAIT = 0.1
 
+# Wall seconds between two looks at the task list while a goal waits for its task id.
+TASK_POLL_PERIOD = 0.002
+
+# Task lists kept between two reads (the newest valid one is used): more than arrive between
+# two goals, a flood of bad ones included.
+TASK_HISTORY = 64
+
+# Robot seconds between two StandBy feedbacks (after the first tick's): a feedback every tick
+# would be one more message per control tick for the client's executor to take.
+STAND_BY_FEEDBACK_PERIOD = 0.5
+
 
 class MotionServer(Node):
     """Serves ExecuteTask with the re-RRT* (or fixed-k) pick-and-drop."""
@@ -155,8 +168,10 @@ class MotionServer(Node):
         self.pick_and_drop = stack.pick_and_drop
 
         self.marker_pub = lean_publisher(self, MarkerArray, "/motion/path_markers", 10)
-        lean_subscription(self, TaskObjectArray, "/perception/tasks", self._on_tasks, 10,
-                          callback_group=self.group)
+        # The task list is read when a goal arrives, not on every message (with a settling
+        # block, the sim's changes on most ticks): the newest valid one of those that arrived.
+        self._tasks_topic = PolledTopic(self, TaskObjectArray, "/perception/tasks", "tasks",
+                                        depth=TASK_HISTORY, raw=True)
         self.action_server = ActionServer(
             self, ExecuteTask, "/motion/execute_task",
             execute_callback=self._gated(self._run_goal),
@@ -175,6 +190,7 @@ class MotionServer(Node):
 
     def destroy_node(self) -> None:
         self.robot.close()
+        self._tasks_topic.destroy()
         super().destroy_node()
 
     def _on_set_parameters(self, params) -> SetParametersResult:
@@ -185,16 +201,18 @@ class MotionServer(Node):
                                      "restart the node to change them")
 
     # ------------------------------------------------------------------ subscriptions
-    def _on_tasks(self, msg: TaskObjectArray) -> None:
+    def _on_tasks(self, msg: TaskObjectArray) -> bool:
+        """Validate and keep ``msg``; False (with a warning) when it is dropped."""
         try:
             conversions.check_frame(msg.header.frame_id, self.frame_id, "task list")
             blocks = conversions.blocks_from_msg(msg)
         except ValueError as exc:
             self.get_logger().warning(f"dropping task list: {exc}", throttle_duration_sec=5.0)
-            return
+            return False
         with self._blocks_changed:
             self._blocks = blocks
             self._blocks_changed.notify_all()
+        return True
 
     def _publish_path(self, path: np.ndarray) -> None:
         self._path_calls += 1
@@ -244,15 +262,21 @@ class MotionServer(Node):
         error = self.pick_and_drop.target_error(target)
         if error:
             return error, None
-        with self._blocks_changed:
-            self._blocks_changed.wait_for(lambda: int(goal.task_id) in self._blocks,
-                                          self.task_wait)
-            block = self._blocks.get(int(goal.task_id))
+        deadline = time.monotonic() + self.task_wait
+        while True:
+            self._tasks_topic.take_newest(self._on_tasks)
+            with self._blocks_changed:
+                block = self._blocks.get(int(goal.task_id))
+            if block is not None or time.monotonic() >= deadline:
+                break
+            time.sleep(TASK_POLL_PERIOD)
         if block is None:
-            if not self._blocks:
+            with self._blocks_changed:
+                known = sorted(self._blocks)
+            if not known:
                 return (f"unknown task id {goal.task_id}: no task list received on "
                         "/perception/tasks yet"), None
-            return f"unknown task id {goal.task_id} (known ids: {sorted(self._blocks)})", None
+            return f"unknown task id {goal.task_id} (known ids: {known})", None
         return "", float(block.yaw)
 
     def _robot_ready(self) -> str:
@@ -313,10 +337,11 @@ class MotionServer(Node):
             goal_handle.abort()
             return conversions.stand_by_rejection_msg(reason, fault=True)
         polls = 0
+        every = max(1, round(STAND_BY_FEEDBACK_PERIOD / self.robot.control_period))
 
         def feedback() -> None:  # polled before each tick: the ticks done so far
             nonlocal polls
-            if polls:
+            if polls == 1 or (polls and polls % every == 0):
                 goal_handle.publish_feedback(StandBy.Feedback(ticks_done=polls))
             polls += 1
 

@@ -34,10 +34,12 @@ the executor's loop (the motion server's action callback), not by the node's exe
 subscriptions belong to a private node (``<node>_robot_io``, topic names resolved — remapped —
 by ``node``) that no executor spins, and `tick()`, `wait_for_state()` and `synchronise()` wait
 on exactly those three and take what arrived. A tick so costs its three messages and no
-executor wake-ups or thread hand-offs. Between those calls the robot's state is the one read
-last (a realtime robot's newer states wait in the subscriptions' queues; the safety truth's
-holds ``SAFETY_HISTORY`` ticks). The gripper's service client stays on ``node``, in the given
-callback group: `gripper()` waits for the response that the node's executor receives.
+executor wake-ups or thread hand-offs; `tick()` waits on the joint state alone (the sim
+publishes a tick's arms and safety truth before it) and then takes all three. Between those
+calls the robot's state is the one read last (a realtime robot's newer states wait in the
+subscriptions' queues; the safety truth's holds ``SAFETY_HISTORY`` ticks). The gripper's
+service client stays on ``node``, in the given callback group: `gripper()` waits for the
+response that the node's executor receives.
 """
 
 from __future__ import annotations
@@ -50,7 +52,8 @@ import time
 
 import numpy as np
 import rclpy
-from hrc_domain.ros.conversions import human_arms_from_msg, stamp_seconds
+from hrc_domain.ros import cdr
+from hrc_domain.ros.conversions import read_human_arms, seconds, stamp_seconds
 from hrc_domain.ros.entities import lean_publisher, lean_subscription
 from hrc_domain.types import HumanArmsState
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
@@ -64,6 +67,9 @@ from hrc_interfaces.srv import GripperCommand
 
 from ..core.robot_interface import GripperOutcome, SafetySample, hold_configuration
 from . import conversions
+
+# Positions in RosRobot._subscriptions.
+_JOINT_STATES, _HUMAN_ARMS, _SIM_SAFETY = 0, 1, 2
 
 
 class RobotTimeout(RuntimeError):
@@ -113,6 +119,7 @@ class RosRobot:
         self._pending: np.ndarray | None = None
         self._trajectory = conversions.TrajectoryBuffer(self._period)
         self.dropped_messages = 0
+        self._joint_state_reader = conversions.JointStateReader()
         self._trajectory_pub = lean_publisher(
             node, JointTrajectory, "/arm_controller/joint_trajectory", 10)
         self._ack_pub = lean_publisher(node, Header, "/sim/tick_ack", 10)
@@ -122,7 +129,8 @@ class RosRobot:
         self._io_lock = threading.Lock()
         self._subscriptions = [
             (self._subscribe(JointState, "/joint_states", 10), self._on_joint_state),
-            (self._subscribe(HumanArms, "/perception/human_arms", 10), self._on_human_arms)]
+            (self._subscribe(HumanArms, "/perception/human_arms", 10, raw=True),
+             self._on_human_arms)]
         self._gripper_client = node.create_client(GripperCommand, "/gripper/command",
                                                   callback_group=callback_group)
         # Safety truth: (stamp s, tick min distance m, contact during the tick), oldest first.
@@ -135,15 +143,16 @@ class RosRobot:
         self.safety_topic = safety_topic
         if safety_topic:
             self._subscriptions.append((self._subscribe(SimSafety, safety_topic,
-                                                        self.SAFETY_HISTORY),
+                                                        self.SAFETY_HISTORY, raw=True),
                                         self._on_sim_safety))
         self._wait_set = _rclpy.WaitSet(len(self._subscriptions), 0, 0, 0, 0, 0,
                                         node.context.handle)
 
-    def _subscribe(self, msg_type, topic: str, depth: int):
-        """A subscription of the private node to ``topic`` as ``node`` resolves it."""
+    def _subscribe(self, msg_type, topic: str, depth: int, raw: bool = False):
+        """A subscription of the private node to ``topic`` as ``node`` resolves it (``raw``:
+        it takes the serialized bytes, read by `hrc_domain.ros.cdr`)."""
         return lean_subscription(self._io_node, msg_type, self._node.resolve_topic_name(topic),
-                                 lambda _: None, QoSProfile(depth=depth))
+                                 lambda _: None, QoSProfile(depth=depth), raw=raw)
 
     @property
     def subscribed_topics(self) -> list[str]:
@@ -176,10 +185,19 @@ class RosRobot:
                             subscription.msg_type, subscription.raw)) is not None:
                         callback(taken[0])
 
-    def _read_until(self, predicate, timeout: float) -> bool:
+    def _read_until(self, predicate, timeout: float, wait_on: int | None = None) -> bool:
         """Take messages until ``predicate()`` (evaluated under the lock) holds; False if it
-        still does not after ``timeout`` wall seconds."""
+        still does not after ``timeout`` wall seconds; True at once if it already holds. Between
+        takes it waits on the subscription number ``wait_on`` (the one the predicate waits
+        for) or on all: the sim publishes a tick's arms and safety truth before its joint
+        state, so waiting on the joint state alone wakes once per tick rather than once per
+        message, and the take after it usually holds the tick's arms and truth as well."""
         deadline = time.monotonic() + timeout
+        waited = (self._subscriptions if wait_on is None
+                  else self._subscriptions[wait_on:wait_on + 1])
+        with self._condition:
+            if predicate():
+                return True
         while True:
             self._take_all()
             with self._condition:
@@ -190,7 +208,7 @@ class RosRobot:
                 return False
             with self._io_lock, contextlib.ExitStack() as handles:
                 self._wait_set.clear_entities()
-                for subscription, _ in self._subscriptions:
+                for subscription, _ in waited:
                     handles.enter_context(subscription.handle)
                     self._wait_set.add_subscription(subscription.handle)
                 self._wait_set.wait(int(min(remaining, self._WAIT_SLICE) * 1e9))
@@ -198,7 +216,7 @@ class RosRobot:
     # ------------------------------------------------------------------ callbacks
     def _on_joint_state(self, msg: JointState) -> None:
         try:
-            q = conversions.arm_positions_from_joint_state(msg)
+            q = self._joint_state_reader.arm_positions(msg)
         except ValueError as exc:
             self.dropped_messages += 1
             self._node.get_logger().warning(f"dropping /joint_states: {exc}",
@@ -211,10 +229,10 @@ class RosRobot:
             self._states_received += 1
             self._condition.notify_all()
 
-    def _on_human_arms(self, msg: HumanArms) -> None:
+    def _on_human_arms(self, msg: HumanArms | bytes) -> None:
         try:
-            conversions.check_frame(msg.header.frame_id, self._frame_id, "human arms")
-            arms = human_arms_from_msg(msg)
+            frame_id, arms = read_human_arms(msg)
+            conversions.check_frame(frame_id, self._frame_id, "human arms")
         except ValueError as exc:
             self.dropped_messages += 1
             self._node.get_logger().warning(f"dropping human arms: {exc}",
@@ -224,13 +242,21 @@ class RosRobot:
             self._arms = arms
             self._condition.notify_all()
 
-    def _on_sim_safety(self, msg: SimSafety) -> None:
-        stamp = stamp_seconds(msg.header.stamp)
+    def _on_sim_safety(self, msg: SimSafety | bytes) -> None:
+        fields = cdr.sim_safety_fields(msg) if isinstance(msg, bytes) else None
+        if fields is not None:
+            sec, nanosec, _, (tick_contacts, _, _), (distance, _) = fields
+            stamp = seconds(sec, nanosec)
+        else:
+            if isinstance(msg, bytes):
+                msg = cdr.deserialize(msg, SimSafety)
+            stamp, distance = stamp_seconds(msg.header.stamp), msg.tick_min_distance
+            tick_contacts = msg.tick_contacts
         # inf is "nothing within range"; -inf or NaN is no distance at all.
-        if not (msg.tick_min_distance > -math.inf and math.isfinite(stamp)):
+        if not (distance > -math.inf and math.isfinite(stamp)):
             self.dropped_messages += 1
             self._node.get_logger().warning(
-                f"dropping sim safety: distance {msg.tick_min_distance} or bad stamp",
+                f"dropping sim safety: distance {distance} or bad stamp",
                 throttle_duration_sec=5.0)
             return
         with self._condition:
@@ -238,8 +264,7 @@ class RosRobot:
                 if stamp == self._safety_ticks[-1][0]:
                     return  # a sync sim re-publishing the state it waits on
                 self._safety_ticks.clear()  # the sim restarted: its clock went back
-            self._safety_ticks.append((stamp, float(msg.tick_min_distance),
-                                       msg.tick_contacts > 0))
+            self._safety_ticks.append((stamp, float(distance), tick_contacts > 0))
             self._condition.notify_all()
 
     # ------------------------------------------------------------------ RobotInterface
@@ -322,16 +347,17 @@ class RosRobot:
         newer = self._read_until(
             lambda: self._stamp >= start + 0.5 * self._period or (
                 self._states_received > count and self._stamp < start - 0.5 * self._period),
-            self._state_timeout)
+            self._state_timeout, _JOINT_STATES)
         if not newer:
             raise RobotTimeout(f"no new /joint_states for {self._state_timeout:.1f} s "
                                f"({self.publishers_of(self._subscriptions[0][0].topic_name)})")
         with self._condition:
             target = self._stamp - 0.5 * self._period
         self._read_until(lambda: self._arms is not None and self._arms.stamp >= target,
-                         self._arms_wait)
+                         self._arms_wait, _HUMAN_ARMS)
         if self._safety_ticks:  # the sim publishes safety truth: wait for this tick's
-            self._read_until(lambda: self._safety_ticks[-1][0] >= target, self._arms_wait)
+            self._read_until(lambda: self._safety_ticks[-1][0] >= target, self._arms_wait,
+                             _SIM_SAFETY)
         with self._condition:
             self._last_safety = self._collect_safety(start)
 
@@ -344,8 +370,12 @@ class RosRobot:
         """
         if self._safety_counted_until > start:
             self._safety_counted_until = start  # the robot clock went back (restart)
-        ticks = [(distance, contact) for stamp, distance, contact in self._safety_ticks
-                 if self._safety_counted_until < stamp <= self._stamp]
+        ticks = []  # (stamps increase along the history: read back from its newest end)
+        for stamp, distance, contact in reversed(self._safety_ticks):
+            if stamp <= self._safety_counted_until:
+                break
+            if stamp <= self._stamp:
+                ticks.append((distance, contact))
         if not ticks:
             if self._safety_ticks:
                 self._node.get_logger().warning(

@@ -77,12 +77,14 @@ class JointStateBuffer:
         return msg
 
 
-def trajectory_from_msg(msg: JointTrajectory):
+def trajectory_from_msg(msg: JointTrajectory, validate: bool = True):
     """Validated (start stamp ns or None, times (N,), positions (N, 7), velocities or None).
 
     Joint names must be the seven arm joints in any order (columns are reordered to
     panda_joint1..7). Velocities are used only when every point carries all seven. A zero
     header stamp means "start on receipt" (returned as None). Raises ValueError.
+    ``validate=False`` leaves the waypoint checks (finite, increasing, within the limits) to
+    ``World.follow_trajectory``, which runs the same ones before it changes anything.
     """
     names = list(msg.joint_names)
     if sorted(names) != sorted(ARM_JOINT_NAMES) or len(names) != len(set(names)):
@@ -103,19 +105,42 @@ def trajectory_from_msg(msg: JointTrajectory):
     start = None if stamp == 0 else stamp
     if not times:
         return start, np.zeros(0), np.zeros((0, 7)), None
-    use_velocities = all(v is not None for v in velocities)
+    velocities = velocities if all(v is not None for v in velocities) else None
+    if not validate:
+        return (start, np.array(times), np.array(positions),
+                None if velocities is None else np.array(velocities))
     times_a, positions_a, velocities_a = validate_waypoints(
-        times, positions, velocities if use_velocities else None, q_min=Q_MIN, q_max=Q_MAX)
+        times, positions, velocities, q_min=Q_MIN, q_max=Q_MAX)
     return start, times_a, positions_a, velocities_a
 
 
 # --------------------------------------------------------------------------------- humans
+class HumanArmsBuffer:
+    """One HumanArms (ground truth), refilled every tick: the header, the capsules and their
+    points are built once and their fields overwritten (building 4 capsules with 8 points per
+    tick costs about ten times the refill; rclpy copies the message when it is published)."""
+
+    def __init__(self, frame_id: str) -> None:
+        self.msg = HumanArms(header=header(0, frame_id), source=HumanArms.SOURCE_GROUND_TRUTH)
+
+    def fill(self, arms: HumanArmsState, stamp_ns: int) -> HumanArms:
+        """The message of ``arms`` (metres) stamped ``stamp_ns``."""
+        msg = self.msg
+        if len(msg.capsules) != len(arms.capsules):
+            msg.capsules = [ArmCapsule() for _ in arms.capsules]
+        for out, capsule in zip(msg.capsules, arms.capsules):
+            out.side, out.kind, out.radius = int(capsule.side), int(capsule.kind), float(
+                capsule.radius)
+            start, end = out.start, out.end
+            start.x, start.y, start.z = capsule.start.tolist()
+            end.x, end.y, end.z = capsule.end.tolist()
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(stamp_ns), NANO)
+        return msg
+
+
 def human_arms_msg(arms: HumanArmsState, stamp_ns: int, frame_id: str) -> HumanArms:
     """HumanArms (ground truth) from the core state; the stamp is passed explicitly."""
-    return HumanArms(
-        header=header(stamp_ns, frame_id), source=HumanArms.SOURCE_GROUND_TRUTH,
-        capsules=[ArmCapsule(side=int(c.side), kind=int(c.kind), start=_point(c.start),
-                             end=_point(c.end), radius=float(c.radius)) for c in arms.capsules])
+    return HumanArmsBuffer(frame_id).fill(arms, stamp_ns)
 
 
 def skeleton_msg(keypoints: np.ndarray, confidences: np.ndarray, stamp_ns: int,
@@ -131,11 +156,25 @@ def sim_safety_msg(tick_contacts: int, tick_min_distance: float, episode: Safety
                    stamp_ns: int, frame_id: str) -> SimSafety:
     """SimSafety of one tick: ``World.contacts_this_step()``, ``World.min_human_distance()``
     (metres, inf beyond the horizon) and the episode's ``World.safety`` accumulators."""
-    return SimSafety(header=header(stamp_ns, frame_id), tick_contacts=int(tick_contacts),
-                     episode_contacts=int(episode.contact_events),
-                     episode_contact_ticks=int(episode.contact_ticks),
-                     tick_min_distance=float(tick_min_distance),
-                     episode_min_distance=float(episode.min_distance))
+    return SimSafetyBuffer(frame_id).fill(tick_contacts, tick_min_distance, episode, stamp_ns)
+
+
+class SimSafetyBuffer:
+    """One SimSafety refilled in place every tick (header and message built once)."""
+
+    def __init__(self, frame_id: str) -> None:
+        self.msg = SimSafety(header=header(0, frame_id))
+
+    def fill(self, tick_contacts: int, tick_min_distance: float, episode: SafetyStats,
+             stamp_ns: int) -> SimSafety:
+        msg = self.msg
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(stamp_ns), NANO)
+        msg.tick_contacts = int(tick_contacts)
+        msg.episode_contacts = int(episode.contact_events)
+        msg.episode_contact_ticks = int(episode.contact_ticks)
+        msg.tick_min_distance = float(tick_min_distance)
+        msg.episode_min_distance = float(episode.min_distance)
+        return msg
 
 
 # --------------------------------------------------------------------------------- blocks
@@ -152,9 +191,39 @@ def task_list_key(blocks: list[Block]) -> tuple:
                  if b.state == BlockState.ON_TABLE else (b.id, int(b.state)) for b in blocks)
 
 
+def block_poses_key(poses) -> tuple:
+    """`task_list_key` of ``World.block_poses()`` (raw poses, quaternions for yaws): equal
+    raw keys mean equal task list keys (a yaw is a function of its quaternion), so a tick
+    whose raw key is unchanged needs no Blocks built to know its task list is not news."""
+    return tuple((block_id, int(state), position, orientation)
+                 if state == BlockState.ON_TABLE else (block_id, int(state))
+                 for block_id, state, position, orientation in poses)
+
+
 def tasks_msg(blocks: list[Block], stamp_ns: int, frame_id: str) -> TaskObjectArray:
-    return TaskObjectArray(header=header(stamp_ns, frame_id),
-                           objects=[task_object(b) for b in blocks])
+    return TasksBuffer(frame_id).fill(blocks, stamp_ns)
+
+
+class TasksBuffer:
+    """One TaskObjectArray refilled in place: its objects (a pose each) are built once per
+    number of blocks and overwritten (building a dozen poses costs about five times the
+    refill; rclpy copies the message when it is published)."""
+
+    def __init__(self, frame_id: str) -> None:
+        self.msg = TaskObjectArray(header=header(0, frame_id))
+
+    def fill(self, blocks: list[Block], stamp_ns: int) -> TaskObjectArray:
+        msg = self.msg
+        if len(msg.objects) != len(blocks):
+            msg.objects = [TaskObject() for _ in blocks]
+        for out, block in zip(msg.objects, blocks):
+            out.id, out.state = int(block.id), int(block.state)
+            position, orientation = out.pose.position, out.pose.orientation
+            position.x, position.y, position.z = block.position.tolist()
+            orientation.x, orientation.y, orientation.z, orientation.w = _yaw_quaternion(
+                block.yaw)
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(stamp_ns), NANO)
+        return msg
 
 
 # --------------------------------------------------------------------------------- camera

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import time
 
-from hrc_domain.ros.entities import lean_subscription
 from hrc_domain.types import Block, HumanArmsState
 from rclpy.node import Node
 from std_srvs.srv import Trigger
@@ -16,6 +15,10 @@ from . import conversions
 from .waiting import Latest, PolledTopic, wait_future
 
 RESET_RETRY = 5.0  # wall s before an unanswered reset request is sent again
+# Task lists (and arms) kept between two reads (the newest valid one is used): more than
+# arrive during an RL step, a flood of bad ones included.
+TASK_HISTORY = 64
+ARMS_POLL_PERIOD = 0.002  # wall s between two looks for the first arms after a reset
 
 
 class RosTaskWorld:
@@ -46,24 +49,30 @@ class RosTaskWorld:
         self._perception_reset_client = (
             node.create_client(Trigger, perception_reset_service, callback_group=callback_group)
             if perception_reset_service else None)
-        lean_subscription(node, TaskObjectArray, tasks_topic, self._on_tasks, 10,
-                          callback_group=callback_group)
-        # The arms are read once per RL step (when the env decides), not on every tick.
-        self._arms_topic = PolledTopic(node, HumanArms, arms_topic, "arms")
+        # The task list and the arms are read when the env decides (once per RL step), not on
+        # every message.
+        self._tasks_topic = PolledTopic(node, TaskObjectArray, tasks_topic, "tasks",
+                                        depth=TASK_HISTORY, raw=True)
+        self._arms_topic = PolledTopic(node, HumanArms, arms_topic, "arms", depth=TASK_HISTORY)
 
-    def _on_tasks(self, msg: TaskObjectArray) -> None:
+    def _on_tasks(self, msg: TaskObjectArray) -> bool:
+        """Validate and keep ``msg``; False (with a warning) when it is dropped."""
         try:
             self._tasks.put(conversions.remaining_from_msg(msg))
         except ValueError as exc:
             self.node.get_logger().warn(f"dropping task list: {exc}", throttle_duration_sec=5.0)
+            return False
+        return True
 
-    def _on_arms(self, msg: HumanArms | None) -> None:
+    def _on_arms(self, msg: HumanArms | None) -> bool:
         if msg is None:
-            return
+            return False
         try:
             self._arms.put(conversions.human_arms_from_msg(msg))
         except ValueError as exc:
             self.node.get_logger().warn(f"dropping human arms: {exc}", throttle_duration_sec=5.0)
+            return False
+        return True
 
     def missing(self) -> str | None:
         """What this view still waits for (None when the reset service is up)."""
@@ -78,19 +87,22 @@ class RosTaskWorld:
                                "is sim_node running on this ROS_DOMAIN_ID?")
         request = conversions.reset_request(seed, self.num_blocks, self.num_to_pick,
                                             self.human_model, self.human_params)
-        self._arms_topic.take()  # the previous episode's
+        self._arms_topic.take_all()  # the previous episode's
         response = self._call_reset(request)
         if not response.success:
             raise RuntimeError(f"{name} refused the episode: {response.message}")
         self._reset_blocks = conversions.blocks_from_reset(response)
         self._reset_perception()
+        # what arrived up to the reset's answer is not this episode's news
+        self._tasks_topic.take_newest(self._on_tasks)
         self._tasks_at_reset = self._tasks.count
         self.picked = set()
-        arms = self._arms_topic.wait(self.timeout)
-        if arms is None:
-            raise TimeoutError(f"no human arms on {self._arms_topic.topic} within "
-                               f"{self.timeout:.0f} s after the reset")
-        self._on_arms(arms)
+        deadline = time.monotonic() + self.timeout
+        while not self._arms_topic.take_newest(self._on_arms):
+            if time.monotonic() >= deadline:
+                raise TimeoutError(f"no valid human arms on {self._arms_topic.topic} within "
+                                   f"{self.timeout:.0f} s after the reset")
+            time.sleep(ARMS_POLL_PERIOD)
 
     def _call_reset(self, request: ResetEpisode.Request) -> ResetEpisode.Response:
         """Call the reset service, re-sending an unanswered request every RESET_RETRY s.
@@ -123,17 +135,19 @@ class RosTaskWorld:
             raise RuntimeError(f"{client.srv_name} failed: {reply.message}")
 
     def remaining_blocks(self) -> tuple[Block, ...]:
+        self._tasks_topic.take_newest(self._on_tasks)
         with self._tasks.condition:
             fresh = self._tasks.count > self._tasks_at_reset
             blocks = self._tasks.value if fresh else self._reset_blocks
         return tuple(b for b in blocks if b.id not in self.picked)
 
     def close(self) -> None:
-        """Release the polled arms subscription (the node itself is the caller's)."""
+        """Release the polled subscriptions (the node itself is the caller's)."""
+        self._tasks_topic.destroy()
         self._arms_topic.destroy()
 
     def human_arms(self) -> HumanArmsState:
-        self._on_arms(self._arms_topic.take())
+        self._arms_topic.take_newest(self._on_arms)
         with self._arms.condition:
             if self._arms.value is None:
                 raise RuntimeError(f"no human arms received on {self._arms_topic.topic} yet")
