@@ -137,7 +137,6 @@ class Capsule:
         if not len(sides) == len(kinds) == len(starts) == len(ends) == len(radii):
             raise ValueError("Capsule.many needs as many sides, kinds, starts, ends and radii")
         capsules = []
-        setter = object.__setattr__
         isfinite = math.isfinite
         for side, kind, start, end, radius in zip(sides, kinds, starts, ends, radii):
             start, end, radius = tuple(map(float, start)), tuple(map(float, end)), float(radius)
@@ -147,13 +146,10 @@ class Capsule:
                 raise ValueError("Capsule end points must be finite")
             if not (isfinite(radius) and radius > 0.0):
                 raise ValueError(f"Capsule radius must be finite and > 0, got {radius}")
-            capsule = object.__new__(cls)
-            setter(capsule, "side", _SIDES[side] if side in _SIDES else Side(side))
-            setter(capsule, "kind", _KINDS[kind] if kind in _KINDS else CapsuleKind(kind))
-            setter(capsule, "start", _vec3(start))
-            setter(capsule, "end", _vec3(end))
-            setter(capsule, "radius", radius)
-            capsules.append(capsule)
+            capsules.append(cls.from_trusted(
+                _SIDES[side] if side in _SIDES else Side(side),
+                _KINDS[kind] if kind in _KINDS else CapsuleKind(kind),
+                _vec3(start), _vec3(end), radius))
         return tuple(capsules)
 
 
