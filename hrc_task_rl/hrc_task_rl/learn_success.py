@@ -23,7 +23,7 @@ import numpy as np
 
 from .core.block_features import FEATURE_NAMES, BlockFeatures
 from .core.seeds import TRAIN_SEED_START, parse_seeds
-from .core.strategies import LogicalStrategy
+from .core.strategies import LogicalStrategy, free_blocks
 from .core.success_model import SuccessModel
 from .paired import PROTOCOL_MOTION
 
@@ -52,7 +52,7 @@ def collect(seeds: list[int], env_kwargs: dict, progress: bool = True) -> dict[s
             while not done:
                 view = env.planner_view()
                 features.observe(view.arms)
-                free = [b for b in view.blocks if not env.goal_check(b, view.arms)]
+                free = free_blocks(view, env.goal_check)
                 if free:
                     rows = features.rows(free, view.arms, step)
                     for block, row in zip(free, rows, strict=True):

@@ -63,8 +63,7 @@ class BlockFeatures:
 
     def observe(self, arms: HumanArmsState) -> None:
         """Remember the hands at one decision (call once per decision, before ``rows``)."""
-        hands = np.array([c.start[:2] for c in arms.capsules if c.kind == CapsuleKind.SPHERE],
-                         dtype=np.float64).reshape(-1, 2)
+        hands = _hand_centres(arms)
         if self._memory and float(arms.stamp) <= self._memory[-1][0]:
             self._memory[-1] = (float(arms.stamp), hands)  # the same instant seen again
         else:
@@ -75,7 +74,7 @@ class BlockFeatures:
         """(len(blocks), len(FEATURE_NAMES)) float64 feature rows, in ``blocks`` order."""
         xy = np.array([b.position[:2] for b in blocks], dtype=np.float64).reshape(-1, 2)
         out = np.empty((len(xy), len(FEATURE_NAMES)))
-        hands = [np.asarray(c.start[:2]) for c in arms.capsules if c.kind == CapsuleKind.SPHERE]
+        hands = _hand_centres(arms)
         forearms = [c for c in arms.capsules if c.kind == CapsuleKind.CYLINDER]
         now = float(arms.stamp)
         for i, point in enumerate(xy):
@@ -84,7 +83,6 @@ class BlockFeatures:
             out[i, 1] = min([FAR] + [segment_distance_one(
                 flat, flat, np.append(c.start[:2], 0.0), np.append(c.end[:2], 0.0))
                 for c in forearms])
-        out[:, 0:2] = np.minimum(out[:, 0:2], FAR)
         memory, weights, mean_sum = np.full(len(xy), FAR), 0.0, np.zeros(2)
         for stamp, seen in self._memory:
             if not len(seen):
@@ -101,3 +99,9 @@ class BlockFeatures:
         out[:, 5] = np.linalg.norm(xy - self.bin_xy, axis=1)
         out[:, 6] = max(0, self.max_steps - int(steps_taken)) / self.max_steps
         return out
+
+
+def _hand_centres(arms: HumanArmsState) -> np.ndarray:
+    """(k, 2) table-plane centres of the hand spheres in ``arms`` (k = 0 without hands)."""
+    return np.array([c.start[:2] for c in arms.capsules if c.kind == CapsuleKind.SPHERE],
+                    dtype=np.float64).reshape(-1, 2)

@@ -36,6 +36,7 @@ import numpy as np
 from hrc_domain.types import HumanArmsState
 
 from .grid import ActionMap
+from .strategies import free_blocks
 from .types import GoalCheck
 
 
@@ -143,14 +144,12 @@ class RolloutOracleStrategy:
 
     def choose(self, view):
         """The chosen block of ``view.blocks``."""
-        tried, occupied = [], []
-        for block in view.blocks:
-            if bool(self.goal_check(block, view.arms)):
-                occupied.append(block)
-                continue
-            outcome = view.preview(self.actions.to_action(block.position[:2]))
-            self.previews += 1
-            tried.append((block, outcome))
+        free = free_blocks(view, self.goal_check)
+        tried = [(block, view.preview(self.actions.to_action(block.position[:2])))
+                 for block in free]
+        self.previews += len(tried)
+        free_ids = {block.id for block in free}
+        occupied = [block for block in view.blocks if block.id not in free_ids]
         achieved = [(b, o) for b, o in tried if o.achieved]
         if achieved:
             return min(achieved, key=lambda bo: (bo[1].replans, bo[1].duration, bo[0].id))[0]

@@ -107,11 +107,15 @@ class LogicalStrategy(RandomStrategy):
                                        view.arms))
 
 
+def free_blocks(view: PlannerView, goal_check: GoalCheck) -> tuple[Block, ...]:
+    """The view's blocks whose grasp goal ``goal_check`` finds free now (ascending id)."""
+    return tuple(block for block in view.blocks if not goal_check(block, view.arms))
+
+
 def accessible_blocks(view: PlannerView, goal_check: GoalCheck) -> tuple[Block, ...]:
     """The view's blocks whose grasp goal ``goal_check`` finds free now; all of them when none
     is (logical's choice set)."""
-    accessible = tuple(block for block in view.blocks if not goal_check(block, view.arms))
-    return accessible or view.blocks
+    return free_blocks(view, goal_check) or view.blocks
 
 
 class SequentialStrategy:

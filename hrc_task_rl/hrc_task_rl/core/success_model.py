@@ -26,6 +26,7 @@ from scipy.optimize import minimize
 
 from .block_features import FEATURE_NAMES, BlockFeatures
 from .grid import ActionMap
+from .strategies import free_blocks
 from .types import GoalCheck
 
 PROXIMITY_FEATURES = ("hand_now", "forearm_now", "hand_memory", "hand_mean")
@@ -158,7 +159,7 @@ class LearnedStrategy:
         steps, self._steps = self._steps, self._steps + 1
         if not view.blocks:
             return np.zeros(2, dtype=np.float32)
-        free = [b for b in view.blocks if not self.goal_check(b, view.arms)]
+        free = free_blocks(view, self.goal_check)
         if not free:
             return self.actions.to_action(view.blocks[0].position[:2])
         rows = self.features.rows(free, view.arms, steps)
