@@ -4,20 +4,22 @@ The README's commands are read from its inline code spans and fenced code blocks
 command (`python path.py ...` or `python -m module ...`) is run with the README's own arguments
 followed by `--help`: argparse prints the help and exits 0 once it reaches `--help`, after it
 has converted the options before it (a bad choice or type in the README fails the test). Every
-other command must be one of NOT_RUN, with the reason it is not run here.
+other command must be one of NOT_RUN, with the reason it is not run here. The commands run in
+one child interpreter (help_runner.py), which pays the heavy imports once for all of them.
 """
 
 from __future__ import annotations
 
+import json
 import re
 import shlex
 import subprocess
 import sys
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 README = ROOT / "README.md"
+HELP_RUNNER = Path(__file__).with_name("help_runner.py")
 
 # Command prefixes that are commands (not prose) but not Python entry points, with the reason.
 NOT_RUN = {
@@ -62,11 +64,14 @@ def python_invocation(command: str) -> list[str] | None:
     return words[1:]
 
 
-def run_help(args: list[str]) -> tuple[list[str], subprocess.CompletedProcess]:
-    argv = [sys.executable, *args]
-    if "--help" not in args and "-h" not in args:
-        argv.append("--help")
-    return argv, subprocess.run(argv, cwd=ROOT, capture_output=True, text=True, timeout=120)
+def run_help(commands: list[list[str]]) -> list[dict]:
+    """Each command's arguments with `--help` appended (unless present), run in one child
+    interpreter from the repository root: [{args, code, stdout, stderr}] in order."""
+    argvs = [a if ("--help" in a or "-h" in a) else [*a, "--help"] for a in commands]
+    proc = subprocess.run([sys.executable, str(HELP_RUNNER), json.dumps(argvs)], cwd=ROOT,
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, f"help runner failed:\n{proc.stderr[-3000:]}"
+    return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
 def test_readme_commands_are_known_and_python_entry_points_answer_help():
@@ -89,11 +94,9 @@ def test_readme_commands_are_known_and_python_entry_points_answer_help():
     assert any(t[0].startswith("bench/") for t in targets), "README names no bench"
 
     unique = list({tuple(a): a for a in python_commands}.values())
-    with ThreadPoolExecutor(max_workers=4) as pool:
-        results = list(pool.map(run_help, unique))
-    failed = [f"{' '.join(argv[1:])}: exit {proc.returncode}\n{proc.stderr[-1500:]}"
-              for argv, proc in results
-              if proc.returncode != 0 or "usage:" not in proc.stdout]
+    failed = [f"{' '.join(r['args'])}: exit {r['code']}\n{r['stderr']}"
+              for r in run_help(unique)
+              if r["code"] != 0 or "usage:" not in r["stdout"]]
     assert not failed, "README entry points without a working --help:\n" + "\n".join(failed)
     print(f"{len(unique)} README commands answered --help "
           f"({len(targets)} entry points; not run: {sorted(NOT_RUN)})")
