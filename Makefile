@@ -40,8 +40,9 @@ build: setup
 lint: setup
 	$(ENV) ruff check .
 
+# Two pytest workers (the 2-core budget); a module's tests stay together (tests/conftest.py).
 test: setup lint
-	$(ENV) python -m pytest
+	$(ENV) python -m pytest -n 2 --dist loadgroup
 
 run: setup
 	$(ENV) python launch_scripts/hrc_bringup.py --demo

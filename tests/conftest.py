@@ -47,6 +47,16 @@ def ros_graph(tmp_path, domain_id, request):
                 print(proc.log_text()[-4000:])
 
 
+def pytest_collection_modifyitems(config, items):
+    """Under pytest-xdist (`make test` runs `-n 2 --dist loadgroup`) a module's tests stay on
+    one worker, so its module fixtures are built once; the tests marked ``ray`` share one
+    group, so two Ray clusters of the suite never compete for the two cores."""
+    for item in items:
+        if item.get_closest_marker("xdist_group") is None:
+            group = "ray" if item.get_closest_marker("ray") else item.nodeid.split("::")[0]
+            item.add_marker(pytest.mark.xdist_group(group))
+
+
 @pytest.hookimpl(hookwrapper=True)
 def pytest_runtest_makereport(item, call):
     outcome = yield

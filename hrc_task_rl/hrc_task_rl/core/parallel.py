@@ -82,7 +82,9 @@ def init_ray(address: str | None = None, workers: int | None = None) -> bool:
               "include_dashboard": False}
     address = resolve_address(address)
     if address is None:
-        ray.init(num_cpus=workers or os.cpu_count() or 1,
+        # "local": a new embedded Ray even when a `ray start` cluster runs on this machine
+        # (ray.init() would attach to the newest one, where num_cpus is refused).
+        ray.init(address="local", num_cpus=workers or os.cpu_count() or 1,
                  object_store_memory=LOCAL_OBJECT_STORE_BYTES, **common)
     else:
         ray.init(address=address, **common)
