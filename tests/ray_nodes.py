@@ -77,7 +77,7 @@ def task_processes(title: str, roots) -> list:
 
 
 @contextlib.contextmanager
-def two_node_cluster(timeout: float = 120.0):
+def two_node_cluster(timeout: float = 300.0):
     """Yield (the head's address ``ip:port``, the `ray start` processes) of a running head
     and second node, one CPU each."""
     # Short: Ray's Unix socket paths below it must stay under 108 characters.

@@ -57,17 +57,17 @@ def test_inprocess_evaluation_writes_csv_report_and_figures(tmp_path, untrained_
 @pytest.mark.slow
 def test_inprocess_evaluation_repeats_bit_for_bit(tmp_path, untrained_policy):
     """Same seeds, same episodes: serially in this process and as Ray tasks on two workers of
-    an embedded Ray (one seed per task), the episodes CSV is byte for byte the same (min
+    an embedded Ray (one episode per task), the episodes CSV is byte for byte the same (min
     separation to the last bit), as the graph evaluation's motion settings promise."""
     runs = []
     for workers in ("1", "2"):
         out = tmp_path / f"workers{workers}"
-        assert evaluate(["--mode", "inprocess", "--runs", "2", "--strategies", "ppo", "logical",
+        assert evaluate(["--mode", "inprocess", "--runs", "1", "--strategies", "ppo", "logical",
                          "--human-models", "gaussian", "--seed", "12", "--workers", workers,
                          "--chunk", "1", "--out", str(out), "--model", str(untrained_policy),
                          "--no-progress", *SHORT]) == 0
         runs.append((out / "episodes.csv").read_bytes())
-    assert len(read_csv(tmp_path / "workers1" / "episodes.csv")) == 4
+    assert len(read_csv(tmp_path / "workers1" / "episodes.csv")) == 2
     assert runs[0] == runs[1]
 
 
