@@ -119,8 +119,12 @@ class MarkerConfig:
     min_contrast: float = 0.2
     min_bit_margin: float = 1.0
     prefilter_sigma: float = 0.8
+    prefilter_noise_target: float = 2.5
+    prefilter_sigma_max: float = 2.0
     threshold_window_min: int = 3
     threshold_window_max: int = 23
+    noisy_frame_noise: float = 3.0
+    noisy_threshold_window_min: int = 13
     sharpen_sigma: float = 4.0
     sharpen_amount: float = 3.0
     bit_pixels_per_cell: int = 8
@@ -139,13 +143,21 @@ class MarkerConfig:
             raise ValueError("max_shrink and min_contrast must be < 1")
         if not (np.isfinite(self.prefilter_sigma) and 0 <= self.prefilter_sigma <= 5):
             raise ValueError(f"prefilter_sigma must be in [0, 5] px, got {self.prefilter_sigma}")
+        if not (np.isfinite(self.prefilter_sigma_max)
+                and self.prefilter_sigma <= self.prefilter_sigma_max <= 5):
+            raise ValueError(f"prefilter_sigma_max must be in [prefilter_sigma, 5] px, got "
+                             f"{self.prefilter_sigma_max}")
+        if not (np.isfinite(self.prefilter_noise_target) and self.prefilter_noise_target >= 0):
+            raise ValueError(f"prefilter_noise_target must be finite and >= 0 (0 = off), got "
+                             f"{self.prefilter_noise_target}")
         if not (np.isfinite(self.sharpen_sigma) and 0 < self.sharpen_sigma <= 20):
             raise ValueError(f"sharpen_sigma must be in (0, 20] px, got {self.sharpen_sigma}")
         if not (np.isfinite(self.sharpen_amount) and 0 <= self.sharpen_amount <= 10):
             raise ValueError(f"sharpen_amount must be in [0, 10] (0 = off), got "
                              f"{self.sharpen_amount}")
         for name, low, high in (("bit_pixels_per_cell", 1, 32), ("threshold_window_min", 3, 255),
-                                ("threshold_window_max", 3, 255)):
+                                ("threshold_window_max", 3, 255),
+                                ("noisy_threshold_window_min", 3, 255)):
             value = getattr(self, name)
             if isinstance(value, bool) or int(value) != value or not low <= value <= high:
                 raise ValueError(f"{name} must be an integer in {low}..{high}, got {value}")
@@ -153,6 +165,12 @@ class MarkerConfig:
         if self.threshold_window_min > self.threshold_window_max:
             raise ValueError(f"threshold_window_min {self.threshold_window_min} exceeds "
                              f"threshold_window_max {self.threshold_window_max}")
+        if not (np.isfinite(self.noisy_frame_noise) and self.noisy_frame_noise > 0):
+            raise ValueError(f"noisy_frame_noise must be finite and > 0 grey levels, got "
+                             f"{self.noisy_frame_noise}")
+        if self.noisy_threshold_window_min > self.threshold_window_max:
+            raise ValueError(f"noisy_threshold_window_min {self.noisy_threshold_window_min} "
+                             f"exceeds threshold_window_max {self.threshold_window_max}")
         if not (np.isfinite(self.bit_cell_margin) and 0 <= self.bit_cell_margin < 0.5):
             raise ValueError(f"bit_cell_margin must be in [0, 0.5), got {self.bit_cell_margin}")
         if not (np.isfinite(self.error_correction_rate) and 0 <= self.error_correction_rate <= 1):
@@ -243,15 +261,17 @@ class BlockLocator:
 
     def __init__(self, config: MarkerConfig) -> None:
         self.config = config
-        parameters = cv2.aruco.DetectorParameters()
-        parameters.cornerRefinementMethod = CORNER_REFINEMENT[config.corner_refinement]
-        parameters.perspectiveRemovePixelPerCell = config.bit_pixels_per_cell
-        parameters.perspectiveRemoveIgnoredMarginPerCell = config.bit_cell_margin
-        parameters.errorCorrectionRate = config.error_correction_rate
-        parameters.adaptiveThreshWinSizeMin = config.threshold_window_min
-        parameters.adaptiveThreshWinSizeMax = config.threshold_window_max
         dictionary = aruco_dictionary(config.dictionary)
+        parameters = self._detector_parameters(config.threshold_window_min)
         self._detector = cv2.aruco.ArucoDetector(dictionary, parameters)
+        # Noisy frames: only the windows from noisy_threshold_window_min up, of the same series
+        # threshold_window_min, + 10, ... (after the pre-filter the smallest window still
+        # splits the noise into contours, and adds few markers the larger ones miss).
+        step = parameters.adaptiveThreshWinSizeStep
+        skipped = max(config.noisy_threshold_window_min - config.threshold_window_min, 0)
+        self._noisy_detector = cv2.aruco.ArucoDetector(dictionary, self._detector_parameters(
+            min(config.threshold_window_min + step * -(-skipped // step),
+                config.threshold_window_max)))
         # Marker side in cells: the bits plus the black border on both sides.
         self._cells = dictionary.markerSize + 2 * parameters.markerBorderBits
         # (ids, 4 rotations, bits) every code's bits (1 = white) in reading order, rotation r
@@ -284,6 +304,18 @@ class BlockLocator:
                                         [half, -half, 0.0], [-half, -half, 0.0]])
         self._table_from_robot = invert_transform(config.robot_from_table)
 
+    def _detector_parameters(self, window_min: int) -> cv2.aruco.DetectorParameters:
+        """The detector's parameters, adaptive thresholds from ``window_min`` px up."""
+        config = self.config
+        parameters = cv2.aruco.DetectorParameters()
+        parameters.cornerRefinementMethod = CORNER_REFINEMENT[config.corner_refinement]
+        parameters.perspectiveRemovePixelPerCell = config.bit_pixels_per_cell
+        parameters.perspectiveRemoveIgnoredMarginPerCell = config.bit_cell_margin
+        parameters.errorCorrectionRate = config.error_correction_rate
+        parameters.adaptiveThreshWinSizeMin = window_min
+        parameters.adaptiveThreshWinSizeMax = config.threshold_window_max
+        return parameters
+
     def detect(self, image: np.ndarray, camera: CameraModel | None = None
                ) -> list[MarkerDetection]:
         """Markers in a (H, W) grey or (H, W, 3) BGR uint8 image.
@@ -295,9 +327,12 @@ class BlockLocator:
         """
         if image.ndim == 3:
             image = cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
-        if self.config.prefilter_sigma > 0:
-            image = cv2.GaussianBlur(image, (0, 0), self.config.prefilter_sigma)
-        detections, unread = self._read(image, np.zeros(2))
+        noise = noise_sigma(image)
+        sigma = self.prefilter_sigma(noise)
+        if sigma > 0:
+            image = cv2.GaussianBlur(image, (0, 0), sigma)
+        detections, unread = self._read(image, np.zeros(2), self._noisy_detector
+                                        if noise >= self.config.noisy_frame_noise else None)
         if camera is None or self.config.sharpen_amount == 0:
             return detections
         failed = [d for d in detections if self._unverified(d)]
@@ -308,6 +343,17 @@ class BlockLocator:
         failed = [d for d in failed
                   if not replaced.overlap(d.corners.mean(axis=0), _longest_side(d.corners))]
         return verified + failed + recovered
+
+    def prefilter_sigma(self, noise: float) -> float:
+        """Pixels, the Gaussian pre-filter of a frame whose noise (``noise_sigma``) is
+        ``noise`` grey levels: ``prefilter_sigma``, or more, so that the noise left is about
+        ``prefilter_noise_target`` grey levels (at most ``prefilter_sigma_max``)."""
+        config = self.config
+        if config.prefilter_noise_target == 0:
+            return config.prefilter_sigma
+        # A Gaussian of sigma s divides white noise's standard deviation by 2 sqrt(pi) s.
+        wanted = noise / (2.0 * np.sqrt(np.pi) * config.prefilter_noise_target)
+        return float(min(max(config.prefilter_sigma, wanted), config.prefilter_sigma_max))
 
     def _unverified(self, detection: MarkerDetection) -> str:
         """Why the image does not confirm ``detection`` (quiet zone, bits); "" when it does
@@ -320,11 +366,13 @@ class BlockLocator:
                     f"better than another id (< {self.config.min_bit_margin}): ambiguous")
         return ""
 
-    def _read(self, grey: np.ndarray, offset: np.ndarray
+    def _read(self, grey: np.ndarray, offset: np.ndarray,
+              detector: cv2.aruco.ArucoDetector | None = None
               ) -> tuple[list[MarkerDetection], list[np.ndarray]]:
-        """(markers, (4, 2) corners of unread candidates) the detector finds in ``grey``, in
-        pixels of an image of which ``grey`` is the crop starting at ``offset`` (u, v)."""
-        corners, ids, rejected = self._detector.detectMarkers(grey)
+        """(markers, (4, 2) corners of unread candidates) ``detector`` (default: all threshold
+        windows) finds in ``grey``, in pixels of an image of which ``grey`` is the crop starting
+        at ``offset`` (u, v)."""
+        corners, ids, rejected = (detector or self._detector).detectMarkers(grey)
         detections = []
         for i, c in zip(() if ids is None else ids.ravel(), corners):
             c = c.reshape(4, 2).astype(float)
@@ -483,6 +531,26 @@ class BlockLocator:
             else:
                 blocks.append(located)
         return FrameResult(tuple(blocks), duplicates, tuple(rejected))
+
+
+# Immerkaer's mask: the difference of two Laplacians, blind to intensity planes and ramps;
+# on white noise of standard deviation s its response has standard deviation 6 s.
+_NOISE_MASK = np.array([[1, -2, 1], [-2, 4, -2], [1, -2, 1]], np.float32)
+
+
+def noise_sigma(grey: np.ndarray, step: int = 4) -> float:
+    """Grey levels, the standard deviation of a (H, W) uint8 image's white sensor noise.
+
+    Median absolute response of Immerkaer's mask on every ``step``-th pixel of every
+    ``step``-th row (subsampled white noise is still white), divided by 0.6745 x 6: edges
+    and texture make large responses on a minority of pixels, which the median ignores; a
+    noiseless render's flat faces give 0. Resolution 0.25 grey levels (integer responses).
+    """
+    response = cv2.filter2D(grey[::step, ::step], cv2.CV_16S, _NOISE_MASK)[1:-1, 1:-1]
+    magnitude = cv2.convertScaleAbs(response)  # |response|, saturated at 255
+    histogram = cv2.calcHist([magnitude], [0], None, [256], [0, 256]).ravel()
+    median = float(np.searchsorted(np.cumsum(histogram), 0.5 * magnitude.size))
+    return median / (0.6745 * 6.0)
 
 
 def _square_fit(points: np.ndarray) -> tuple[float, float]:
