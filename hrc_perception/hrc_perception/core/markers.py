@@ -45,13 +45,14 @@ from the table x axis to the marker's x axis (the marker image's left→right di
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
 
 from .camera import CameraModel
-from .frames import invert_transform, make_transform, transform_points
+from .frames import invert_transform, transform_points
 
 CORNER_REFINEMENT = {
     "none": cv2.aruco.CORNER_REFINE_NONE,
@@ -292,7 +293,7 @@ class BlockLocator:
             a, b = np.full_like(t, inset), np.full_like(t, cells - inset)
             rings.append(np.concatenate([np.column_stack(side) for side in (
                 (t, a), (b, t), (t[::-1], b), (a, t[::-1]))]))
-        self._ring_ends = np.cumsum([len(r) for r in rings])
+        self._ring_ends = tuple(int(end) for end in np.cumsum([len(r) for r in rings]))
         offsets = (-0.2, 0.0, 0.2)
         bits = [(1.5 + col + du, 1.5 + row + dv) for row in range(cells - 2)
                 for col in range(cells - 2) for dv in offsets for du in offsets]
@@ -420,7 +421,9 @@ class BlockLocator:
         pixels = cv2.perspectiveTransform(self._samples, image_from_cells).reshape(1, -1, 2)
         values = cv2.remap(grey, pixels, None, cv2.INTER_LINEAR,
                            borderMode=cv2.BORDER_REPLICATE).ravel().astype(float)
-        quiet_ring, border_ring, grid = np.split(values, self._ring_ends)
+        quiet_end, border_end = self._ring_ends
+        quiet_ring, border_ring = values[:quiet_end], values[quiet_end:border_end]
+        grid = values[border_end:]
         quiet, border = _median(quiet_ring), _median(border_ring)
         contrast = (quiet - border) / max(quiet + border, 1.0)
         levels = grid.reshape(len(self._codes[0, 0]), -1).mean(axis=1)
@@ -442,13 +445,15 @@ class BlockLocator:
         if count == 0:
             return "solvePnP found no pose"
         table_from_camera = self._table_from_robot @ camera.robot_from_camera
+        table_normal = table_from_camera[2, :3]  # in the camera frame
         best = None
         for rvec, tvec, error in zip(rotations, translations, np.ravel(errors)):
-            rotation = table_from_camera[:3, :3] @ cv2.Rodrigues(rvec)[0]
-            tilt = float(np.arccos(np.clip(rotation[2, 2], -1.0, 1.0)))
+            camera_from_marker = cv2.Rodrigues(rvec)[0]
+            cos_tilt = float(table_normal @ camera_from_marker[:, 2])
+            tilt = math.acos(min(max(cos_tilt, -1.0), 1.0))
             if best is None or tilt < best[0]:
-                best = (tilt, rotation, tvec.ravel(), float(error))
-        tilt, rotation, marker_in_camera, error = best
+                best = (tilt, camera_from_marker, tvec.ravel(), float(error))
+        tilt, camera_from_marker, marker_in_camera, error = best
         if self.config.snap_to_table:
             square = self._square_on_top_plane(detection.corners, camera, table_from_camera)
             if isinstance(square, str):
@@ -470,13 +475,17 @@ class BlockLocator:
                 return (f"marker {height_error * 100:+.1f} cm off the block-top plane "
                         f"(not on table)")
             shape_error = float("nan")
+            rotation = table_from_camera[:3, :3] @ camera_from_marker
             yaw_table = float(np.arctan2(rotation[1, 0], rotation[0, 0]))
         centre_table = centre - np.array([0.0, 0.0, self.config.block_size / 2.0])
-        robot_from_block = self.config.robot_from_table @ make_transform(
-            _yaw_matrix(yaw_table), centre_table)
-        yaw = float(np.arctan2(robot_from_block[1, 0], robot_from_block[0, 0]))
-        return BlockObservation(detection.id, robot_from_block[:3, 3], yaw, tilt, height_error,
-                                error, detection.corners, shape_error)
+        robot_from_table = self.config.robot_from_table
+        position = robot_from_table[:3, :3] @ centre_table + robot_from_table[:3, 3]
+        # Yaw of the block's x axis (cos, sin, 0) in the table frame, seen in the robot frame.
+        (r00, r01, _), (r10, r11, _) = robot_from_table[:2, :3].tolist()
+        c, s = math.cos(yaw_table), math.sin(yaw_table)
+        yaw = math.atan2(r10 * c + r11 * s, r00 * c + r01 * s)
+        return BlockObservation(detection.id, position, yaw, tilt, height_error, error,
+                                detection.corners, shape_error)
 
     def _square_on_top_plane(self, corners: np.ndarray, camera: CameraModel,
                              table_from_camera: np.ndarray
@@ -508,13 +517,12 @@ class BlockLocator:
         """(4, 3) table-frame points where the corners' viewing rays meet the block-top plane."""
         normalised = cv2.undistortPoints(corners.reshape(-1, 1, 2), camera.camera_matrix,
                                          camera.distortion).reshape(-1, 2)
-        rays = table_from_camera[:3, :3] @ np.column_stack([normalised, np.ones(4)]).T
+        rays = table_from_camera[:3, :2] @ normalised.T + table_from_camera[:3, 2:3]
         origin = table_from_camera[:3, 3]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            scale = (self.config.block_size - origin[2]) / rays[2]
-        if not np.all(np.isfinite(scale)) or np.any(scale <= 0):
+        rise = self.config.block_size - origin[2]
+        if not np.all(rays[2] * rise > 0):  # every ray reaches the plane in front
             return None
-        return origin + (rays * scale).T
+        return origin + (rays * (rise / rays[2])).T
 
     def process(self, image: np.ndarray, camera: CameraModel) -> FrameResult:
         """Detect, drop duplicated ids, and locate every remaining marker."""
@@ -553,17 +561,22 @@ def noise_sigma(grey: np.ndarray, step: int = 4) -> float:
     return median / (0.6745 * 6.0)
 
 
+_UNIT_SQUARE = ((-1 + 1j) / 2, (1 + 1j) / 2, (1 - 1j) / 2, (-1 - 1j) / 2)  # ArUco corner order
+
+
 def _square_fit(points: np.ndarray) -> tuple[float, float]:
     """(side, RMS residual / side) of the square (any size, position, rotation) closest in least
     squares to four (4, 2) points in ArUco corner order."""
-    z = points[:, 0] + 1j * points[:, 1]
-    z = z - z.mean()
-    model = np.array([-1 + 1j, 1 + 1j, 1 - 1j, -1 - 1j]) / 2.0  # unit square, same order
-    scale = np.vdot(model, z) / np.vdot(model, model)  # complex: side * e^(i yaw)
+    # Plain complex scalars: four points are too few for numpy's per-call cost to pay.
+    z = [complex(u, v) for u, v in points.tolist()]
+    mean = sum(z) / 4.0
+    z = [p - mean for p in z]
+    # complex: side * e^(i yaw); the unit square's squared norm is 2.
+    scale = sum(m.conjugate() * p for m, p in zip(_UNIT_SQUARE, z)) / 2.0
     side = abs(scale)
     if side == 0:
         return 0.0, float("inf")
-    residual = np.sqrt(np.mean(np.abs(z - scale * model) ** 2))
+    residual = math.sqrt(sum(abs(p - scale * m) ** 2 for m, p in zip(_UNIT_SQUARE, z)) / 4.0)
     return float(side), float(residual / side)
 
 
@@ -596,7 +609,3 @@ def _longest_side(corners: np.ndarray) -> float:
     """Pixels, the longest side of a (4, 2) quadrilateral."""
     return float(np.hypot(*(corners[[1, 2, 3, 0]] - corners).T).max())
 
-
-def _yaw_matrix(yaw: float) -> np.ndarray:
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
