@@ -26,6 +26,8 @@ perception_node:
       min_contrast: 0.2             # quiet zone vs black border, Michelson; below: not a marker
       min_bit_margin: 1.0           # soft bits must fit the id this much better than any other
       prefilter_sigma: 0.8          # px Gaussian before detection (sensor noise); 0 = off
+      prefilter_noise_target: 2.5   # grey levels of noise left: on noisy frames the pre-filter
+      prefilter_sigma_max: 1.5      #   grows up to this (px); target 0 = always prefilter_sigma
       threshold_window_min: 3       # px, smallest adaptive-threshold window (every 10 px up to
       threshold_window_max: 23      #   the largest); 13 is faster under noise (docs/perception.md)
       sharpen_sigma: 4.0            # px Gaussian of the unsharp mask re-reading unread squares

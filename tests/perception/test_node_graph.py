@@ -255,6 +255,7 @@ def test_bad_input_is_dropped_with_warnings_and_nothing_stale_is_published(
     ({"arms.min_confidence": 2.0}, "min_confidence must lie in [0, 1]"),
     ({"markers.error_correction_rate": 1.5}, "error_correction_rate must be in [0, 1]"),
     ({"markers.sharpen_amount": -1.0}, "sharpen_amount must be in [0, 10]"),
+    ({"markers.prefilter_noise_target": -1.0}, "prefilter_noise_target must be finite"),
 ])
 def test_bad_parameters_exit_with_a_clear_message(ros_graph, params, fragment):
     proc = ros_graph.start("hrc_perception", "perception_node", params=params)

@@ -121,11 +121,9 @@ class MarkerConfig:
     min_bit_margin: float = 1.0
     prefilter_sigma: float = 0.8
     prefilter_noise_target: float = 2.5
-    prefilter_sigma_max: float = 2.0
+    prefilter_sigma_max: float = 1.5
     threshold_window_min: int = 3
     threshold_window_max: int = 23
-    noisy_frame_noise: float = 3.0
-    noisy_threshold_window_min: int = 13
     sharpen_sigma: float = 4.0
     sharpen_amount: float = 3.0
     bit_pixels_per_cell: int = 8
@@ -157,8 +155,7 @@ class MarkerConfig:
             raise ValueError(f"sharpen_amount must be in [0, 10] (0 = off), got "
                              f"{self.sharpen_amount}")
         for name, low, high in (("bit_pixels_per_cell", 1, 32), ("threshold_window_min", 3, 255),
-                                ("threshold_window_max", 3, 255),
-                                ("noisy_threshold_window_min", 3, 255)):
+                                ("threshold_window_max", 3, 255)):
             value = getattr(self, name)
             if isinstance(value, bool) or int(value) != value or not low <= value <= high:
                 raise ValueError(f"{name} must be an integer in {low}..{high}, got {value}")
@@ -166,12 +163,6 @@ class MarkerConfig:
         if self.threshold_window_min > self.threshold_window_max:
             raise ValueError(f"threshold_window_min {self.threshold_window_min} exceeds "
                              f"threshold_window_max {self.threshold_window_max}")
-        if not (np.isfinite(self.noisy_frame_noise) and self.noisy_frame_noise > 0):
-            raise ValueError(f"noisy_frame_noise must be finite and > 0 grey levels, got "
-                             f"{self.noisy_frame_noise}")
-        if self.noisy_threshold_window_min > self.threshold_window_max:
-            raise ValueError(f"noisy_threshold_window_min {self.noisy_threshold_window_min} "
-                             f"exceeds threshold_window_max {self.threshold_window_max}")
         if not (np.isfinite(self.bit_cell_margin) and 0 <= self.bit_cell_margin < 0.5):
             raise ValueError(f"bit_cell_margin must be in [0, 0.5), got {self.bit_cell_margin}")
         if not (np.isfinite(self.error_correction_rate) and 0 <= self.error_correction_rate <= 1):
@@ -262,17 +253,15 @@ class BlockLocator:
 
     def __init__(self, config: MarkerConfig) -> None:
         self.config = config
+        parameters = cv2.aruco.DetectorParameters()
+        parameters.cornerRefinementMethod = CORNER_REFINEMENT[config.corner_refinement]
+        parameters.perspectiveRemovePixelPerCell = config.bit_pixels_per_cell
+        parameters.perspectiveRemoveIgnoredMarginPerCell = config.bit_cell_margin
+        parameters.errorCorrectionRate = config.error_correction_rate
+        parameters.adaptiveThreshWinSizeMin = config.threshold_window_min
+        parameters.adaptiveThreshWinSizeMax = config.threshold_window_max
         dictionary = aruco_dictionary(config.dictionary)
-        parameters = self._detector_parameters(config.threshold_window_min)
         self._detector = cv2.aruco.ArucoDetector(dictionary, parameters)
-        # Noisy frames: only the windows from noisy_threshold_window_min up, of the same series
-        # threshold_window_min, + 10, ... (after the pre-filter the smallest window still
-        # splits the noise into contours, and adds few markers the larger ones miss).
-        step = parameters.adaptiveThreshWinSizeStep
-        skipped = max(config.noisy_threshold_window_min - config.threshold_window_min, 0)
-        self._noisy_detector = cv2.aruco.ArucoDetector(dictionary, self._detector_parameters(
-            min(config.threshold_window_min + step * -(-skipped // step),
-                config.threshold_window_max)))
         # Marker side in cells: the bits plus the black border on both sides.
         self._cells = dictionary.markerSize + 2 * parameters.markerBorderBits
         # (ids, 4 rotations, bits) every code's bits (1 = white) in reading order, rotation r
@@ -305,18 +294,6 @@ class BlockLocator:
                                         [half, -half, 0.0], [-half, -half, 0.0]])
         self._table_from_robot = invert_transform(config.robot_from_table)
 
-    def _detector_parameters(self, window_min: int) -> cv2.aruco.DetectorParameters:
-        """The detector's parameters, adaptive thresholds from ``window_min`` px up."""
-        config = self.config
-        parameters = cv2.aruco.DetectorParameters()
-        parameters.cornerRefinementMethod = CORNER_REFINEMENT[config.corner_refinement]
-        parameters.perspectiveRemovePixelPerCell = config.bit_pixels_per_cell
-        parameters.perspectiveRemoveIgnoredMarginPerCell = config.bit_cell_margin
-        parameters.errorCorrectionRate = config.error_correction_rate
-        parameters.adaptiveThreshWinSizeMin = window_min
-        parameters.adaptiveThreshWinSizeMax = config.threshold_window_max
-        return parameters
-
     def detect(self, image: np.ndarray, camera: CameraModel | None = None
                ) -> list[MarkerDetection]:
         """Markers in a (H, W) grey or (H, W, 3) BGR uint8 image.
@@ -328,12 +305,10 @@ class BlockLocator:
         """
         if image.ndim == 3:
             image = cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
-        noise = noise_sigma(image)
-        sigma = self.prefilter_sigma(noise)
+        sigma = self.prefilter_sigma(noise_sigma(image))
         if sigma > 0:
             image = cv2.GaussianBlur(image, (0, 0), sigma)
-        detections, unread = self._read(image, np.zeros(2), self._noisy_detector
-                                        if noise >= self.config.noisy_frame_noise else None)
+        detections, unread = self._read(image, np.zeros(2))
         if camera is None or self.config.sharpen_amount == 0:
             return detections
         failed = [d for d in detections if self._unverified(d)]
@@ -367,13 +342,11 @@ class BlockLocator:
                     f"better than another id (< {self.config.min_bit_margin}): ambiguous")
         return ""
 
-    def _read(self, grey: np.ndarray, offset: np.ndarray,
-              detector: cv2.aruco.ArucoDetector | None = None
+    def _read(self, grey: np.ndarray, offset: np.ndarray
               ) -> tuple[list[MarkerDetection], list[np.ndarray]]:
-        """(markers, (4, 2) corners of unread candidates) ``detector`` (default: all threshold
-        windows) finds in ``grey``, in pixels of an image of which ``grey`` is the crop starting
-        at ``offset`` (u, v)."""
-        corners, ids, rejected = (detector or self._detector).detectMarkers(grey)
+        """(markers, (4, 2) corners of unread candidates) the detector finds in ``grey``, in
+        pixels of an image of which ``grey`` is the crop starting at ``offset`` (u, v)."""
+        corners, ids, rejected = self._detector.detectMarkers(grey)
         detections = []
         for i, c in zip(() if ids is None else ids.ravel(), corners):
             c = c.reshape(4, 2).astype(float)
