@@ -347,11 +347,10 @@ class BlockLocator:
         """(markers, (4, 2) corners of unread candidates) the detector finds in ``grey``, in
         pixels of an image of which ``grey`` is the crop starting at ``offset`` (u, v)."""
         corners, ids, rejected = self._detector.detectMarkers(grey)
-        detections = []
-        for i, c in zip(() if ids is None else ids.ravel(), corners):
-            c = c.reshape(4, 2).astype(float)
-            detections.append(MarkerDetection(int(i), c + offset,
-                                               *self._verify(grey, int(i), c)))
+        ids = [] if ids is None else [int(i) for i in ids.ravel()]
+        corners = [c.reshape(4, 2).astype(float) for c in corners]
+        detections = [MarkerDetection(i, c + offset, *measured) for i, c, measured in zip(
+            ids, corners, self._verify_all(grey, ids, corners))]
         return detections, [c.reshape(4, 2).astype(float) + offset for c in rejected]
 
     def _read_sharpened(self, grey: np.ndarray, candidates: list[np.ndarray],
@@ -389,22 +388,31 @@ class BlockLocator:
                 ) -> tuple[float, float]:
         """(MarkerDetection.contrast, MarkerDetection.bit_margin) of the marker ``marker_id``
         with these corners in ``grey``."""
-        image_from_cells = cv2.getPerspectiveTransform(self._cell_corners,
-                                                       corners.astype(np.float32))
-        pixels = cv2.perspectiveTransform(self._samples, image_from_cells).reshape(1, -1, 2)
+        return self._verify_all(grey, [marker_id], [corners])[0]
+
+    def _verify_all(self, grey: np.ndarray, marker_ids: list[int],
+                    corners: list[np.ndarray]) -> list[tuple[float, float]]:
+        """``_verify`` of several markers, their samples read in one remap."""
+        if not marker_ids:
+            return []
+        pixels = np.concatenate([cv2.perspectiveTransform(
+            self._samples, cv2.getPerspectiveTransform(self._cell_corners, c.astype(np.float32)))
+            for c in corners]).reshape(1, -1, 2)
         values = cv2.remap(grey, pixels, None, cv2.INTER_LINEAR,
-                           borderMode=cv2.BORDER_REPLICATE).ravel().astype(float)
+                           borderMode=cv2.BORDER_REPLICATE).reshape(len(corners), -1).astype(float)
         quiet_end, border_end = self._ring_ends
-        quiet_ring, border_ring = values[:quiet_end], values[quiet_end:border_end]
-        grid = values[border_end:]
-        quiet, border = _median(quiet_ring), _median(border_ring)
-        contrast = (quiet - border) / max(quiet + border, 1.0)
-        levels = grid.reshape(len(self._codes[0, 0]), -1).mean(axis=1)
-        soft = np.clip((levels - border) / max(quiet - border, 1.0), 0.0, 1.0)
-        distances = np.abs(self._codes - soft).sum(axis=2)  # (ids, 4 rotations)
-        own = distances[marker_id, 0]
-        distances[marker_id] = np.inf
-        return contrast, float(max(distances.min() - own, 0.0))
+        quiet, border = _medians(values[:, :quiet_end]), _medians(values[:, quiet_end:border_end])
+        contrast = (quiet - border) / np.maximum(quiet + border, 1.0)
+        bits = self._codes.shape[2]
+        levels = values[:, border_end:].reshape(len(corners), bits, -1).mean(axis=2)
+        soft = np.clip((levels - border[:, None]) / np.maximum(quiet - border, 1.0)[:, None],
+                       0.0, 1.0)
+        distances = np.abs(self._codes - soft[:, None, None, :]).sum(axis=3)  # (n, ids, 4)
+        rows = np.arange(len(marker_ids))
+        own = distances[rows, marker_ids, 0]
+        distances[rows, marker_ids] = np.inf
+        margin = np.maximum(distances.min(axis=(1, 2)) - own, 0.0)
+        return list(zip(contrast.tolist(), margin.tolist()))
 
     def locate(self, detection: MarkerDetection, camera: CameraModel
                ) -> BlockObservation | str:
@@ -553,10 +561,11 @@ def _square_fit(points: np.ndarray) -> tuple[float, float]:
     return float(side), float(residual / side)
 
 
-def _median(values: np.ndarray) -> float:
-    """np.median of a short 1-D array, without its per-call overhead."""
-    ordered = np.sort(values)
-    return float(0.5 * (ordered[(len(ordered) - 1) // 2] + ordered[len(ordered) // 2]))
+def _medians(values: np.ndarray) -> np.ndarray:
+    """np.median of each row of a short (n, m) array, without its per-call overhead."""
+    ordered = np.sort(values, axis=1)
+    m = values.shape[1]
+    return 0.5 * (ordered[:, (m - 1) // 2] + ordered[:, m // 2])
 
 
 class _Footprints:
