@@ -4,7 +4,11 @@ Each block is a cube of edge ``block_size`` with ArUco marker ``id`` (= block id
 top face; ``marker_length`` is the side of the marker's black square (inside its white margin).
 Before detection the grey image is smoothed by a small Gaussian (``prefilter_sigma``): sensor
 noise otherwise breaks the adaptive threshold into thousands of tiny contours, each a candidate
-the detector has to reject. Bits are read from the centre of each cell (``bit_cell_margin``) at
+the detector has to reject. On a noisy frame the Gaussian is wider: the frame's noise is
+estimated (``noise_sigma``, ~0.2 ms) and the pre-filter leaves about ``prefilter_noise_target``
+grey levels of it (up to ``prefilter_sigma_max``); noiseless frames (renders, blur, JPEG, which
+removes fine noise) keep ``prefilter_sigma`` and are detected exactly as with a fixed filter.
+Bits are read from the centre of each cell (``bit_cell_margin``) at
 ``bit_pixels_per_cell``, and up to ``error_correction_rate`` x the dictionary's correctable bits
 are repaired: blur smears neighbouring cells into each other. Because a repaired code can be
 another marker's, every detection is verified on the image: the ring half a cell outside its
@@ -95,6 +99,11 @@ class MarkerConfig:
         min_bit_margin: reject markers whose ``MarkerDetection.bit_margin`` is below this: blur
             can make the detector's corrected bits another marker's id.
         prefilter_sigma: pixels, Gaussian smoothing before detection; 0 disables it.
+        prefilter_noise_target: grey levels; on a frame whose estimated noise (``noise_sigma``)
+            is n the pre-filter is n / (2 sqrt(pi) x this) px when that exceeds
+            ``prefilter_sigma``; 0 keeps ``prefilter_sigma`` on every frame.
+        prefilter_sigma_max: pixels, the largest such pre-filter: a wider one loses small
+            markers (~4 px cells) under heavy noise.
         threshold_window_min, threshold_window_max: pixels, the smallest and largest window of
             the detector's adaptive thresholds (one every 10 px from the smallest). Under sensor
             noise the smallest window makes most of the candidate contours; it finds few markers
