@@ -239,8 +239,7 @@ def test_the_sharpened_reading_keeps_to_marker_squares_and_new_ids(clean_image):
     drop the good one)."""
     image = Condition("", (DefocusBlur(7),)).apply(clean_image, 0)
     locator = BlockLocator(CONFIG)
-    grey = cv2.GaussianBlur(cv2.cvtColor(image, cv2.COLOR_BGR2GRAY), (0, 0),
-                            CONFIG.prefilter_sigma)
+    grey = locator.prefilter(cv2.cvtColor(image, cv2.COLOR_BGR2GRAY))
     first = {d.id for d in locator.detect(image)}
     second = [d for d in locator.detect(image, CAMERA) if d.id not in first]
     assert second

@@ -82,3 +82,14 @@ def test_noisy_frames_lose_no_marker_and_give_no_wrong_pose(clean_image, conditi
         assert fixed <= set(ours), (condition.name, seed, fixed - set(ours))
         for block_id, block in ours.items():
             assert np.linalg.norm(block.position - np.asarray(BLOCKS[block_id][1])) < 0.003
+
+
+@pytest.mark.parametrize("sigma", [0.0, 12.0])
+def test_prefilter_equals_opencvs_default_gaussian(clean_image, sigma):
+    """The pre-filter's shorter kernel (2.5 sigma) gives OpenCV's default (3 sigma) output."""
+    image = Condition("", (GaussianNoise(sigma),) if sigma else ()).apply(clean_image, 0)
+    locator = BlockLocator(CONFIG)
+    frame = grey(image)
+    wanted = locator.prefilter_sigma(noise_sigma(frame))
+    assert (wanted > CONFIG.prefilter_sigma) == (sigma > 0)
+    assert np.array_equal(locator.prefilter(frame), cv2.GaussianBlur(frame, (0, 0), wanted))

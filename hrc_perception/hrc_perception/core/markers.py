@@ -314,9 +314,7 @@ class BlockLocator:
         """
         if image.ndim == 3:
             image = cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
-        sigma = self.prefilter_sigma(noise_sigma(image))
-        if sigma > 0:
-            image = cv2.GaussianBlur(image, (0, 0), sigma)
+        image = self.prefilter(image)
         detections, unread = self._read(image, np.zeros(2))
         if camera is None or self.config.sharpen_amount == 0:
             return detections
@@ -328,6 +326,16 @@ class BlockLocator:
         failed = [d for d in failed
                   if not replaced.overlap(d.corners.mean(axis=0), _longest_side(d.corners))]
         return verified + failed + recovered
+
+    def prefilter(self, grey: np.ndarray) -> np.ndarray:
+        """The (H, W) grey frame smoothed by its Gaussian pre-filter (``prefilter_sigma``)."""
+        sigma = self.prefilter_sigma(noise_sigma(grey))
+        if sigma == 0:
+            return grey
+        # Taps out to 2.5 sigma: OpenCV's default for uint8 (3 sigma) adds taps that weigh
+        # < 0.1 % (the same output on the bench's frames) and costs ~70 % more at 0.8 px.
+        size = 2 * math.ceil(2.5 * sigma) + 1
+        return cv2.GaussianBlur(grey, (size, size), sigma)
 
     def prefilter_sigma(self, noise: float) -> float:
         """Pixels, the Gaussian pre-filter of a frame whose noise (``noise_sigma``) is
