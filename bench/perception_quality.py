@@ -19,7 +19,9 @@ number of ticks, one 640x480 ER_TINY_RENDERER image, then:
 * ``--set NAME=VALUE``: a MarkerConfig field of the locator under test; ``--against
   NAME=VALUE``: a second locator (the first's fields plus these) timed on every frame in turn
   with the first, so both see the same load; per condition both medians and the median of the
-  per-frame CPU ratios.
+  per-frame CPU ratios. ``--against-commit REV``: the same with the default locator of
+  hrc_perception as of git revision REV (its package extracted to a temporary directory and
+  imported under another name), to time code against code.
 * arms: the sim's BODY_18 keypoints (exactly what sim_node publishes) through
   ``skeleton_to_arms``, against the sim's ground-truth capsules; plus the same with 1 cm
   Gaussian keypoint noise (a ZED 2's order of magnitude) to show the sensitivity.
@@ -30,7 +32,8 @@ number of ticks, one 640x480 ER_TINY_RENDERER image, then:
   records (assigned task, goal collision, achieved, replans, contacts) are compared.
 
 Run: python bench/perception_quality.py [--scenes 200] [--seed 0] [--conditions TEXT]
-         [--set NAME=VALUE ...] [--against NAME=VALUE ...]   (~3 min for 200 scenes)
+         [--set NAME=VALUE ...] [--against NAME=VALUE ...] [--against-commit REV]
+         (~3 min for 200 scenes)
      python bench/perception_quality.py --loop [--loop-seed 7] [--num-to-pick 3]
          [--strategy logical]   (minutes)
 """
@@ -38,8 +41,12 @@ Run: python bench/perception_quality.py [--scenes 200] [--seed 0] [--conditions 
 from __future__ import annotations
 
 import argparse
+import importlib
+import io
 import os
+import subprocess
 import sys
+import tarfile
 import tempfile
 import time
 from dataclasses import dataclass
@@ -353,6 +360,9 @@ def main() -> None:
     parser.add_argument("--against", action="append", default=[], metavar="NAME=VALUE",
                         help="also time the locator with these MarkerConfig fields (repeatable) "
                              "frame by frame against the one under test, in turn")
+    parser.add_argument("--against-commit", metavar="REV",
+                        help="also time the default locator of hrc_perception at this git "
+                             "revision frame by frame against the one under test")
     parser.add_argument("--loop", action="store_true", help="perception-in-the-loop comparison")
     parser.add_argument("--loop-seed", type=int, default=7)
     parser.add_argument("--num-to-pick", type=int, default=3)
@@ -416,8 +426,31 @@ def main() -> None:
                                           **marker_overrides(args.set + args.against)))
         print()
         print(paired_timing(scenes, locator, other, " ".join(args.against), conditions))
+    if args.against_commit:
+        other, name = locator_at_commit(args.against_commit)
+        print()
+        print(paired_timing(scenes, locator, other, name, conditions))
     print(f"({time.perf_counter() - started:.0f} s; 1-minute load average {load:.1f} before "
           f"the table, {os.getloadavg()[0]:.1f} after, {os.cpu_count()} CPUs)")
+
+
+def locator_at_commit(revision: str):
+    """(the default BlockLocator of hrc_perception at git ``revision``, "commit <sha>"): the
+    package extracted from git into a temporary directory, imported as hrc_perception_<sha>."""
+    sha = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", revision],
+                         capture_output=True, text=True, check=True).stdout.strip()
+    archive = subprocess.run(["git", "-C", str(ROOT), "archive", sha,
+                              "hrc_perception/hrc_perception"],
+                             capture_output=True, check=True).stdout
+    target = Path(tempfile.mkdtemp(prefix="hrc_perception_"))
+    with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
+        tar.extractall(target, filter="data")
+    name = f"hrc_perception_{sha}"
+    (target / "hrc_perception" / "hrc_perception").rename(target / name)
+    sys.path.insert(0, str(target))
+    markers = importlib.import_module(f"{name}.core.markers")
+    return (markers.BlockLocator(markers.MarkerConfig(marker_length=MARKER, block_size=BLOCK)),
+            f"commit {sha}")
 
 
 def condition_table(scenes: list[Scene], locator: BlockLocator, conditions) -> str:
