@@ -98,7 +98,7 @@ def test_empty_scene_gives_nothing():
     {"sharpen_amount": 11.0}, {"threshold_window_min": 2}, {"threshold_window_max": 7.5},
     {"threshold_window_min": 33, "threshold_window_max": 23},
     {"prefilter_noise_target": -1.0}, {"prefilter_noise_target": np.inf},
-    {"prefilter_sigma_max": 0.5}, {"prefilter_sigma_max": 6.0},
+    {"prefilter_sigma_max": -0.5}, {"prefilter_sigma_max": 6.0},
     {"prefilter_sigma_max": np.nan},
 ])
 def test_marker_config_validation(kwargs):

@@ -63,6 +63,9 @@ def test_prefilter_grows_with_noise_up_to_its_limit():
     assert 8.0 / (2 * np.sqrt(np.pi) * sigmas[2]) == pytest.approx(
         CONFIG.prefilter_noise_target)
     assert BlockLocator(FIXED).prefilter_sigma(30.0) == CONFIG.prefilter_sigma
+    # A fixed pre-filter wider than the limit stays: noise never narrows it.
+    wide = BlockLocator(replace(CONFIG, prefilter_sigma=2.0))
+    assert wide.prefilter_sigma(0.0) == wide.prefilter_sigma(30.0) == 2.0
 
 
 @pytest.mark.parametrize("condition", [

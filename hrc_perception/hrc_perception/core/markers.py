@@ -102,8 +102,8 @@ class MarkerConfig:
         prefilter_noise_target: grey levels; on a frame whose estimated noise (``noise_sigma``)
             is n the pre-filter is n / (2 sqrt(pi) x this) px when that exceeds
             ``prefilter_sigma``; 0 keeps ``prefilter_sigma`` on every frame.
-        prefilter_sigma_max: pixels, the largest such pre-filter: a wider one loses small
-            markers (~4 px cells) under heavy noise.
+        prefilter_sigma_max: pixels, the widest pre-filter the noise makes (``prefilter_sigma``
+            if larger): a wider one loses small markers (~4 px cells) under heavy noise.
         threshold_window_min, threshold_window_max: pixels, the smallest and largest window of
             the detector's adaptive thresholds (one every 10 px from the smallest). Under sensor
             noise the smallest window makes most of the candidate contours; it finds few markers
@@ -151,9 +151,8 @@ class MarkerConfig:
             raise ValueError("max_shrink and min_contrast must be < 1")
         if not (np.isfinite(self.prefilter_sigma) and 0 <= self.prefilter_sigma <= 5):
             raise ValueError(f"prefilter_sigma must be in [0, 5] px, got {self.prefilter_sigma}")
-        if not (np.isfinite(self.prefilter_sigma_max)
-                and self.prefilter_sigma <= self.prefilter_sigma_max <= 5):
-            raise ValueError(f"prefilter_sigma_max must be in [prefilter_sigma, 5] px, got "
+        if not (np.isfinite(self.prefilter_sigma_max) and 0 <= self.prefilter_sigma_max <= 5):
+            raise ValueError(f"prefilter_sigma_max must be in [0, 5] px, got "
                              f"{self.prefilter_sigma_max}")
         if not (np.isfinite(self.prefilter_noise_target) and self.prefilter_noise_target >= 0):
             raise ValueError(f"prefilter_noise_target must be finite and >= 0 (0 = off), got "
@@ -346,7 +345,7 @@ class BlockLocator:
             return config.prefilter_sigma
         # A Gaussian of sigma s divides white noise's standard deviation by 2 sqrt(pi) s.
         wanted = noise / (2.0 * np.sqrt(np.pi) * config.prefilter_noise_target)
-        return float(min(max(config.prefilter_sigma, wanted), config.prefilter_sigma_max))
+        return float(max(config.prefilter_sigma, min(wanted, config.prefilter_sigma_max)))
 
     def _unverified(self, detection: MarkerDetection) -> str:
         """Why the image does not confirm ``detection`` (quiet zone, bits); "" when it does
