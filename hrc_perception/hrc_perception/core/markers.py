@@ -4,7 +4,11 @@ Each block is a cube of edge ``block_size`` with ArUco marker ``id`` (= block id
 top face; ``marker_length`` is the side of the marker's black square (inside its white margin).
 Before detection the grey image is smoothed by a small Gaussian (``prefilter_sigma``): sensor
 noise otherwise breaks the adaptive threshold into thousands of tiny contours, each a candidate
-the detector has to reject. Bits are read from the centre of each cell (``bit_cell_margin``) at
+the detector has to reject. On a noisy frame the Gaussian is wider: the frame's noise is
+estimated (``noise_sigma``, ~0.2 ms) and the pre-filter leaves about ``prefilter_noise_target``
+grey levels of it (up to ``prefilter_sigma_max``); noiseless frames (renders, blur, JPEG, which
+removes fine noise) keep ``prefilter_sigma`` and are detected exactly as with a fixed filter.
+Bits are read from the centre of each cell (``bit_cell_margin``) at
 ``bit_pixels_per_cell``, and up to ``error_correction_rate`` x the dictionary's correctable bits
 are repaired: blur smears neighbouring cells into each other. Because a repaired code can be
 another marker's, every detection is verified on the image: the ring half a cell outside its
@@ -45,13 +49,14 @@ from the table x axis to the marker's x axis (the marker image's left→right di
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
 
 from .camera import CameraModel
-from .frames import invert_transform, make_transform, transform_points
+from .frames import invert_transform, transform_points
 
 CORNER_REFINEMENT = {
     "none": cv2.aruco.CORNER_REFINE_NONE,
@@ -94,6 +99,11 @@ class MarkerConfig:
         min_bit_margin: reject markers whose ``MarkerDetection.bit_margin`` is below this: blur
             can make the detector's corrected bits another marker's id.
         prefilter_sigma: pixels, Gaussian smoothing before detection; 0 disables it.
+        prefilter_noise_target: grey levels; on a frame whose estimated noise (``noise_sigma``)
+            is n the pre-filter is n / (2 sqrt(pi) x this) px when that exceeds
+            ``prefilter_sigma``; 0 keeps ``prefilter_sigma`` on every frame.
+        prefilter_sigma_max: pixels, the widest pre-filter the noise makes (``prefilter_sigma``
+            if larger): a wider one loses small markers (~4 px cells) under heavy noise.
         threshold_window_min, threshold_window_max: pixels, the smallest and largest window of
             the detector's adaptive thresholds (one every 10 px from the smallest). Under sensor
             noise the smallest window makes most of the candidate contours; it finds few markers
@@ -119,6 +129,8 @@ class MarkerConfig:
     min_contrast: float = 0.2
     min_bit_margin: float = 1.0
     prefilter_sigma: float = 0.8
+    prefilter_noise_target: float = 2.5
+    prefilter_sigma_max: float = 1.5
     threshold_window_min: int = 3
     threshold_window_max: int = 23
     sharpen_sigma: float = 4.0
@@ -139,6 +151,12 @@ class MarkerConfig:
             raise ValueError("max_shrink and min_contrast must be < 1")
         if not (np.isfinite(self.prefilter_sigma) and 0 <= self.prefilter_sigma <= 5):
             raise ValueError(f"prefilter_sigma must be in [0, 5] px, got {self.prefilter_sigma}")
+        if not (np.isfinite(self.prefilter_sigma_max) and 0 <= self.prefilter_sigma_max <= 5):
+            raise ValueError(f"prefilter_sigma_max must be in [0, 5] px, got "
+                             f"{self.prefilter_sigma_max}")
+        if not (np.isfinite(self.prefilter_noise_target) and self.prefilter_noise_target >= 0):
+            raise ValueError(f"prefilter_noise_target must be finite and >= 0 (0 = off), got "
+                             f"{self.prefilter_noise_target}")
         if not (np.isfinite(self.sharpen_sigma) and 0 < self.sharpen_sigma <= 20):
             raise ValueError(f"sharpen_sigma must be in (0, 20] px, got {self.sharpen_sigma}")
         if not (np.isfinite(self.sharpen_amount) and 0 <= self.sharpen_amount <= 10):
@@ -272,7 +290,7 @@ class BlockLocator:
             a, b = np.full_like(t, inset), np.full_like(t, cells - inset)
             rings.append(np.concatenate([np.column_stack(side) for side in (
                 (t, a), (b, t), (t[::-1], b), (a, t[::-1]))]))
-        self._ring_ends = np.cumsum([len(r) for r in rings])
+        self._ring_ends = tuple(int(end) for end in np.cumsum([len(r) for r in rings]))
         offsets = (-0.2, 0.0, 0.2)
         bits = [(1.5 + col + du, 1.5 + row + dv) for row in range(cells - 2)
                 for col in range(cells - 2) for dv in offsets for du in offsets]
@@ -295,8 +313,7 @@ class BlockLocator:
         """
         if image.ndim == 3:
             image = cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
-        if self.config.prefilter_sigma > 0:
-            image = cv2.GaussianBlur(image, (0, 0), self.config.prefilter_sigma)
+        image = self.prefilter(image)
         detections, unread = self._read(image, np.zeros(2))
         if camera is None or self.config.sharpen_amount == 0:
             return detections
@@ -308,6 +325,27 @@ class BlockLocator:
         failed = [d for d in failed
                   if not replaced.overlap(d.corners.mean(axis=0), _longest_side(d.corners))]
         return verified + failed + recovered
+
+    def prefilter(self, grey: np.ndarray) -> np.ndarray:
+        """The (H, W) grey frame smoothed by its Gaussian pre-filter (``prefilter_sigma``)."""
+        sigma = self.prefilter_sigma(noise_sigma(grey))
+        if sigma == 0:
+            return grey
+        # Taps out to 2.5 sigma: OpenCV's default for uint8 (3 sigma) adds taps that weigh
+        # < 0.1 % (the same output on the bench's frames) and costs ~70 % more at 0.8 px.
+        size = 2 * math.ceil(2.5 * sigma) + 1
+        return cv2.GaussianBlur(grey, (size, size), sigma)
+
+    def prefilter_sigma(self, noise: float) -> float:
+        """Pixels, the Gaussian pre-filter of a frame whose noise (``noise_sigma``) is
+        ``noise`` grey levels: ``prefilter_sigma``, or more, so that the noise left is about
+        ``prefilter_noise_target`` grey levels (at most ``prefilter_sigma_max``)."""
+        config = self.config
+        if config.prefilter_noise_target == 0:
+            return config.prefilter_sigma
+        # A Gaussian of sigma s divides white noise's standard deviation by 2 sqrt(pi) s.
+        wanted = noise / (2.0 * np.sqrt(np.pi) * config.prefilter_noise_target)
+        return float(max(config.prefilter_sigma, min(wanted, config.prefilter_sigma_max)))
 
     def _unverified(self, detection: MarkerDetection) -> str:
         """Why the image does not confirm ``detection`` (quiet zone, bits); "" when it does
@@ -325,11 +363,10 @@ class BlockLocator:
         """(markers, (4, 2) corners of unread candidates) the detector finds in ``grey``, in
         pixels of an image of which ``grey`` is the crop starting at ``offset`` (u, v)."""
         corners, ids, rejected = self._detector.detectMarkers(grey)
-        detections = []
-        for i, c in zip(() if ids is None else ids.ravel(), corners):
-            c = c.reshape(4, 2).astype(float)
-            detections.append(MarkerDetection(int(i), c + offset,
-                                               *self._verify(grey, int(i), c)))
+        ids = [] if ids is None else [int(i) for i in ids.ravel()]
+        corners = [c.reshape(4, 2).astype(float) for c in corners]
+        detections = [MarkerDetection(i, c + offset, *measured) for i, c, measured in zip(
+            ids, corners, self._verify_all(grey, ids, corners))]
         return detections, [c.reshape(4, 2).astype(float) + offset for c in rejected]
 
     def _read_sharpened(self, grey: np.ndarray, candidates: list[np.ndarray],
@@ -367,20 +404,31 @@ class BlockLocator:
                 ) -> tuple[float, float]:
         """(MarkerDetection.contrast, MarkerDetection.bit_margin) of the marker ``marker_id``
         with these corners in ``grey``."""
-        image_from_cells = cv2.getPerspectiveTransform(self._cell_corners,
-                                                       corners.astype(np.float32))
-        pixels = cv2.perspectiveTransform(self._samples, image_from_cells).reshape(1, -1, 2)
+        return self._verify_all(grey, [marker_id], [corners])[0]
+
+    def _verify_all(self, grey: np.ndarray, marker_ids: list[int],
+                    corners: list[np.ndarray]) -> list[tuple[float, float]]:
+        """``_verify`` of several markers, their samples read in one remap."""
+        if not marker_ids:
+            return []
+        pixels = np.concatenate([cv2.perspectiveTransform(
+            self._samples, cv2.getPerspectiveTransform(self._cell_corners, c.astype(np.float32)))
+            for c in corners]).reshape(1, -1, 2)
         values = cv2.remap(grey, pixels, None, cv2.INTER_LINEAR,
-                           borderMode=cv2.BORDER_REPLICATE).ravel().astype(float)
-        quiet_ring, border_ring, grid = np.split(values, self._ring_ends)
-        quiet, border = _median(quiet_ring), _median(border_ring)
-        contrast = (quiet - border) / max(quiet + border, 1.0)
-        levels = grid.reshape(len(self._codes[0, 0]), -1).mean(axis=1)
-        soft = np.clip((levels - border) / max(quiet - border, 1.0), 0.0, 1.0)
-        distances = np.abs(self._codes - soft).sum(axis=2)  # (ids, 4 rotations)
-        own = distances[marker_id, 0]
-        distances[marker_id] = np.inf
-        return contrast, float(max(distances.min() - own, 0.0))
+                           borderMode=cv2.BORDER_REPLICATE).reshape(len(corners), -1).astype(float)
+        quiet_end, border_end = self._ring_ends
+        quiet, border = _medians(values[:, :quiet_end]), _medians(values[:, quiet_end:border_end])
+        contrast = (quiet - border) / np.maximum(quiet + border, 1.0)
+        bits = self._codes.shape[2]
+        levels = values[:, border_end:].reshape(len(corners), bits, -1).mean(axis=2)
+        soft = np.clip((levels - border[:, None]) / np.maximum(quiet - border, 1.0)[:, None],
+                       0.0, 1.0)
+        distances = np.abs(self._codes - soft[:, None, None, :]).sum(axis=3)  # (n, ids, 4)
+        rows = np.arange(len(marker_ids))
+        own = distances[rows, marker_ids, 0]
+        distances[rows, marker_ids] = np.inf
+        margin = np.maximum(distances.min(axis=(1, 2)) - own, 0.0)
+        return list(zip(contrast.tolist(), margin.tolist()))
 
     def locate(self, detection: MarkerDetection, camera: CameraModel
                ) -> BlockObservation | str:
@@ -394,13 +442,15 @@ class BlockLocator:
         if count == 0:
             return "solvePnP found no pose"
         table_from_camera = self._table_from_robot @ camera.robot_from_camera
+        table_normal = table_from_camera[2, :3]  # in the camera frame
         best = None
         for rvec, tvec, error in zip(rotations, translations, np.ravel(errors)):
-            rotation = table_from_camera[:3, :3] @ cv2.Rodrigues(rvec)[0]
-            tilt = float(np.arccos(np.clip(rotation[2, 2], -1.0, 1.0)))
+            camera_from_marker = cv2.Rodrigues(rvec)[0]
+            cos_tilt = float(table_normal @ camera_from_marker[:, 2])
+            tilt = math.acos(min(max(cos_tilt, -1.0), 1.0))
             if best is None or tilt < best[0]:
-                best = (tilt, rotation, tvec.ravel(), float(error))
-        tilt, rotation, marker_in_camera, error = best
+                best = (tilt, camera_from_marker, tvec.ravel(), float(error))
+        tilt, camera_from_marker, marker_in_camera, error = best
         if self.config.snap_to_table:
             square = self._square_on_top_plane(detection.corners, camera, table_from_camera)
             if isinstance(square, str):
@@ -422,13 +472,17 @@ class BlockLocator:
                 return (f"marker {height_error * 100:+.1f} cm off the block-top plane "
                         f"(not on table)")
             shape_error = float("nan")
+            rotation = table_from_camera[:3, :3] @ camera_from_marker
             yaw_table = float(np.arctan2(rotation[1, 0], rotation[0, 0]))
         centre_table = centre - np.array([0.0, 0.0, self.config.block_size / 2.0])
-        robot_from_block = self.config.robot_from_table @ make_transform(
-            _yaw_matrix(yaw_table), centre_table)
-        yaw = float(np.arctan2(robot_from_block[1, 0], robot_from_block[0, 0]))
-        return BlockObservation(detection.id, robot_from_block[:3, 3], yaw, tilt, height_error,
-                                error, detection.corners, shape_error)
+        robot_from_table = self.config.robot_from_table
+        position = robot_from_table[:3, :3] @ centre_table + robot_from_table[:3, 3]
+        # Yaw of the block's x axis (cos, sin, 0) in the table frame, seen in the robot frame.
+        (r00, r01, _), (r10, r11, _) = robot_from_table[:2, :3].tolist()
+        c, s = math.cos(yaw_table), math.sin(yaw_table)
+        yaw = math.atan2(r10 * c + r11 * s, r00 * c + r01 * s)
+        return BlockObservation(detection.id, position, yaw, tilt, height_error, error,
+                                detection.corners, shape_error)
 
     def _square_on_top_plane(self, corners: np.ndarray, camera: CameraModel,
                              table_from_camera: np.ndarray
@@ -460,13 +514,12 @@ class BlockLocator:
         """(4, 3) table-frame points where the corners' viewing rays meet the block-top plane."""
         normalised = cv2.undistortPoints(corners.reshape(-1, 1, 2), camera.camera_matrix,
                                          camera.distortion).reshape(-1, 2)
-        rays = table_from_camera[:3, :3] @ np.column_stack([normalised, np.ones(4)]).T
+        rays = table_from_camera[:3, :2] @ normalised.T + table_from_camera[:3, 2:3]
         origin = table_from_camera[:3, 3]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            scale = (self.config.block_size - origin[2]) / rays[2]
-        if not np.all(np.isfinite(scale)) or np.any(scale <= 0):
+        rise = self.config.block_size - origin[2]
+        if not np.all(rays[2] * rise > 0):  # every ray reaches the plane in front
             return None
-        return origin + (rays * scale).T
+        return origin + (rays * (rise / rays[2])).T
 
     def process(self, image: np.ndarray, camera: CameraModel) -> FrameResult:
         """Detect, drop duplicated ids, and locate every remaining marker."""
@@ -485,24 +538,50 @@ class BlockLocator:
         return FrameResult(tuple(blocks), duplicates, tuple(rejected))
 
 
+# Immerkaer's mask: the difference of two Laplacians, blind to intensity planes and ramps;
+# on white noise of standard deviation s its response has standard deviation 6 s.
+_NOISE_MASK = np.array([[1, -2, 1], [-2, 4, -2], [1, -2, 1]], np.float32)
+
+
+def noise_sigma(grey: np.ndarray, step: int = 4) -> float:
+    """Grey levels, the standard deviation of a (H, W) uint8 image's white sensor noise.
+
+    Median absolute response of Immerkaer's mask on every ``step``-th pixel of every
+    ``step``-th row (subsampled white noise is still white), divided by 0.6745 x 6: edges
+    and texture make large responses on a minority of pixels, which the median ignores; a
+    noiseless render's flat faces give 0. Resolution 0.25 grey levels (integer responses).
+    """
+    response = cv2.filter2D(grey[::step, ::step], cv2.CV_16S, _NOISE_MASK)[1:-1, 1:-1]
+    magnitude = cv2.convertScaleAbs(response)  # |response|, saturated at 255
+    histogram = cv2.calcHist([magnitude], [0], None, [256], [0, 256]).ravel()
+    median = float(np.searchsorted(np.cumsum(histogram), 0.5 * magnitude.size))
+    return median / (0.6745 * 6.0)
+
+
+_UNIT_SQUARE = ((-1 + 1j) / 2, (1 + 1j) / 2, (1 - 1j) / 2, (-1 - 1j) / 2)  # ArUco corner order
+
+
 def _square_fit(points: np.ndarray) -> tuple[float, float]:
     """(side, RMS residual / side) of the square (any size, position, rotation) closest in least
     squares to four (4, 2) points in ArUco corner order."""
-    z = points[:, 0] + 1j * points[:, 1]
-    z = z - z.mean()
-    model = np.array([-1 + 1j, 1 + 1j, 1 - 1j, -1 - 1j]) / 2.0  # unit square, same order
-    scale = np.vdot(model, z) / np.vdot(model, model)  # complex: side * e^(i yaw)
+    # Plain complex scalars: four points are too few for numpy's per-call cost to pay.
+    z = [complex(u, v) for u, v in points.tolist()]
+    mean = sum(z) / 4.0
+    z = [p - mean for p in z]
+    # complex: side * e^(i yaw); the unit square's squared norm is 2.
+    scale = sum(m.conjugate() * p for m, p in zip(_UNIT_SQUARE, z)) / 2.0
     side = abs(scale)
     if side == 0:
         return 0.0, float("inf")
-    residual = np.sqrt(np.mean(np.abs(z - scale * model) ** 2))
+    residual = math.sqrt(sum(abs(p - scale * m) ** 2 for m, p in zip(_UNIT_SQUARE, z)) / 4.0)
     return float(side), float(residual / side)
 
 
-def _median(values: np.ndarray) -> float:
-    """np.median of a short 1-D array, without its per-call overhead."""
-    ordered = np.sort(values)
-    return float(0.5 * (ordered[(len(ordered) - 1) // 2] + ordered[len(ordered) // 2]))
+def _medians(values: np.ndarray) -> np.ndarray:
+    """np.median of each row of a short (n, m) array, without its per-call overhead."""
+    ordered = np.sort(values, axis=1)
+    m = values.shape[1]
+    return 0.5 * (ordered[:, (m - 1) // 2] + ordered[:, m // 2])
 
 
 class _Footprints:
@@ -528,7 +607,3 @@ def _longest_side(corners: np.ndarray) -> float:
     """Pixels, the longest side of a (4, 2) quadrilateral."""
     return float(np.hypot(*(corners[[1, 2, 3, 0]] - corners).T).max())
 
-
-def _yaw_matrix(yaw: float) -> np.ndarray:
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
