@@ -1,6 +1,6 @@
-"""The compiled kernels (hrc_motion.core.kernels: collision checks, clearances, arm sweeps)
-against their numpy references on 10 000 random inputs: the same bits (which keeps seeded runs
-identical), so within 1e-9 m."""
+"""The compiled kernels (hrc_motion.core.kernels: FK, collision checks, clearances, arm sweeps,
+waypoints) against their numpy references on 10 000 random inputs: the same bits (which keeps
+seeded runs identical), so within 1e-9 m."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from hrc_domain.panda import Q_MAX, Q_MIN
 from hrc_domain.types import Capsule, HumanArmsState
-from hrc_motion.core import arm_prediction, collision
+from hrc_motion.core import arm_prediction, collision, kinematics, waypoints
 from hrc_motion.core import obstacles as obstacles_module
 from hrc_motion.core.collision import CollisionModel
 from hrc_motion.core.obstacles import HumanObstacles
@@ -36,6 +36,15 @@ def test_compiled_fk_segments_equal_numpy(finger):
         assert np.array_equal(got, want)
     one = collision._segments_and_grasp(qs[3], finger)[0]  # a (7,) configuration
     assert np.array_equal(one[0], reference[0][3])
+
+
+@pytest.mark.parametrize("finger", [0.04, 0.0125])
+def test_compiled_frames_equal_numpy(finger):
+    """kinematics.forward_kinematics (one configuration, compiled) is the batch numpy FK."""
+    qs = np.random.default_rng(8).uniform(Q_MIN, Q_MAX, size=(N, 7))
+    reference = kinematics.forward_kinematics_batch(qs, finger)
+    for q, want in zip(qs, reference, strict=True):
+        assert np.array_equal(kinematics.forward_kinematics(q, finger), want)
 
 
 @pytest.mark.parametrize("held", [None, 0.05])
@@ -145,3 +154,28 @@ def test_compiled_sweeps_equal_numpy():
                 assert got.shape == want.shape
                 assert np.max(np.abs(got - want)) <= 1e-9
                 assert np.array_equal(got, want)
+
+
+def test_compiled_per_tick_waypoints_equal_numpy():
+    """10 000 random paths (2..6 points, some segments of zero length or along one joint):
+    the compiled time parametrisation gives the numpy one's waypoints bit for bit."""
+    rng = np.random.default_rng(7)
+    max_step = np.full(7, 0.05) * rng.uniform(0.5, 2.0, size=7)
+    lengths = 0
+    for case in range(N):
+        path = rng.uniform(Q_MIN, Q_MAX, size=(rng.integers(2, 7), 7))
+        path[1:] = path[:1] + (path[1:] - path[:1]) * rng.uniform(0.0, 0.3)
+        if case % 5 == 0:
+            path[1] = path[0]  # a segment that does not move
+        if case % 7 == 0:
+            path[-1] = path[-2]
+            path[-1, case % 7] += 0.05 * rng.integers(1, 4)  # whole steps along one joint
+        compiled = waypoints.per_tick_waypoints(path, max_step)
+        reference = waypoints._per_tick_waypoints_numpy(path, max_step)
+        assert compiled.shape == reference.shape
+        assert np.array_equal(compiled, reference)
+        lengths += len(reference)
+    assert lengths > N  # most paths take several ticks
+    still = np.zeros((3, 7))
+    assert waypoints.per_tick_waypoints(still, max_step).shape == (0, 7)
+    assert waypoints.per_tick_waypoints(still[:1], max_step).shape == (0, 7)

@@ -1,8 +1,9 @@
-"""Compiled (numba) twins of the collision model's hot numpy kernels: FK to capsule axes, and
-the robot-human clearance of N configurations in one call.
+"""Compiled (numba) twins of the motion stack's hot numpy kernels: FK to capsule axes, the
+robot-human clearance of N configurations in one call, the arm sweeps and the per-tick time
+parametrisation of a joint path.
 
-They reproduce the numpy code of kinematics.py, collision.py and hrc_domain.geometry bit for
-bit on this project's machines (numpy's small matrix products go to OpenBLAS, whose kernels
+They reproduce the numpy code of kinematics.py, collision.py, arm_prediction.py, waypoints.py
+and hrc_domain.geometry bit for bit on this project's machines (numpy's small matrix products go to OpenBLAS, whose kernels
 accumulate ``c = a0 b0``, then ``c = fma(a_k, b_k, c)``; the element-wise steps are done in
 numpy's order), which is what keeps a seeded run's every float the same whichever path ran
 (tests/motion/test_kernels.py compares them on random inputs, bitwise and to 1e-9 m).
@@ -92,6 +93,15 @@ def _frames(q, finger, joint_cos, joint_sin, joint_one, flange, hand, grasp_in_h
     _matmul4(out[9], shift, out[11])
     shift[1, 3] = -finger
     _matmul4(out[9], shift, out[12])
+
+
+def frames(q: np.ndarray, finger: float) -> np.ndarray:
+    """(13, 4, 4) link frames of one (7,) configuration (`_frames`: the same bits as
+    kinematics.forward_kinematics_batch)."""
+    out = np.empty((13, 4, 4))
+    _frames(np.ascontiguousarray(q, dtype=np.float64).reshape(7), float(finger), _JOINT_COS,
+            _JOINT_SIN, _JOINT_ONE, _FLANGE, _HAND, _GRASP_IN_HAND, FINGER_BASE_Z, out)
+    return out
 
 
 @numba.njit(cache=True, nogil=True)
@@ -437,6 +447,7 @@ def warm_up() -> None:
     point = np.zeros((1, 3))
     one = np.ones(1)
     segments, grasp = segments_and_grasp(qs, 0.04)
+    frames(qs[0], 0.04)
     clearances(segments, grasp, point, point + 0.1, one * 0.05, 0.05)
     human_hits(segments, point, point + 0.1, one * 0.05, point, one, 0.02)
     pairs = np.array([[1, 8]])
@@ -447,6 +458,59 @@ def warm_up() -> None:
     change = np.full((2, 3), 0.01)
     swept(point, point, one, change, 1.0, 0.005, 2, 1e-6)
     moved(point, point, change, 1.0, 0.005)
+    per_tick_waypoints(np.vstack([qs, qs + 0.1]), np.full(7, 0.05))
+
+
+@numba.njit(cache=True, nogil=True)
+def _per_tick_waypoints(path, max_step):
+    """waypoints.py's ``_per_tick_waypoints_numpy`` of a (N >= 2, D) path: the same
+    cumulative tick time (a running sum), linspace samples (``k * step``, the last one the
+    end) and np.interp rule (the segment's slope times the offset from its start, plus its
+    start value; a sample on a knot takes the knot's value). Returns (waypoints (K, D), K),
+    K = -1 when the path's tick time is not finite (the caller raises numpy's error)."""
+    n, dof = path.shape
+    elapsed = np.empty(n)
+    elapsed[0] = 0.0
+    for i in range(n - 1):
+        ticks = abs(path[i + 1, 0] - path[i, 0]) / max_step[0]
+        for j in range(1, dof):
+            t = abs(path[i + 1, j] - path[i, j]) / max_step[j]
+            if t > ticks or t != t:
+                ticks = t
+        elapsed[i + 1] = ticks if i == 0 else elapsed[i] + ticks
+    end = elapsed[n - 1]
+    if not np.isfinite(end):
+        return np.empty((0, dof)), -1
+    total = int(np.ceil(end - 1e-9))
+    waypoints = np.empty((total, dof))
+    if total == 0:
+        return waypoints, 0
+    step = end / total
+    j = 0
+    for k in range(total):
+        x = end if k == total - 1 else (k + 1) * step
+        while j + 1 < n and elapsed[j + 1] <= x:
+            j += 1
+        for c in range(dof):
+            if j == n - 1 or elapsed[j] == x:
+                value = path[j, c]
+            else:
+                slope = (path[j + 1, c] - path[j, c]) / (elapsed[j + 1] - elapsed[j])
+                value = slope * (x - elapsed[j]) + path[j, c]
+                if value != value:
+                    value = slope * (x - elapsed[j + 1]) + path[j + 1, c]
+                    if value != value and path[j, c] == path[j + 1, c]:
+                        value = path[j, c]
+            waypoints[k, c] = value
+    for c in range(dof):
+        waypoints[total - 1, c] = path[n - 1, c]
+    return waypoints, total
+
+
+def per_tick_waypoints(path: np.ndarray, max_step: np.ndarray):
+    """`_per_tick_waypoints` of a (N >= 2, D) path and (D,) steps: (waypoints, K)."""
+    return _per_tick_waypoints(np.ascontiguousarray(path, dtype=np.float64),
+                               np.ascontiguousarray(max_step, dtype=np.float64))
 
 
 @numba.njit(cache=True, nogil=True)

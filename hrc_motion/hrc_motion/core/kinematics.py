@@ -135,13 +135,18 @@ def forward_kinematics_batch(qs, finger: float = FINGER_MAX) -> np.ndarray:
 
 
 def forward_kinematics(q, finger: float = FINGER_MAX) -> np.ndarray:
-    """(13, 4, 4) link frames base←frame of one (7,) configuration (see FRAME_NAMES)."""
-    return forward_kinematics_batch(q, finger)[0]
+    """(13, 4, 4) link frames base←frame of one (7,) configuration (see FRAME_NAMES).
+
+    Compiled (kernels.frames: the same bits as ``forward_kinematics_batch(q, finger)[0]``,
+    an order of magnitude cheaper for one configuration; IK runs it every iteration)."""
+    from . import kernels  # (kernels is built on this module's constants)
+
+    return kernels.frames(q, finger)
 
 
 def grasp_pose(q) -> np.ndarray:
     """(4, 4) base←grasp-target transform of one (7,) configuration."""
-    return forward_kinematics_batch(q)[0, GRASP_FRAME]
+    return forward_kinematics(q)[GRASP_FRAME]
 
 
 def down_rotation(yaw: float) -> np.ndarray:
@@ -153,11 +158,23 @@ def down_rotation(yaw: float) -> np.ndarray:
 def _jacobian(frames: np.ndarray, point: np.ndarray) -> np.ndarray:
     """(6, 7) geometric Jacobian (linear rows first) of ``point`` (3,) fixed to the flange."""
     axes = frames[1:8, :3, 2]
-    origins = frames[1:8, :3, 3]
+    lever = point - frames[1:8, :3, 3]
     jac = np.empty((6, 7))
-    jac[:3] = np.cross(axes, point - origins).T
+    # np.cross(axes, lever).T, component by component (the same products and differences).
+    a0, a1, a2 = axes.T
+    b0, b1, b2 = lever.T
+    jac[0] = a1 * b2 - a2 * b1
+    jac[1] = a2 * b0 - a0 * b2
+    jac[2] = a0 * b1 - a1 * b0
     jac[3:] = axes.T
     return jac
+
+
+def _cross(a, b) -> np.ndarray:
+    """np.cross of two (3,) vectors in plain floats (the same products and differences,
+    the same bits; IK calls it a few times per iteration)."""
+    (a0, a1, a2), (b0, b1, b2) = a.tolist(), b.tolist()
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
 
 
 def grasp_jacobian(q) -> tuple[np.ndarray, np.ndarray]:
@@ -201,11 +218,11 @@ def _pose_error(frames, position, rotation, yaw_free) -> tuple[np.ndarray, float
     grasp = frames[GRASP_FRAME]
     error_position = position - grasp[:3, 3]
     if yaw_free:
-        error_rotation = np.cross(grasp[:3, 2], rotation[:, 2])
+        error_rotation = _cross(grasp[:3, 2], rotation[:, 2])
         angle = float(np.arccos(np.clip(grasp[:3, 2] @ rotation[:, 2], -1.0, 1.0)))
     else:
         current = grasp[:3, :3]
-        error_rotation = 0.5 * sum(np.cross(current[:, i], rotation[:, i]) for i in range(3))
+        error_rotation = 0.5 * sum(_cross(current[:, i], rotation[:, i]) for i in range(3))
         cos_angle = (np.trace(current.T @ rotation) - 1.0) / 2.0
         angle = float(np.arccos(np.clip(cos_angle, -1.0, 1.0)))
     return (
@@ -218,7 +235,7 @@ def _pose_error(frames, position, rotation, yaw_free) -> tuple[np.ndarray, float
 def _dls(q, position, rotation, yaw_free, iterations, damping) -> tuple[np.ndarray, float, float]:
     """Damped least squares from q, clipped to the limits every step."""
     for _ in range(iterations):
-        frames = forward_kinematics_batch(q)[0]
+        frames = forward_kinematics(q)
         error, position_error, angle = _pose_error(frames, position, rotation, yaw_free)
         if position_error < 1e-5 and angle < 1e-4:
             break
@@ -229,7 +246,7 @@ def _dls(q, position, rotation, yaw_free, iterations, damping) -> tuple[np.ndarr
             error = error * (0.2 / step_norm)
         dq = jac.T @ np.linalg.solve(jac @ jac.T + damping**2 * np.eye(6), error)
         q = np.clip(q + dq, Q_MIN, Q_MAX)
-    frames = forward_kinematics_batch(q)[0]
+    frames = forward_kinematics(q)
     _, position_error, angle = _pose_error(frames, position, rotation, yaw_free)
     return q, position_error, angle
 

@@ -112,8 +112,9 @@ class InProcessRobot:
     """`RobotInterface` over an hrc_sim `World` in this process.
 
     A waypoint becomes a one-point trajectory reaching it after one control period
-    (`World.follow_trajectory`), exactly what the sim node does with the JointTrajectory the
-    ROS robot publishes, so both paths move the simulated arm identically. Holding re-sends
+    (`World.follow_waypoint`: `follow_trajectory`'s one-waypoint case), exactly what the sim
+    node does with the JointTrajectory the ROS robot publishes, so both paths move the
+    simulated arm identically. Holding re-sends
     the last commanded waypoint (the controller's desired position), so a hold never pulls
     the arm back to a lagging measured position.
 
@@ -154,7 +155,7 @@ class InProcessRobot:
     def send(self, q_target: np.ndarray) -> None:
         self._last_command = np.asarray(q_target, dtype=float).reshape(7).copy()
         self._command_time = self.now()
-        self._world.follow_trajectory([self.control_period], self._last_command[None, :])
+        self._world.follow_waypoint(self.control_period, self._last_command)
 
     def hold(self) -> None:
         if self._last_command is not None and self.now() < self._command_time:

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import kernels
+
 
 def per_tick_waypoints(path: np.ndarray, max_step: np.ndarray) -> np.ndarray:
     """Time-parametrise a (N, 7) joint path into one waypoint per control tick.
@@ -12,8 +14,21 @@ def per_tick_waypoints(path: np.ndarray, max_step: np.ndarray) -> np.ndarray:
     `max_step` (7,) radians per tick (its velocity limit times the control period); the
     waypoints keep every corner of the path within that step. Returns the (K, 7) waypoints
     *after* path[0] (the current state), ending exactly at path[-1]; K = 0 for a path that
-    does not move.
+    does not move. Compiled (kernels.py: the same bits as `_per_tick_waypoints_numpy`; the
+    executor calls it every control tick).
     """
+    path = np.asarray(path, dtype=float)
+    if len(path) < 2:
+        return np.empty((0, path.shape[-1]))
+    max_step = np.broadcast_to(np.asarray(max_step, dtype=float), path.shape[-1:])
+    waypoints, total = kernels.per_tick_waypoints(path, max_step)
+    if total < 0:  # a non-finite tick time: numpy's own error
+        return _per_tick_waypoints_numpy(path, max_step)
+    return waypoints
+
+
+def _per_tick_waypoints_numpy(path: np.ndarray, max_step: np.ndarray) -> np.ndarray:
+    """`per_tick_waypoints` in numpy (the reference of the compiled one)."""
     path = np.asarray(path, dtype=float)
     if len(path) < 2:
         return np.empty((0, path.shape[-1]))

@@ -68,13 +68,13 @@ def arm_capsules(poses, scene: SceneConfig) -> tuple[Capsule, ...]:
     if not (math.isfinite(forearm) and forearm > 0 and math.isfinite(hand) and hand > 0):
         raise ValueError(f"arm radii must be finite and > 0, got {forearm}, {hand}")
     capsules = []
+    isfinite = math.isfinite
     for pose in poses:
         # Validated here once (finite float64 points), not again per Capsule (every tick).
-        points = [np.asarray(v, dtype=np.float64).reshape(3)
-                  for v in (pose.elbow, pose.wrist, pose.hand)]
-        if not all(math.isfinite(x) for point in points for x in point.tolist()):
+        elbow, wrist, hand_centre = (np.asarray(v, dtype=np.float64).reshape(3)
+                                     for v in (pose.elbow, pose.wrist, pose.hand))
+        if not all(map(isfinite, [*elbow.tolist(), *wrist.tolist(), *hand_centre.tolist()])):
             raise ValueError("arm keypoints must be finite")
-        elbow, wrist, hand_centre = points
         side = Side(pose.side)
         capsules.append(Capsule.from_trusted(side, CapsuleKind.CYLINDER, elbow, wrist, forearm))
         capsules.append(Capsule.from_trusted(side, CapsuleKind.SPHERE, hand_centre, hand_centre,

@@ -15,6 +15,7 @@ Models (``make_human_model(name, ...)``):
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 
 import numpy as np
@@ -86,11 +87,17 @@ class TargetFollowingModel(HumanMotionModel):
         while self._since_resample >= self.resample_period - 1e-12:
             self._since_resample -= self.resample_period
             self._targets = self._sample_targets(self._rng)
-        offset = self._targets - self._positions
-        distance = np.linalg.norm(offset, axis=1, keepdims=True)
         max_step = self.speed * dt
-        scale = np.where(distance > max_step, max_step / np.maximum(distance, 1e-12), 1.0)
-        self._positions = self._positions + offset * scale
+        # Per hand in plain floats (every control tick): the same operations as numpy's
+        # norm of the offset, speed cap and step, so the same bits.
+        moved = []
+        for (target_x, target_y), (x, y) in zip(self._targets.tolist(),
+                                                self._positions.tolist(), strict=True):
+            offset_x, offset_y = target_x - x, target_y - y
+            distance = math.sqrt(offset_x * offset_x + offset_y * offset_y)
+            scale = max_step / max(distance, 1e-12) if distance > max_step else 1.0
+            moved.append([x + offset_x * scale, y + offset_y * scale])
+        self._positions = np.array(moved)
         return self._positions.copy()
 
     @property

@@ -73,6 +73,22 @@ class TrajectoryFollower:
         self.positions = positions
         self.velocities = velocities
 
+    @classmethod
+    def one_waypoint(cls, start_time: float, start_positions: np.ndarray, duration: float,
+                     position: np.ndarray) -> TrajectoryFollower:
+        """The follower of one validated waypoint ``position`` (dof,) at ``duration`` s,
+        linear (no velocities): what the constructor builds of ``times=[duration]``."""
+        follower = cls.__new__(cls)
+        follower.start_time = float(start_time)
+        if duration > 0:
+            follower.times = np.array([0.0, duration])
+            follower.positions = np.array([start_positions, position], dtype=float)
+        else:
+            follower.times = np.array([duration])
+            follower.positions = np.array([position], dtype=float)
+        follower.velocities = None
+        return follower
+
     @property
     def end_time(self) -> float:
         """Sim time (s) of the last waypoint."""

@@ -12,6 +12,7 @@ Public API (stable; hrc_motion, hrc_task_rl and the sim node code against it):
     world.finger_width()           # total gripper opening, metres (0..0.08)
     world.set_arm_targets(q)       # (7,) hold target from the next tick (cancels a trajectory)
     world.follow_trajectory(times, positions, velocities=None, start_time=None)  # JTC, replaces
+    world.follow_waypoint(duration, q)  # follow_trajectory([duration], [q]), cheaper
     world.trajectory_active()      # True until the running trajectory's last waypoint time
     world.step_control_period()    # advance physics one control period (+ human motion)
     world.human_arms()             # HumanArmsState stamped with world.time
@@ -63,6 +64,7 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import math
 import shutil
 import tempfile
 from dataclasses import dataclass
@@ -113,6 +115,7 @@ MAX_SEED = 2**32 - 1
 PHYSICS_MODES = ("dynamic", "kinematic")
 _BOUND_JOINTS = ARM_JOINTS + FINGER_JOINTS
 _ZERO_VELOCITY = (0.0,) * 7
+_Q_MIN, _Q_MAX = Q_MIN.tolist(), Q_MAX.tolist()  # plain floats for per-tick checks
 
 
 @dataclass(frozen=True)
@@ -187,6 +190,9 @@ class World:
         self.client_id: int = self.pb._client
         self.robot_id = -1
         self._arm_state_cache: tuple[np.ndarray, np.ndarray] | None = None
+        # Arm + finger joint positions the last kinematic tick set (what PyBullet reads back,
+        # bit for bit); None once anything else moved the robot.
+        self._kinematic_joints: list[float] | None = None
         self.time = 0.0
         self._episode_ready = False
         self.separation_bound = bool(separation_bound)
@@ -202,6 +208,7 @@ class World:
     def _build_static_world(self) -> None:
         pb = self.pb
         self._arm_state_cache = None
+        self._kinematic_joints = None  # the robot state changed outside a kinematic tick
         pb.resetSimulation()
         pb.setAdditionalSearchPath(pybullet_data.getDataPath())
         pb.setGravity(0, 0, -9.81)
@@ -370,6 +377,36 @@ class World:
                                             validated=True)
         self._hold = self._follower.final_positions
 
+    def follow_waypoint(self, duration: float, position) -> None:
+        """`follow_trajectory([duration], [position])` (the same checks, errors and
+        follower), without the general path's array handling: the in-process robot commands
+        one waypoint per control tick.
+
+        Args:
+            duration: time_from_start of the waypoint, seconds, finite, >= 0.
+            position: (7,) radians within the official limits.
+        """
+        self._require_episode()
+        duration = float(duration)
+        q = np.asarray(position, dtype=float)
+        if q.shape != (7,):
+            raise ValueError(f"positions must have shape (1, 7), got {(1, *q.shape)}")
+        values = q.tolist()
+        if not (math.isfinite(duration) and all(map(math.isfinite, values))):
+            raise ValueError("trajectory times and positions must be finite (no NaN/inf)")
+        if duration < 0:
+            raise ValueError("time_from_start must be >= 0 and strictly increasing")
+        tolerance = 1e-6
+        if any(v < low - tolerance for v, low in zip(values, _Q_MIN, strict=True)):
+            raise ValueError("trajectory position below the joint lower limits")
+        if any(v > high + tolerance for v, high in zip(values, _Q_MAX, strict=True)):
+            raise ValueError("trajectory position above the joint upper limits")
+        # Whole nanoseconds, as in follow_trajectory (np.round of one value, the same bits).
+        duration = float(np.round(duration * 1e9)) / 1e9
+        self._follower = TrajectoryFollower.one_waypoint(self.time, self._desired_now(),
+                                                         duration, q)
+        self._hold = self._follower.final_positions
+
     def trajectory_active(self) -> bool:
         """True while the current trajectory has waypoints ahead of ``time``."""
         return self._follower is not None and self.time < self._follower.end_time
@@ -390,6 +427,7 @@ class World:
 
     def _teleport(self, q, finger: float | None) -> None:
         self._arm_state_cache = None
+        self._kinematic_joints = None  # the robot state changed outside a kinematic tick
         for joint, value in zip(ARM_JOINTS, q, strict=True):
             self.pb.resetJointState(self.robot_id, joint, float(value), 0.0)
         if finger is not None:
@@ -505,7 +543,8 @@ class World:
         if bounded:
             shift = arm_shift(previous_poses, self._poses, self.scene.forearm_length,
                               self.scene.forearm_radius)
-            start = self._robot_state()
+            start = (self._robot_state() if self._kinematic_joints is None
+                     else (self._kinematic_joints, self._held_pose()))
         for _ in range(self.substeps):  # the same clock arithmetic as the dynamic tick
             self.time += self.physics_dt
         if self._follower is not None:
@@ -514,17 +553,21 @@ class World:
                 self._follower = None
         else:
             q, qd = self._hold, _ZERO_VELOCITY
-        finger = self._finger_target
+        finger = float(self._finger_target)
+        positions = q.tolist() + [finger, finger]
+        velocities = np.asarray(qd, dtype=float).tolist()
         p.resetJointStatesMultiDof(
-            self.robot_id, _BOUND_JOINTS,
-            targetValues=[[v] for v in q.tolist()] + [[finger], [finger]],
-            targetVelocities=[[v] for v in np.asarray(qd, dtype=float).tolist()]
-            + [[0.0], [0.0]], physicsClientId=self.client_id)
+            self.robot_id, _BOUND_JOINTS, targetValues=[[v] for v in positions],
+            targetVelocities=[[v] for v in velocities] + [[0.0], [0.0]],
+            physicsClientId=self.client_id)
+        # PyBullet reads back exactly these doubles: no read of the joint states this tick.
+        self._kinematic_joints = positions
+        self._arm_state_cache = (np.array(positions[:7]), np.array(velocities))
         if self._held is not None:
             self._held.carry()
         upper = np.inf
         if bounded:
-            moved = self._robot_displacement(start)
+            moved = self._robot_displacement(start, positions)
             upper = min(self._monitor.tick_min_distance, DISTANCE_HORIZON) + shift + moved
         self._monitor.end_tick_single_query(robot_bodies, upper_bound=upper)
         self._separation_known = True
@@ -551,14 +594,20 @@ class World:
     def _robot_state(self) -> tuple:
         """(joint positions over arm + finger joints, held block pose or None) now."""
         states = p.getJointStates(self.robot_id, _BOUND_JOINTS, physicsClientId=self.client_id)
-        block = (None if self._held is None else p.getBasePositionAndOrientation(
-            self._held.body, physicsClientId=self.client_id))
-        return [s[0] for s in states], block
+        return [s[0] for s in states], self._held_pose()
 
-    def _robot_displacement(self, start: tuple) -> float:
+    def _held_pose(self) -> tuple | None:
+        """(position, quaternion) of the held block now, or None."""
+        return (None if self._held is None else p.getBasePositionAndOrientation(
+            self._held.body, physicsClientId=self.client_id))
+
+    def _robot_displacement(self, start: tuple, positions: list | None = None) -> float:
         """Upper bound (metres) on how far any robot point (held block included) moved since
-        ``start`` (a `_robot_state`)."""
-        positions, block = self._robot_state()
+        ``start`` (a `_robot_state`); ``positions``: the joint positions now, if known."""
+        if positions is None:
+            positions, block = self._robot_state()
+        else:
+            block = self._held_pose()
         moved = self._reach.displacement(start[0], positions)
         if block is not None and start[1] is not None:
             moved = max(moved, rigid_displacement(start[1], block, self._block_radius))
@@ -663,6 +712,7 @@ class World:
         """Teleport robot, blocks and arms to ``state`` (rendering only: physics is not run)."""
         self._require_episode()
         self._arm_state_cache = None
+        self._kinematic_joints = None  # the robot state changed outside a kinematic tick
         for joint, value in zip(ARM_JOINTS + FINGER_JOINTS,
                                 (*state.joint_positions, *state.finger_positions), strict=True):
             self.pb.resetJointState(self.robot_id, joint, float(value), 0.0)
