@@ -3,10 +3,11 @@ robot-human clearance of N configurations in one call, the arm sweeps and the pe
 parametrisation of a joint path.
 
 They reproduce the numpy code of kinematics.py, collision.py, arm_prediction.py, waypoints.py
-and hrc_domain.geometry bit for bit on this project's machines (numpy's small matrix products go to OpenBLAS, whose kernels
-accumulate ``c = a0 b0``, then ``c = fma(a_k, b_k, c)``; the element-wise steps are done in
-numpy's order), which is what keeps a seeded run's every float the same whichever path ran
-(tests/motion/test_kernels.py compares them on random inputs, bitwise and to 1e-9 m).
+and hrc_domain.geometry bit for bit on this project's machines (numpy's small matrix products
+go to OpenBLAS, whose kernels accumulate ``c = a0 b0``, then ``c = fma(a_k, b_k, c)``; the
+element-wise steps are done in numpy's order), which is what keeps a seeded run's every float
+the same whichever path ran (tests/motion/test_kernels.py compares them on random inputs,
+bitwise and to 1e-9 m).
 
 numba is a pinned dependency; the compiled code is cached on disk (``cache=True``).
 """
