@@ -185,10 +185,13 @@ class Executor:
                 self._hold_tick(state, fresh=False)
                 continue
             self._observe_arms(arms)
-            if not self._config_valid(q_goal):
+            window = (state.path[: cfg.lookahead] if cfg.strategy == "re-rrt"
+                      and state.path is not None and len(state.path) else None)
+            goal_free, own_free, window_free = self._tick_checks(q_goal, window)
+            if not goal_free:
                 self.robot.hold()
                 return self._finish(state, False, True, "goal occupied by a human arm")
-            if self._checks_own_path() and not self._config_valid(self.robot.joint_positions()):
+            if self._checks_own_path() and not own_free:
                 # A human arm reached into the (inflated) robot: no plan can start here and
                 # moving is unsafe, so hold until it withdraws (not a replanning request).
                 self._hold_tick(state, fresh=True)
@@ -222,7 +225,7 @@ class Executor:
                 self._hold_tick(state, fresh=True)
                 continue
             if cfg.strategy == "re-rrt":
-                if not self._motion_free(state.path[: cfg.lookahead]):
+                if not window_free:
                     if self._waiting_to_rejoin(state):
                         self._hold_tick(state, fresh=True)
                         continue
@@ -254,9 +257,29 @@ class Executor:
     def _motion_free(self, window: np.ndarray) -> bool:
         """Collision_Check of the (K, 7) upcoming waypoints and of the motion through them
         from the current state, sampled every `check_resolution` rad (one batched call)."""
-        motion = np.vstack([self.robot.joint_positions(), window])
-        between = per_tick_waypoints(motion, np.full(7, self.config.check_resolution))
-        return bool(np.all(self._configs_valid(np.vstack([window, between]))))
+        return bool(np.all(self._configs_valid(self._motion_configs(
+            self.robot.joint_positions(), window))))
+
+    def _motion_configs(self, q_now: np.ndarray, window: np.ndarray) -> np.ndarray:
+        """The configurations `_motion_free` checks: the (K, 7) waypoints, then the motion
+        through them from ``q_now`` sampled every `check_resolution` rad."""
+        between = per_tick_waypoints(np.vstack([q_now, window]),
+                                     np.full(7, self.config.check_resolution))
+        return np.vstack([window, between])
+
+    def _tick_checks(self, q_goal: np.ndarray, window: np.ndarray | None
+                     ) -> tuple[bool, bool, bool | None]:
+        """Collision_Check of the goal, of the robot's own configuration and (``window``
+        given) `_motion_free` of the window, in one batched call: the answers of
+        `_config_valid` twice and `_motion_free` (a row's answer does not depend on the
+        others). None for the window when none is given."""
+        q_now = self.robot.joint_positions()
+        rows = [q_goal[None], q_now[None]]
+        if window is not None:
+            rows.append(self._motion_configs(q_now, window))
+        valid = self._configs_valid(np.vstack(rows))
+        return (bool(valid[0]), bool(valid[1]),
+                None if window is None else bool(np.all(valid[2:])))
 
     def _config_valid(self, q: np.ndarray) -> bool:
         """Collision_Check of the (7,) configuration against this tick's checked arms."""
@@ -504,7 +527,8 @@ class Executor:
         state.ticks += 1
         q = self.robot.joint_positions()
         ee = np.asarray(self.ee_position(q), dtype=float)
-        state.ee_length += float(np.linalg.norm(ee - state.ee_last))
+        step = ee - state.ee_last
+        state.ee_length += math.sqrt(step.dot(step))  # = np.linalg.norm(step), bit for bit
         state.ee_last = ee
         state.trail = self._trail = (state.trail + [q])[-_TRAIL_LENGTH:]
         sample = self.robot.tick_safety()

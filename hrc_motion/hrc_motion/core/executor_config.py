@@ -204,7 +204,8 @@ class CollisionChecker(Protocol):
     def configs_valid(self, qs: np.ndarray,
                       obstacles: HumanObstacles | None = None) -> np.ndarray:
         """(N,) bool validity of the (N, 7) configurations, one batched call (``obstacles``
-        as in `config_valid`)."""
+        as in `config_valid`); row i is `config_valid` of ``qs[i]`` whatever the other rows
+        (the executor checks a tick's configurations in one call)."""
         ...
 
 

@@ -1,0 +1,95 @@
+"""The World's per-tick fast paths give the general path's results bit for bit: a one-waypoint
+command (`follow_waypoint`) moves the arm as `follow_trajectory` does and rejects the same bad
+input; the kinematic tick's remembered joint state is what PyBullet reads back; the human
+motion's plain-float step is the numpy one."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pybullet as p
+import pytest
+from hrc_domain.panda import Q_HOME, Q_MAX, Q_MIN
+from hrc_domain.scene import default_cell
+from hrc_sim.core.human_motion import GaussianModel
+from hrc_sim.core.world import World
+
+
+def tick_record(world: World) -> tuple:
+    """Everything a tick shows the motion stack and the safety statistics."""
+    return (world.time, world.joint_positions().tobytes(), world.joint_velocities().tobytes(),
+            world.min_human_distance(), world.contacts_this_step(), world.held_block())
+
+
+@pytest.mark.parametrize("physics", ["kinematic", "dynamic"])
+def test_follow_waypoint_is_follow_trajectory_of_one_waypoint(physics):
+    rng = np.random.default_rng(5)
+    fast, general = World(physics=physics), World(physics=physics)
+    try:
+        for world in (fast, general):
+            world.reset(11, human_model="gaussian")
+        q = Q_HOME.copy()
+        for tick in range(40 if physics == "kinematic" else 12):
+            q = np.clip(q + rng.normal(0.0, 0.03, 7), Q_MIN, Q_MAX)
+            duration = fast.control_period * (0.0 if tick == 5 else rng.choice([0.5, 1.0, 2.0]))
+            fast.follow_waypoint(duration, q)
+            general.follow_trajectory([duration], q[None])
+            if tick == 20:  # the gripper changes the robot's body set mid-way
+                for world in (fast, general):
+                    world.gripper_close()
+            fast.step_control_period()
+            general.step_control_period()
+            assert tick_record(fast) == tick_record(general)
+    finally:
+        fast.close()
+        general.close()
+
+
+@pytest.fixture(scope="module")
+def world():
+    """A kinematic World shared by the tests that only need an episode."""
+    sim = World(physics="kinematic")
+    sim.reset(3)
+    yield sim
+    sim.close()
+
+
+@pytest.mark.parametrize("bad", [
+    ("duration", math.nan), ("duration", -0.1), ("position", np.full(7, np.nan)),
+    ("position", Q_MIN - 0.01), ("position", Q_MAX + 0.01), ("position", np.zeros(6))])
+def test_follow_waypoint_rejects_what_follow_trajectory_rejects(world, bad):
+    what, value = bad
+    duration, position = (value, Q_HOME) if what == "duration" else (0.1, value)
+    with pytest.raises(ValueError) as general:
+        world.follow_trajectory([duration], np.asarray(position)[None])
+    with pytest.raises(ValueError) as fast:
+        world.follow_waypoint(duration, position)
+    assert str(fast.value) == str(general.value)
+
+
+def test_kinematic_tick_remembers_what_pybullet_reads_back(world):
+    rng = np.random.default_rng(2)
+    for _ in range(30):
+        world.follow_waypoint(world.control_period,
+                              np.clip(world.joint_positions() + rng.normal(0, 0.05, 7),
+                                      Q_MIN, Q_MAX))
+        world.step_control_period()
+        states = p.getJointStates(world.robot_id, (*range(7), 9, 10),
+                                  physicsClientId=world.client_id)
+        assert world._kinematic_joints == [s[0] for s in states]
+        assert world.joint_positions().tolist() == [s[0] for s in states[:7]]
+        assert world.joint_velocities().tolist() == [s[1] for s in states[:7]]
+
+
+def test_human_motion_step_is_the_numpy_step():
+    model = GaussianModel(default_cell(), resample_period=0.4)
+    model.reset(np.random.default_rng(9))
+    for _ in range(600):
+        positions = model._positions.copy()
+        got = model.advance(1 / 30)
+        offset = model.targets - positions  # the targets of this step (resampled or not)
+        distance = np.linalg.norm(offset, axis=1, keepdims=True)
+        max_step = model.speed / 30
+        scale = np.where(distance > max_step, max_step / np.maximum(distance, 1e-12), 1.0)
+        assert np.array_equal(got, positions + offset * scale)
