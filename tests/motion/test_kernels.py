@@ -77,6 +77,24 @@ def test_compiled_self_hits_equal_numpy():
     assert np.array_equal(self_hits, model.path_self_collision(qs[:200]))
 
 
+@pytest.mark.parametrize("held", [None, 0.05])
+def test_pruned_clearance_equals_numpy_among_near_twins(held):
+    """The clearance kernel skips pairs whose bounding balls are farther than the best so
+    far: the minimum stays numpy's, bit for bit, when primitives come in near-identical swept
+    copies (1e-7 m apart: ties to the last bits) around configurations in the arms' reach."""
+    rng = np.random.default_rng(11)
+    model = CollisionModel()
+    model.set_held_object(held)
+    base = random_arms(rng, 4).capsules
+    copies = [c.moved(d, d) for c in base for d in rng.normal(0.0, 1e-7, (5, 3))]
+    arms = HumanArmsState(0.0, tuple(base) + tuple(copies))
+    model.set_human_arms(arms)
+    qs = rng.uniform(Q_MIN, Q_MAX, size=(N, 7))
+    compiled, reference = model.min_distances(qs), model._min_distances_numpy(qs)
+    assert np.array_equal(compiled, reference)
+    assert (reference < 0.0).any() and (reference > 0.2).any()
+
+
 def test_no_human_means_infinite_clearance_and_no_hit():
     model = CollisionModel()
     qs = np.random.default_rng(2).uniform(Q_MIN, Q_MAX, size=(50, 7))

@@ -33,6 +33,9 @@ from hrc_motion.core.kinematics import (
 )
 
 EPS = 1e-12
+# Metres: `_clearances` skips a pair only when its lower bound beats the best by this much,
+# far above the rounding of both figures (~1e-16 m at these scales), so the minimum is exact.
+_PRUNE_SLACK = 1e-9
 FRAMES = np.array([c.frame for c in PANDA_CAPSULES], dtype=np.int64)
 LOCAL_HOMOGENEOUS = np.ascontiguousarray(np.concatenate(
     [np.swapaxes(np.stack([np.array([c.start, c.end], dtype=np.float64)
@@ -157,17 +160,61 @@ def _axis_distance(p00, p01, p02, p10, p11, p12, q00, q01, q02, q10, q11, q12):
 
 
 @numba.njit(cache=True, nogil=True)
+def _bounding_sphere(s, e, radius):
+    """(centre x, y, z, reach): a ball about the segment's midpoint holding the capsule."""
+    x, y, z = e[0] - s[0], e[1] - s[1], e[2] - s[2]
+    return (0.5 * (s[0] + e[0]), 0.5 * (s[1] + e[1]), 0.5 * (s[2] + e[2]),
+            0.5 * np.sqrt(x * x + y * y + z * z) + radius)
+
+
+@numba.njit(cache=True, nogil=True)
 def _clearances(segments, grasp, radii, human_start, human_end, human_radius, held_radius):
     """(N,) min over robot capsules (and the held sphere when held_radius > 0) of the surface
-    distance to the human primitives (collision.py's ``min_distances``)."""
+    distance to the human primitives (collision.py's ``min_distances``).
+
+    The same minimum as every pair's distance, with fewer pairs: a pair's surface distance is
+    at least its bounding balls' gap, so a pair whose gap exceeds the best distance so far
+    (by ``_PRUNE_SLACK``, far above the rounding of either figure) cannot be the minimum and
+    is skipped; the pair of the smallest gap is measured first, so the best is small early."""
     n, links = segments.shape[0], segments.shape[1]
     humans = human_start.shape[0]
+    human_ball = np.empty((humans, 4))
+    for h in range(humans):
+        human_ball[h] = _bounding_sphere(human_start[h], human_end[h], human_radius[h])
+    link_ball = np.empty((links, 4))
     out = np.empty(n)
     for m in range(n):
+        # The pair of the smallest bounding-ball gap first.
+        first_link, first_human, first_gap = -1, -1, np.inf
+        for link in range(links):
+            link_ball[link] = _bounding_sphere(segments[m, link, 0], segments[m, link, 1],
+                                               radii[link])
+            for h in range(humans):
+                g0 = link_ball[link, 0] - human_ball[h, 0]
+                g1 = link_ball[link, 1] - human_ball[h, 1]
+                g2 = link_ball[link, 2] - human_ball[h, 2]
+                gap = (np.sqrt(g0 * g0 + g1 * g1 + g2 * g2) - link_ball[link, 3]
+                       - human_ball[h, 3])
+                if gap < first_gap:
+                    first_link, first_human, first_gap = link, h, gap
         best = np.inf
+        if first_link >= 0:
+            s, e = segments[m, first_link, 0], segments[m, first_link, 1]
+            hs, he = human_start[first_human], human_end[first_human]
+            best = (_axis_distance(s[0], s[1], s[2], e[0], e[1], e[2],
+                                   hs[0], hs[1], hs[2], he[0], he[1], he[2])
+                    - radii[first_link] - human_radius[first_human])
         for link in range(links):
             s, e = segments[m, link, 0], segments[m, link, 1]
             for h in range(humans):
+                limit = best + _PRUNE_SLACK + link_ball[link, 3] + human_ball[h, 3]
+                if limit < 0.0:
+                    continue  # the gap is >= 0 > limit: farther than the best
+                g0 = link_ball[link, 0] - human_ball[h, 0]
+                g1 = link_ball[link, 1] - human_ball[h, 1]
+                g2 = link_ball[link, 2] - human_ball[h, 2]
+                if g0 * g0 + g1 * g1 + g2 * g2 > limit * limit:
+                    continue  # the gap exceeds the best: this pair is not the minimum
                 hs, he = human_start[h], human_end[h]
                 axis = _axis_distance(s[0], s[1], s[2], e[0], e[1], e[2],
                                       hs[0], hs[1], hs[2], he[0], he[1], he[2])

@@ -20,7 +20,8 @@ def per_tick_waypoints(path: np.ndarray, max_step: np.ndarray) -> np.ndarray:
     path = np.asarray(path, dtype=float)
     if len(path) < 2:
         return np.empty((0, path.shape[-1]))
-    max_step = np.broadcast_to(np.asarray(max_step, dtype=float), path.shape[-1:])
+    if np.ndim(max_step) == 0:
+        max_step = np.full(path.shape[-1], max_step, dtype=float)
     waypoints, total = kernels.per_tick_waypoints(path, max_step)
     if total < 0:  # a non-finite tick time: numpy's own error
         return _per_tick_waypoints_numpy(path, max_step)
