@@ -103,9 +103,16 @@ def frames(q: np.ndarray, finger: float) -> np.ndarray:
     """(13, 4, 4) link frames of one (7,) configuration (`_frames`: the same bits as
     kinematics.forward_kinematics_batch)."""
     out = np.empty((13, 4, 4))
-    _frames(np.ascontiguousarray(q, dtype=np.float64).reshape(7), float(finger), _JOINT_COS,
-            _JOINT_SIN, _JOINT_ONE, _FLANGE, _HAND, _GRASP_IN_HAND, FINGER_BASE_Z, out)
+    _frames(_writable(q).reshape(7), float(finger), _JOINT_COS, _JOINT_SIN, _JOINT_ONE,
+            _FLANGE, _HAND, _GRASP_IN_HAND, FINGER_BASE_Z, out)
     return out
+
+
+def _writable(array) -> np.ndarray:
+    """``array`` as a C-contiguous, writable float64 array (a copy only when needed): numba
+    compiles a kernel once per argument type, and a read-only array (Q_HOME) is another."""
+    array = np.ascontiguousarray(array, dtype=np.float64)
+    return array if array.flags.writeable else array.copy()
 
 
 @numba.njit(cache=True, nogil=True)
@@ -557,8 +564,7 @@ def _per_tick_waypoints(path, max_step):
 
 def per_tick_waypoints(path: np.ndarray, max_step: np.ndarray):
     """`_per_tick_waypoints` of a (N >= 2, D) path and (D,) steps: (waypoints, K)."""
-    return _per_tick_waypoints(np.ascontiguousarray(path, dtype=np.float64),
-                               np.ascontiguousarray(max_step, dtype=np.float64))
+    return _per_tick_waypoints(_writable(path), _writable(max_step))
 
 
 @numba.njit(cache=True, nogil=True)
