@@ -1,11 +1,13 @@
-"""Compiled (numba) twins of the collision model's hot numpy kernels: FK to capsule axes, and
-the robot-human clearance of N configurations in one call.
+"""Compiled (numba) twins of the motion stack's hot numpy kernels: FK to capsule axes, the
+robot-human clearance of N configurations in one call, the arm sweeps and the per-tick time
+parametrisation of a joint path.
 
-They reproduce the numpy code of kinematics.py, collision.py and hrc_domain.geometry bit for
-bit on this project's machines (numpy's small matrix products go to OpenBLAS, whose kernels
-accumulate ``c = a0 b0``, then ``c = fma(a_k, b_k, c)``; the element-wise steps are done in
-numpy's order), which is what keeps a seeded run's every float the same whichever path ran
-(tests/motion/test_kernels.py compares them on random inputs, bitwise and to 1e-9 m).
+They reproduce the numpy code of kinematics.py, collision.py, arm_prediction.py, waypoints.py
+and hrc_domain.geometry bit for bit on this project's machines (numpy's small matrix products
+go to OpenBLAS, whose kernels accumulate ``c = a0 b0``, then ``c = fma(a_k, b_k, c)``; the
+element-wise steps are done in numpy's order), which is what keeps a seeded run's every float
+the same whichever path ran (tests/motion/test_kernels.py compares them on random inputs,
+bitwise and to 1e-9 m).
 
 numba is a pinned dependency; the compiled code is cached on disk (``cache=True``).
 """
@@ -31,6 +33,9 @@ from hrc_motion.core.kinematics import (
 )
 
 EPS = 1e-12
+# Metres: `_clearances` skips a pair only when its lower bound beats the best by this much,
+# far above the rounding of both figures (~1e-16 m at these scales), so the minimum is exact.
+_PRUNE_SLACK = 1e-9
 FRAMES = np.array([c.frame for c in PANDA_CAPSULES], dtype=np.int64)
 LOCAL_HOMOGENEOUS = np.ascontiguousarray(np.concatenate(
     [np.swapaxes(np.stack([np.array([c.start, c.end], dtype=np.float64)
@@ -94,6 +99,22 @@ def _frames(q, finger, joint_cos, joint_sin, joint_one, flange, hand, grasp_in_h
     _matmul4(out[9], shift, out[12])
 
 
+def frames(q: np.ndarray, finger: float) -> np.ndarray:
+    """(13, 4, 4) link frames of one (7,) configuration (`_frames`: the same bits as
+    kinematics.forward_kinematics_batch)."""
+    out = np.empty((13, 4, 4))
+    _frames(_writable(q).reshape(7), float(finger), _JOINT_COS, _JOINT_SIN, _JOINT_ONE,
+            _FLANGE, _HAND, _GRASP_IN_HAND, FINGER_BASE_Z, out)
+    return out
+
+
+def _writable(array) -> np.ndarray:
+    """``array`` as a C-contiguous, writable float64 array (a copy only when needed): numba
+    compiles a kernel once per argument type, and a read-only array (Q_HOME) is another."""
+    array = np.ascontiguousarray(array, dtype=np.float64)
+    return array if array.flags.writeable else array.copy()
+
+
 @numba.njit(cache=True, nogil=True)
 def _segments(qs, finger, frame_of, local, joint_cos, joint_sin, joint_one, flange, hand,
               grasp_in_hand, finger_z, grasp_frame):
@@ -146,17 +167,61 @@ def _axis_distance(p00, p01, p02, p10, p11, p12, q00, q01, q02, q10, q11, q12):
 
 
 @numba.njit(cache=True, nogil=True)
+def _bounding_sphere(s, e, radius):
+    """(centre x, y, z, reach): a ball about the segment's midpoint holding the capsule."""
+    x, y, z = e[0] - s[0], e[1] - s[1], e[2] - s[2]
+    return (0.5 * (s[0] + e[0]), 0.5 * (s[1] + e[1]), 0.5 * (s[2] + e[2]),
+            0.5 * np.sqrt(x * x + y * y + z * z) + radius)
+
+
+@numba.njit(cache=True, nogil=True)
 def _clearances(segments, grasp, radii, human_start, human_end, human_radius, held_radius):
     """(N,) min over robot capsules (and the held sphere when held_radius > 0) of the surface
-    distance to the human primitives (collision.py's ``min_distances``)."""
+    distance to the human primitives (collision.py's ``min_distances``).
+
+    The same minimum as every pair's distance, with fewer pairs: a pair's surface distance is
+    at least its bounding balls' gap, so a pair whose gap exceeds the best distance so far
+    (by ``_PRUNE_SLACK``, far above the rounding of either figure) cannot be the minimum and
+    is skipped; the pair of the smallest gap is measured first, so the best is small early."""
     n, links = segments.shape[0], segments.shape[1]
     humans = human_start.shape[0]
+    human_ball = np.empty((humans, 4))
+    for h in range(humans):
+        human_ball[h] = _bounding_sphere(human_start[h], human_end[h], human_radius[h])
+    link_ball = np.empty((links, 4))
     out = np.empty(n)
     for m in range(n):
+        # The pair of the smallest bounding-ball gap first.
+        first_link, first_human, first_gap = -1, -1, np.inf
+        for link in range(links):
+            link_ball[link] = _bounding_sphere(segments[m, link, 0], segments[m, link, 1],
+                                               radii[link])
+            for h in range(humans):
+                g0 = link_ball[link, 0] - human_ball[h, 0]
+                g1 = link_ball[link, 1] - human_ball[h, 1]
+                g2 = link_ball[link, 2] - human_ball[h, 2]
+                gap = (np.sqrt(g0 * g0 + g1 * g1 + g2 * g2) - link_ball[link, 3]
+                       - human_ball[h, 3])
+                if gap < first_gap:
+                    first_link, first_human, first_gap = link, h, gap
         best = np.inf
+        if first_link >= 0:
+            s, e = segments[m, first_link, 0], segments[m, first_link, 1]
+            hs, he = human_start[first_human], human_end[first_human]
+            best = (_axis_distance(s[0], s[1], s[2], e[0], e[1], e[2],
+                                   hs[0], hs[1], hs[2], he[0], he[1], he[2])
+                    - radii[first_link] - human_radius[first_human])
         for link in range(links):
             s, e = segments[m, link, 0], segments[m, link, 1]
             for h in range(humans):
+                limit = best + _PRUNE_SLACK + link_ball[link, 3] + human_ball[h, 3]
+                if limit < 0.0:
+                    continue  # the gap is >= 0 > limit: farther than the best
+                g0 = link_ball[link, 0] - human_ball[h, 0]
+                g1 = link_ball[link, 1] - human_ball[h, 1]
+                g2 = link_ball[link, 2] - human_ball[h, 2]
+                if g0 * g0 + g1 * g1 + g2 * g2 > limit * limit:
+                    continue  # the gap exceeds the best: this pair is not the minimum
                 hs, he = human_start[h], human_end[h]
                 axis = _axis_distance(s[0], s[1], s[2], e[0], e[1], e[2],
                                       hs[0], hs[1], hs[2], he[0], he[1], he[2])
@@ -437,6 +502,7 @@ def warm_up() -> None:
     point = np.zeros((1, 3))
     one = np.ones(1)
     segments, grasp = segments_and_grasp(qs, 0.04)
+    frames(qs[0], 0.04)
     clearances(segments, grasp, point, point + 0.1, one * 0.05, 0.05)
     human_hits(segments, point, point + 0.1, one * 0.05, point, one, 0.02)
     pairs = np.array([[1, 8]])
@@ -447,6 +513,58 @@ def warm_up() -> None:
     change = np.full((2, 3), 0.01)
     swept(point, point, one, change, 1.0, 0.005, 2, 1e-6)
     moved(point, point, change, 1.0, 0.005)
+    per_tick_waypoints(np.vstack([qs, qs + 0.1]), np.full(7, 0.05))
+
+
+@numba.njit(cache=True, nogil=True)
+def _per_tick_waypoints(path, max_step):
+    """waypoints.py's ``_per_tick_waypoints_numpy`` of a (N >= 2, D) path: the same
+    cumulative tick time (a running sum), linspace samples (``k * step``, the last one the
+    end) and np.interp rule (the segment's slope times the offset from its start, plus its
+    start value; a sample on a knot takes the knot's value). Returns (waypoints (K, D), K),
+    K = -1 when the path's tick time is not finite (the caller raises numpy's error)."""
+    n, dof = path.shape
+    elapsed = np.empty(n)
+    elapsed[0] = 0.0
+    for i in range(n - 1):
+        ticks = abs(path[i + 1, 0] - path[i, 0]) / max_step[0]
+        for j in range(1, dof):
+            t = abs(path[i + 1, j] - path[i, j]) / max_step[j]
+            if t > ticks or t != t:
+                ticks = t
+        elapsed[i + 1] = ticks if i == 0 else elapsed[i] + ticks
+    end = elapsed[n - 1]
+    if not np.isfinite(end):
+        return np.empty((0, dof)), -1
+    total = int(np.ceil(end - 1e-9))
+    waypoints = np.empty((total, dof))
+    if total == 0:
+        return waypoints, 0
+    step = end / total
+    j = 0
+    for k in range(total):
+        x = end if k == total - 1 else (k + 1) * step
+        while j + 1 < n and elapsed[j + 1] <= x:
+            j += 1
+        for c in range(dof):
+            if j == n - 1 or elapsed[j] == x:
+                value = path[j, c]
+            else:
+                slope = (path[j + 1, c] - path[j, c]) / (elapsed[j + 1] - elapsed[j])
+                value = slope * (x - elapsed[j]) + path[j, c]
+                if value != value:
+                    value = slope * (x - elapsed[j + 1]) + path[j + 1, c]
+                    if value != value and path[j, c] == path[j + 1, c]:
+                        value = path[j, c]
+            waypoints[k, c] = value
+    for c in range(dof):
+        waypoints[total - 1, c] = path[n - 1, c]
+    return waypoints, total
+
+
+def per_tick_waypoints(path: np.ndarray, max_step: np.ndarray):
+    """`_per_tick_waypoints` of a (N >= 2, D) path and (D,) steps: (waypoints, K)."""
+    return _per_tick_waypoints(_writable(path), _writable(max_step))
 
 
 @numba.njit(cache=True, nogil=True)
