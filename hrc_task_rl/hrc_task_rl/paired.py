@@ -42,7 +42,7 @@ from .compare import (
 )
 from .core.parallel import map_chunks, uses_ray
 from .core.seeds import parse_seeds
-from .core.strategies import LEARNED_NAMES, STRATEGY_NAMES, YARDSTICK_NAMES
+from .core.strategies import ALL_NAMES
 from .policies import default_policy_path, model_observation
 
 METRICS = ("failures", "replans", "blocks_per_minute")
@@ -56,9 +56,8 @@ HUMAN_MODELS = ("gaussian", "uniform")
 def parse_strategy(label: str) -> tuple[str, str | None]:
     """``"logical"`` → (logical, None); ``"ppo:PATH"`` → (ppo, PATH); ``"learned:PATH"``."""
     name, _, model = label.partition(":")
-    if name not in STRATEGY_NAMES + LEARNED_NAMES + YARDSTICK_NAMES:
-        raise ValueError(f"unknown strategy {name!r}; choose from "
-                         f"{STRATEGY_NAMES + LEARNED_NAMES + YARDSTICK_NAMES} "
+    if name not in ALL_NAMES:
+        raise ValueError(f"unknown strategy {name!r}; choose from {ALL_NAMES} "
                          "(ppo as ppo:PATH, learned as learned:PATH)")
     if name in ("ppo", "learned"):
         if not model and name == "ppo":
@@ -173,7 +172,7 @@ def read_rows(paths: list[Path]) -> list[dict]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="paired", description=__doc__.split("\n")[0])
     parser.add_argument("--strategies", default="logical,oracle,random",
-                        help="comma-separated: random, logical, sequential, oracle, "
+                        help="comma-separated: random, logical, sequential, contested[_*], oracle, "
                         "oracle_rollout, ppo:PATH")
     parser.add_argument("--reference", default="logical", help="the strategy paired against")
     parser.add_argument("--seeds", default="test", help="validation | test[:N] | A-B | a,b")

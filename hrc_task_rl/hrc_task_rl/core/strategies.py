@@ -13,6 +13,10 @@ Algorithm 2's nearest-block assignment gives it that block.
 ``learned`` (:mod:`hrc_task_rl.core.success_model`): the accessible block with the highest
 learned probability that its pick-and-drop succeeds.
 
+``contested`` and its variants (:data:`CONTESTED_NAMES`, :mod:`hrc_task_rl.core.contested`):
+of the accessible blocks, the one the human's remembered working area contests most (keep the
+blocks the human does not reach for the end of the episode).
+
 Yardsticks (:data:`YARDSTICK_NAMES`, not for the live graph, :mod:`hrc_task_rl.core.oracle`):
 ``oracle`` knows the twin's future human motion; ``oracle_rollout`` tries every accessible
 block in a copy of the twin and takes the best outcome.
@@ -34,7 +38,11 @@ from .types import GoalCheck
 STRATEGY_NAMES = ("ppo", "random", "logical", "sequential")
 # In-process only until the graph's task_planner loads them.
 LEARNED_NAMES = ("learned",)
+# In-process only until the graph's task_planner loads them; parameters per name in
+# core.contested.CONTESTED_VARIANTS.
+CONTESTED_NAMES = ("contested", "contested_nobar", "contested_memory", "contested_occupancy")
 YARDSTICK_NAMES = ("oracle", "oracle_rollout")
+ALL_NAMES = STRATEGY_NAMES + LEARNED_NAMES + CONTESTED_NAMES + YARDSTICK_NAMES
 
 
 @dataclass(frozen=True)
@@ -165,9 +173,9 @@ class PpoStrategy:
 
 def make_strategy(name: str, actions: ActionMap, goal_check: GoalCheck,
                   seed: int | None = None, model=None, max_steps: int = 20) -> Strategy:
-    """Build a strategy by name (:data:`STRATEGY_NAMES`, :data:`LEARNED_NAMES` or
-    :data:`YARDSTICK_NAMES`); ``model`` for ``ppo`` and ``learned``, ``max_steps`` (the
-    episode's step budget) for ``learned``."""
+    """Build a strategy by name (:data:`STRATEGY_NAMES`, :data:`LEARNED_NAMES`,
+    :data:`CONTESTED_NAMES` or :data:`YARDSTICK_NAMES`); ``model`` for ``ppo`` and ``learned``,
+    ``max_steps`` (the episode's step budget) for ``learned`` and ``contested*``."""
     if name == "random":
         return RandomStrategy(actions, seed)
     if name == "logical":
@@ -186,6 +194,10 @@ def make_strategy(name: str, actions: ActionMap, goal_check: GoalCheck,
 
         return LearnedStrategy(actions, goal_check, model, BlockFeatures(actions.scene,
                                                                          max_steps))
+    if name in CONTESTED_NAMES:
+        from .contested import CONTESTED_VARIANTS, ContestedStrategy
+
+        return ContestedStrategy(actions, goal_check, CONTESTED_VARIANTS[name], max_steps, name)
     if name == "oracle":
         from .oracle import OracleStrategy
 
@@ -195,4 +207,4 @@ def make_strategy(name: str, actions: ActionMap, goal_check: GoalCheck,
 
         return RolloutOracleStrategy(actions, goal_check)
     raise ValueError(f"unknown strategy {name!r}; choose one of "
-                     f"{STRATEGY_NAMES + LEARNED_NAMES + YARDSTICK_NAMES}")
+                     f"{ALL_NAMES}")

@@ -1,0 +1,156 @@
+"""``contested*``: take the blocks where the human works while they are free, keep the rest.
+
+Why: with the human's arms working around one area, the failures of logical picking come
+from the end of an episode — the blocks left are the ones the arms cover for the rest of the
+step budget (docs/results/planner/README.md: choosing the safest block now halves replans
+and does not reduce failures; the forecast oracle's "most contested first" does). These
+strategies make that whole-episode choice without a forecast, from what the robot perceives:
+the task objects (block poses), the human arms' capsules with their stamp, and the goal check
+(the same inputs as ``logical`` and ``learned``; nothing from simulator truth).
+
+Rule, per decision:
+
+1. remember the arms seen (:class:`~hrc_task_rl.core.block_features.BlockFeatures` for the
+   hands; the whole arm states for ``occupancy``);
+2. candidates = the blocks the goal check finds free now
+   (:func:`~hrc_task_rl.core.strategies.free_blocks`); of those, the *clear* ones: no hand
+   centre nor forearm axis nearer than ``clearance`` to the block's centre now (near an arm
+   the executor stands and slows, so a task started there tends to fail midway); all
+   candidates when none is clear;
+3. a block chosen at the previous decision and still on the table (its task failed) is
+   passed over while another candidate is left, so a rule this deterministic does not spend
+   the budget on one block;
+4. the most contested candidate by ``score`` (ties: nearest ``hand_mean``, then lowest id):
+
+   - ``hand_mean``: nearest to the decayed mean of the hands over the episode (where the
+     human works);
+   - ``hand_memory``: nearest to a remembered hand position, older memories counting as
+     farther (:mod:`~hrc_task_rl.core.block_features`);
+   - ``occupancy``: the largest decayed fraction of the remembered arm states whose goal
+     check finds the block occupied (weight ``exp(−age / occupancy_tau)``);
+
+5. no block free: the lowest-id block. The env finds its goal occupied and holds
+   ``occupied_hold`` without moving, whichever block was named (its goal check is this one,
+   on the same arms), so the choice changes nothing.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from hrc_domain.types import HumanArmsState
+
+from .block_features import FEATURE_NAMES, BlockFeatures
+from .grid import ActionMap
+from .strategies import free_blocks
+from .types import GoalCheck
+
+SCORES = ("hand_mean", "hand_memory", "occupancy")
+_COLUMN = {name: FEATURE_NAMES.index(name) for name in FEATURE_NAMES}
+
+
+@dataclass(frozen=True)
+class ContestedParams:
+    """Parameters of a contested-first strategy.
+
+    Attributes:
+        score: how contested a block is (:data:`SCORES`).
+        clearance: metres; a free block with a hand centre or forearm axis nearer than this
+            now is taken only when no free block is clear (0: no bar).
+        memory_tau: seconds; decay of the hand memory and of the hands' mean.
+        occupancy_tau: seconds; decay of the remembered arm states (``occupancy`` only).
+    """
+
+    score: str = "hand_mean"
+    clearance: float = 0.10
+    memory_tau: float = 30.0
+    occupancy_tau: float = 30.0
+
+    def __post_init__(self) -> None:
+        if self.score not in SCORES:
+            raise ValueError(f"score must be one of {SCORES}, got {self.score!r}")
+        if not (math.isfinite(self.clearance) and self.clearance >= 0):
+            raise ValueError(f"clearance must be finite and >= 0 m, got {self.clearance}")
+        for name in ("memory_tau", "occupancy_tau"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be finite and > 0 s, got {value}")
+
+
+# The named strategies (make_strategy, paired): one rule, the variants measured on validation
+# seeds (docs/results/planner/README.md).
+CONTESTED_VARIANTS = {
+    "contested": ContestedParams(),
+    "contested_nobar": ContestedParams(clearance=0.0),
+    "contested_memory": ContestedParams(score="hand_memory"),
+    "contested_occupancy": ContestedParams(score="occupancy"),
+}
+
+
+class ContestedStrategy:
+    """The most contested block of those free now (module doc).
+
+    Args:
+        actions: action ↔ table mapping.
+        goal_check: the env's goal check.
+        params: :class:`ContestedParams`.
+        max_steps: the episode's step budget (the features' ``steps_left``; unused by the
+            rule, kept so the rows are the features' everywhere).
+        name: the strategy's name in records.
+    """
+
+    def __init__(self, actions: ActionMap, goal_check: GoalCheck,
+                 params: ContestedParams = ContestedParams(), max_steps: int = 20,
+                 name: str = "contested") -> None:
+        self.actions, self.goal_check, self.params, self.name = actions, goal_check, params, name
+        self.features = BlockFeatures(actions.scene, max_steps, params.memory_tau)
+        self._arms: list[HumanArmsState] = []
+        self._last_choice: int | None = None
+
+    def reset(self, seed: int | None = None) -> None:
+        self.features.reset()
+        self._arms.clear()
+        self._last_choice = None
+
+    def act(self, view) -> np.ndarray:
+        self.features.observe(view.arms)
+        if self._arms and float(view.arms.stamp) <= float(self._arms[-1].stamp):
+            self._arms[-1] = view.arms
+        else:
+            self._arms.append(view.arms)
+        if not view.blocks:
+            return np.zeros(2, dtype=np.float32)
+        block = self.choose(view)
+        self._last_choice = block.id
+        return self.actions.to_action(block.position[:2])
+
+    def choose(self, view):
+        """The chosen block of ``view.blocks`` (call after the arms were observed)."""
+        free = free_blocks(view, self.goal_check)
+        if not free:
+            return view.blocks[0]
+        rows = self.features.rows(free, view.arms, 0)
+        near_now = np.minimum(rows[:, _COLUMN["hand_now"]], rows[:, _COLUMN["forearm_now"]])
+        keep = near_now >= self.params.clearance
+        if not keep.any():
+            keep[:] = True
+        retry = np.array([block.id == self._last_choice for block in free])
+        if (keep & ~retry).any():
+            keep &= ~retry
+        hand_mean = rows[:, _COLUMN["hand_mean"]]
+        if self.params.score == "occupancy":
+            contest = -self._occupancy(free, float(view.arms.stamp))
+        else:
+            contest = rows[:, _COLUMN[self.params.score]]
+        index = [i for i in np.lexsort((hand_mean, contest)) if keep[i]][0]
+        return free[int(index)]
+
+    def _occupancy(self, blocks, now: float) -> np.ndarray:
+        """(len(blocks),) decayed fraction of the remembered arm states occupying each goal."""
+        weights = np.array([math.exp(-max(0.0, now - float(a.stamp)) / self.params.occupancy_tau)
+                            for a in self._arms])
+        occupied = np.array([[bool(self.goal_check(block, arms)) for arms in self._arms]
+                             for block in blocks], dtype=np.float64)
+        return occupied @ weights / weights.sum()
