@@ -172,8 +172,8 @@ def read_rows(paths: list[Path]) -> list[dict]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="paired", description=__doc__.split("\n")[0])
     parser.add_argument("--strategies", default="logical,oracle,random",
-                        help="comma-separated: random, logical, sequential, contested[_*], oracle, "
-                        "oracle_rollout, ppo:PATH")
+                        help="comma-separated: random, logical, sequential, contested[_*], "
+                        "oracle, oracle_rollout, ppo:PATH, learned:PATH")
     parser.add_argument("--reference", default="logical", help="the strategy paired against")
     parser.add_argument("--seeds", default="test", help="validation | test[:N] | A-B | a,b")
     parser.add_argument("--human", default="gaussian",

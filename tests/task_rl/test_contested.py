@@ -135,3 +135,15 @@ def test_every_name_has_parameters_and_bad_parameters_are_refused():
         ContestedParams(clearance=-0.1)
     with pytest.raises(ValueError, match="occupancy_tau"):
         ContestedParams(occupancy_tau=0.0)
+
+
+def test_on_the_twin_a_seed_gives_the_same_episode():
+    from hrc_task_rl.compare import evaluate_strategy
+    from hrc_task_rl.paired import PROTOCOL_MOTION
+
+    env = {"physics": "kinematic", "num_to_pick": 2, "max_steps": 3, "motion": PROTOCOL_MOTION}
+    first, second = (evaluate_strategy("contested", [4000], env) for _ in range(2))
+    assert first == second
+    episode = first[0]
+    assert episode.strategy == "contested" and episode.contacts == 0
+    assert episode.failures == episode.steps - episode.picked
