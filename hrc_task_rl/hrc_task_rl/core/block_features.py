@@ -72,17 +72,10 @@ class BlockFeatures:
     def rows(self, blocks: Sequence[Block], arms: HumanArmsState,
              steps_taken: int) -> np.ndarray:
         """(len(blocks), len(FEATURE_NAMES)) float64 feature rows, in ``blocks`` order."""
-        xy = np.array([b.position[:2] for b in blocks], dtype=np.float64).reshape(-1, 2)
+        xy = block_xy(blocks)
         out = np.empty((len(xy), len(FEATURE_NAMES)))
-        hands = _hand_centres(arms)
-        forearms = [c for c in arms.capsules if c.kind == CapsuleKind.CYLINDER]
+        out[:, :2] = arm_distances(xy, arms)
         now = float(arms.stamp)
-        for i, point in enumerate(xy):
-            out[i, 0] = min([FAR] + [float(np.linalg.norm(point - h)) for h in hands])
-            flat = np.append(point, 0.0)  # the point as a zero-length segment in the plane
-            out[i, 1] = min([FAR] + [segment_distance_one(
-                flat, flat, np.append(c.start[:2], 0.0), np.append(c.end[:2], 0.0))
-                for c in forearms])
         memory, weights, mean_sum = np.full(len(xy), FAR), 0.0, np.zeros(2)
         for stamp, seen in self._memory:
             if not len(seen):
@@ -99,6 +92,26 @@ class BlockFeatures:
         out[:, 5] = np.linalg.norm(xy - self.bin_xy, axis=1)
         out[:, 6] = max(0, self.max_steps - int(steps_taken)) / self.max_steps
         return out
+
+
+def block_xy(blocks: Sequence[Block]) -> np.ndarray:
+    """(n, 2) table-plane centres of ``blocks``."""
+    return np.array([b.position[:2] for b in blocks], dtype=np.float64).reshape(-1, 2)
+
+
+def arm_distances(xy: np.ndarray, arms: HumanArmsState) -> np.ndarray:
+    """(n, 2) table-plane distances from each point of ``xy`` (n, 2) to the nearest hand centre
+    and to the nearest forearm axis of ``arms``, metres, clipped at :data:`FAR`."""
+    hands = _hand_centres(arms)
+    forearms = [(np.append(c.start[:2], 0.0), np.append(c.end[:2], 0.0))
+                for c in arms.capsules if c.kind == CapsuleKind.CYLINDER]
+    out = np.full((len(xy), 2), FAR)
+    for i, point in enumerate(xy):
+        out[i, 0] = min([FAR] + [float(np.linalg.norm(point - h)) for h in hands])
+        flat = np.append(point, 0.0)  # the point as a zero-length segment in the plane
+        out[i, 1] = min([FAR] + [segment_distance_one(flat, flat, start, end)
+                                 for start, end in forearms])
+    return out
 
 
 def _hand_centres(arms: HumanArmsState) -> np.ndarray:

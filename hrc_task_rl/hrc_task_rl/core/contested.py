@@ -20,7 +20,7 @@ Rule, per decision:
 3. a block chosen at the previous decision and still on the table (its task failed) is
    passed over while another candidate is left, so a rule this deterministic does not spend
    the budget on one block;
-4. the most contested candidate by ``score`` (ties: nearest ``hand_mean``, then lowest id):
+4. the most contested candidate by ``score`` (ties: by ``tie_break``, then lowest id):
 
    - ``hand_mean``: nearest to the decayed mean of the hands over the episode (where the
      human works);
@@ -28,6 +28,10 @@ Rule, per decision:
      farther (:mod:`~hrc_task_rl.core.block_features`);
    - ``occupancy``: the largest decayed fraction of the remembered arm states whose goal
      check finds the block occupied (weight ``exp(−age / occupancy_tau)``);
+   - ``arm_distance``: the smallest decayed mean, over the remembered arm states (same
+     weights), of the table-plane distance to the nearest hand centre or forearm axis — the
+     forearms cover the table between the hands and the person, where the hands' mean does
+     not look;
 
 5. no block free: the lowest-id block. The env finds its goal occupied and holds
    ``occupied_hold`` without moving, whichever block was named (its goal check is this one,
@@ -42,12 +46,12 @@ from dataclasses import dataclass
 import numpy as np
 from hrc_domain.types import HumanArmsState
 
-from .block_features import FEATURE_NAMES, BlockFeatures
+from .block_features import FEATURE_NAMES, BlockFeatures, arm_distances, block_xy
 from .grid import ActionMap
 from .strategies import free_blocks
 from .types import GoalCheck
 
-SCORES = ("hand_mean", "hand_memory", "occupancy")
+SCORES = ("hand_mean", "hand_memory", "occupancy", "arm_distance")
 _COLUMN = {name: FEATURE_NAMES.index(name) for name in FEATURE_NAMES}
 
 
@@ -57,20 +61,24 @@ class ContestedParams:
 
     Attributes:
         score: how contested a block is (:data:`SCORES`).
+        tie_break: the score that orders ties of ``score`` (:data:`SCORES`).
         clearance: metres; a free block with a hand centre or forearm axis nearer than this
             now is taken only when no free block is clear (0: no bar).
         memory_tau: seconds; decay of the hand memory and of the hands' mean.
-        occupancy_tau: seconds; decay of the remembered arm states (``occupancy`` only).
+        occupancy_tau: seconds; decay of the remembered arm states (``occupancy``,
+            ``arm_distance``).
     """
 
     score: str = "hand_mean"
+    tie_break: str = "hand_mean"
     clearance: float = 0.10
     memory_tau: float = 30.0
     occupancy_tau: float = 30.0
 
     def __post_init__(self) -> None:
-        if self.score not in SCORES:
-            raise ValueError(f"score must be one of {SCORES}, got {self.score!r}")
+        for name in ("score", "tie_break"):
+            if getattr(self, name) not in SCORES:
+                raise ValueError(f"{name} must be one of {SCORES}, got {getattr(self, name)!r}")
         if not (math.isfinite(self.clearance) and self.clearance >= 0):
             raise ValueError(f"clearance must be finite and >= 0 m, got {self.clearance}")
         for name in ("memory_tau", "occupancy_tau"):
@@ -86,6 +94,10 @@ CONTESTED_VARIANTS = {
     "contested_nobar": ContestedParams(clearance=0.0),
     "contested_memory": ContestedParams(score="hand_memory"),
     "contested_occupancy": ContestedParams(score="occupancy"),
+    "contested_arms": ContestedParams(score="arm_distance", tie_break="arm_distance",
+                                      clearance=0.15),
+    "contested_occupancy_clear": ContestedParams(score="occupancy", tie_break="arm_distance",
+                                                 clearance=0.20),
 }
 
 
@@ -139,18 +151,31 @@ class ContestedStrategy:
         retry = np.array([block.id == self._last_choice for block in free])
         if (keep & ~retry).any():
             keep &= ~retry
-        hand_mean = rows[:, _COLUMN["hand_mean"]]
-        if self.params.score == "occupancy":
-            contest = -self._occupancy(free, float(view.arms.stamp))
-        else:
-            contest = rows[:, _COLUMN[self.params.score]]
-        index = [i for i in np.lexsort((hand_mean, contest)) if keep[i]][0]
+        now = float(view.arms.stamp)
+        contest, ties = (self._contest(name, free, rows, now)
+                         for name in (self.params.score, self.params.tie_break))
+        index = [i for i in np.lexsort((ties, contest)) if keep[i]][0]
         return free[int(index)]
+
+    def _contest(self, score: str, blocks, rows: np.ndarray, now: float) -> np.ndarray:
+        """(len(blocks),) ``score`` of each block, lower = more contested."""
+        if score == "occupancy":
+            return -self._occupancy(blocks, now)
+        if score == "arm_distance":
+            xy = block_xy(blocks)
+            distances = np.array([arm_distances(xy, arms).min(axis=1) for arms in self._arms])
+            weights = self._weights(now)
+            return weights @ distances / weights.sum()
+        return rows[:, _COLUMN[score]]
+
+    def _weights(self, now: float) -> np.ndarray:
+        """(remembered states,) decay weights ``exp(−age / occupancy_tau)``."""
+        return np.array([math.exp(-max(0.0, now - float(a.stamp)) / self.params.occupancy_tau)
+                         for a in self._arms])
 
     def _occupancy(self, blocks, now: float) -> np.ndarray:
         """(len(blocks),) decayed fraction of the remembered arm states occupying each goal."""
-        weights = np.array([math.exp(-max(0.0, now - float(a.stamp)) / self.params.occupancy_tau)
-                            for a in self._arms])
+        weights = self._weights(now)
         occupied = np.array([[bool(self.goal_check(block, arms)) for arms in self._arms]
                              for block in blocks], dtype=np.float64)
         return occupied @ weights / weights.sum()

@@ -40,7 +40,8 @@ STRATEGY_NAMES = ("ppo", "random", "logical", "sequential")
 LEARNED_NAMES = ("learned",)
 # In-process only until the graph's task_planner loads them; parameters per name in
 # core.contested.CONTESTED_VARIANTS.
-CONTESTED_NAMES = ("contested", "contested_nobar", "contested_memory", "contested_occupancy")
+CONTESTED_NAMES = ("contested", "contested_nobar", "contested_memory", "contested_occupancy",
+                   "contested_arms", "contested_occupancy_clear")
 YARDSTICK_NAMES = ("oracle", "oracle_rollout")
 ALL_NAMES = STRATEGY_NAMES + LEARNED_NAMES + CONTESTED_NAMES + YARDSTICK_NAMES
 
