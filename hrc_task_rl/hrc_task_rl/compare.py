@@ -33,7 +33,8 @@ def evaluate_strategy(name: str, seeds: list[int], env_kwargs: dict,
     try:
         strategy = make_strategy(name, env.task.actions, env.goal_check,
                                  seed=seeds[0] if seeds else 0, model=model,
-                                 max_steps=env.task.max_steps)
+                                 max_steps=env.task.max_steps,
+                                 num_to_pick=env.task.num_to_pick)
         return [run_episode(env, strategy, seed) for seed in seeds]
     finally:
         env.close()

@@ -147,3 +147,17 @@ def test_on_the_twin_a_seed_gives_the_same_episode():
     episode = first[0]
     assert episode.strategy == "contested" and episode.contacts == 0
     assert episode.failures == episode.steps - episode.picked
+
+
+def test_need_aware_risks_the_contested_block_only_when_the_uncontested_do_not_suffice():
+    params = ContestedParams(score="occupancy", tie_break="arm_distance", need_aware=True)
+    enough = ContestedStrategy(ACTIONS, CHECK, params, num_to_pick=2)  # 1 and 6 finish it
+    feed(enough)
+    assert chosen_id(enough.act(view(NOW))) in (1, 6)
+    short = ContestedStrategy(ACTIONS, CHECK, params, num_to_pick=3)  # 4 is needed too
+    feed(short)
+    assert chosen_id(short.act(view(NOW))) == 4
+    with pytest.raises(ValueError, match="uncontested_below"):
+        ContestedParams(uncontested_below=1.5)
+    with pytest.raises(ValueError, match="num_to_pick"):
+        ContestedStrategy(ACTIONS, CHECK, params, num_to_pick=0)

@@ -33,6 +33,12 @@ Rule, per decision:
      forearms cover the table between the hands and the person, where the hands' mean does
      not look;
 
+   With ``need_aware``: when the remaining blocks the goal check found occupied in at most
+   ``uncontested_below`` (decayed fraction) of the remembered arm states are at least the
+   blocks still to pick, the *least* contested candidate instead — the uncontested blocks
+   alone finish the episode, so no contested block is risked (a task started beside the
+   human's working area tends to be cut off by an arm); the most contested only while the
+   uncontested ones would not suffice;
 5. no block free: the lowest-id block. The env finds its goal occupied and holds
    ``occupied_hold`` without moving, whichever block was named (its goal check is this one,
    on the same arms), so the choice changes nothing.
@@ -66,7 +72,10 @@ class ContestedParams:
             now is taken only when no free block is clear (0: no bar).
         memory_tau: seconds; decay of the hand memory and of the hands' mean.
         occupancy_tau: seconds; decay of the remembered arm states (``occupancy``,
-            ``arm_distance``).
+            ``arm_distance``, ``need_aware``).
+        need_aware: least contested first while the uncontested blocks suffice (module doc).
+        uncontested_below: decayed occupancy fraction in [0, 1] up to which a block counts as
+            uncontested (``need_aware``).
     """
 
     score: str = "hand_mean"
@@ -74,6 +83,8 @@ class ContestedParams:
     clearance: float = 0.10
     memory_tau: float = 30.0
     occupancy_tau: float = 30.0
+    need_aware: bool = False
+    uncontested_below: float = 0.1
 
     def __post_init__(self) -> None:
         for name in ("score", "tie_break"):
@@ -81,6 +92,8 @@ class ContestedParams:
                 raise ValueError(f"{name} must be one of {SCORES}, got {getattr(self, name)!r}")
         if not (math.isfinite(self.clearance) and self.clearance >= 0):
             raise ValueError(f"clearance must be finite and >= 0 m, got {self.clearance}")
+        if not 0.0 <= self.uncontested_below <= 1.0:
+            raise ValueError(f"uncontested_below must be in [0, 1], got {self.uncontested_below}")
         for name in ("memory_tau", "occupancy_tau"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
@@ -98,6 +111,8 @@ CONTESTED_VARIANTS = {
                                       clearance=0.15),
     "contested_occupancy_clear": ContestedParams(score="occupancy", tie_break="arm_distance",
                                                  clearance=0.20),
+    "contested_need": ContestedParams(score="occupancy", tie_break="arm_distance",
+                                      clearance=0.20, need_aware=True),
 }
 
 
@@ -110,21 +125,29 @@ class ContestedStrategy:
         params: :class:`ContestedParams`.
         max_steps: the episode's step budget (the features' ``steps_left``; unused by the
             rule, kept so the rows are the features' everywhere).
+        num_to_pick: blocks in the bin that end the episode (``need_aware``: the blocks
+            still to pick are this less the blocks gone from the table since the first
+            decision).
         name: the strategy's name in records.
     """
 
     def __init__(self, actions: ActionMap, goal_check: GoalCheck,
                  params: ContestedParams = ContestedParams(), max_steps: int = 20,
-                 name: str = "contested") -> None:
+                 num_to_pick: int = 6, name: str = "contested") -> None:
+        if num_to_pick < 1:
+            raise ValueError(f"num_to_pick must be >= 1, got {num_to_pick}")
         self.actions, self.goal_check, self.params, self.name = actions, goal_check, params, name
+        self.num_to_pick = int(num_to_pick)
         self.features = BlockFeatures(actions.scene, max_steps, params.memory_tau)
         self._arms: list[HumanArmsState] = []
         self._last_choice: int | None = None
+        self._first_count: int | None = None
 
     def reset(self, seed: int | None = None) -> None:
         self.features.reset()
         self._arms.clear()
         self._last_choice = None
+        self._first_count = None
 
     def act(self, view) -> np.ndarray:
         self.features.observe(view.arms)
@@ -132,6 +155,8 @@ class ContestedStrategy:
             self._arms[-1] = view.arms
         else:
             self._arms.append(view.arms)
+        if self._first_count is None:
+            self._first_count = len(view.blocks)
         if not view.blocks:
             return np.zeros(2, dtype=np.float32)
         block = self.choose(view)
@@ -154,8 +179,17 @@ class ContestedStrategy:
         now = float(view.arms.stamp)
         contest, ties = (self._contest(name, free, rows, now)
                          for name in (self.params.score, self.params.tie_break))
+        if self.params.need_aware and self._uncontested_suffice(view.blocks, now):
+            contest, ties = -contest, -ties
         index = [i for i in np.lexsort((ties, contest)) if keep[i]][0]
         return free[int(index)]
+
+    def _uncontested_suffice(self, blocks, now: float) -> bool:
+        """Whether the uncontested remaining blocks are at least the blocks still to pick."""
+        first = self._first_count if self._first_count is not None else len(blocks)
+        needed = self.num_to_pick - (first - len(blocks))
+        uncontested = self._occupancy(blocks, now) <= self.params.uncontested_below
+        return int(uncontested.sum()) >= needed
 
     def _contest(self, score: str, blocks, rows: np.ndarray, now: float) -> np.ndarray:
         """(len(blocks),) ``score`` of each block, lower = more contested."""

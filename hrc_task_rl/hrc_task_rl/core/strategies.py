@@ -41,7 +41,7 @@ LEARNED_NAMES = ("learned",)
 # In-process only until the graph's task_planner loads them; parameters per name in
 # core.contested.CONTESTED_VARIANTS.
 CONTESTED_NAMES = ("contested", "contested_nobar", "contested_memory", "contested_occupancy",
-                   "contested_arms", "contested_occupancy_clear")
+                   "contested_arms", "contested_occupancy_clear", "contested_need")
 YARDSTICK_NAMES = ("oracle", "oracle_rollout")
 ALL_NAMES = STRATEGY_NAMES + LEARNED_NAMES + CONTESTED_NAMES + YARDSTICK_NAMES
 
@@ -173,10 +173,12 @@ class PpoStrategy:
 
 
 def make_strategy(name: str, actions: ActionMap, goal_check: GoalCheck,
-                  seed: int | None = None, model=None, max_steps: int = 20) -> Strategy:
+                  seed: int | None = None, model=None, max_steps: int = 20,
+                  num_to_pick: int = 6) -> Strategy:
     """Build a strategy by name (:data:`STRATEGY_NAMES`, :data:`LEARNED_NAMES`,
     :data:`CONTESTED_NAMES` or :data:`YARDSTICK_NAMES`); ``model`` for ``ppo`` and ``learned``,
-    ``max_steps`` (the episode's step budget) for ``learned`` and ``contested*``."""
+    ``max_steps`` (the episode's step budget) for ``learned`` and ``contested*``,
+    ``num_to_pick`` (the blocks that end it) for ``contested*``."""
     if name == "random":
         return RandomStrategy(actions, seed)
     if name == "logical":
@@ -198,7 +200,8 @@ def make_strategy(name: str, actions: ActionMap, goal_check: GoalCheck,
     if name in CONTESTED_NAMES:
         from .contested import CONTESTED_VARIANTS, ContestedStrategy
 
-        return ContestedStrategy(actions, goal_check, CONTESTED_VARIANTS[name], max_steps, name)
+        return ContestedStrategy(actions, goal_check, CONTESTED_VARIANTS[name], max_steps,
+                                 num_to_pick, name)
     if name == "oracle":
         from .oracle import OracleStrategy
 
