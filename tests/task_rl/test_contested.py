@@ -47,10 +47,10 @@ def chosen_id(action, blocks=BLOCKS) -> int:
     return block.id
 
 
-# The hand worked over block 4 for three decisions, then moved to the bin side (y -0.05 →
-# 0.55 along the table's edge): block 4 is free now and 1, 6 were never reached.
+# The hand worked over block 4 for three decisions, then moved back towards the person (+x):
+# block 4 is free now, more than 30 cm from the hand, and 1, 6 were never reached.
 HISTORY = [arms_at(0.0, (0.50, 0.02)), arms_at(6.0, (0.52, 0.06)), arms_at(12.0, (0.48, 0.04))]
-NOW = arms_at(18.0, (0.75, 0.05))
+NOW = arms_at(18.0, (0.85, 0.05))
 
 
 def feed(strategy, history=HISTORY):

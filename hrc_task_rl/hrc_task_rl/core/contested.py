@@ -113,6 +113,10 @@ CONTESTED_VARIANTS = {
                                                  clearance=0.20),
     "contested_need": ContestedParams(score="occupancy", tie_break="arm_distance",
                                       clearance=0.20, need_aware=True),
+    "contested_occupancy_wide": ContestedParams(score="occupancy", tie_break="arm_distance",
+                                                clearance=0.30),
+    "contested_need_wide": ContestedParams(score="occupancy", tie_break="arm_distance",
+                                           clearance=0.30, need_aware=True),
 }
 
 

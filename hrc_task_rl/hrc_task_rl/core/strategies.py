@@ -41,7 +41,8 @@ LEARNED_NAMES = ("learned",)
 # In-process only until the graph's task_planner loads them; parameters per name in
 # core.contested.CONTESTED_VARIANTS.
 CONTESTED_NAMES = ("contested", "contested_nobar", "contested_memory", "contested_occupancy",
-                   "contested_arms", "contested_occupancy_clear", "contested_need")
+                   "contested_arms", "contested_occupancy_clear", "contested_need",
+                   "contested_occupancy_wide", "contested_need_wide")
 YARDSTICK_NAMES = ("oracle", "oracle_rollout")
 ALL_NAMES = STRATEGY_NAMES + LEARNED_NAMES + CONTESTED_NAMES + YARDSTICK_NAMES
 
