@@ -161,3 +161,16 @@ def test_need_aware_risks_the_contested_block_only_when_the_uncontested_do_not_s
         ContestedParams(uncontested_below=1.5)
     with pytest.raises(ValueError, match="num_to_pick"):
         ContestedStrategy(ACTIONS, CHECK, params, num_to_pick=0)
+
+
+def test_need_aware_reads_the_working_area_by_arm_distance_when_asked():
+    params = ContestedParams(score="occupancy", tie_break="arm_distance", need_aware=True,
+                             uncontested_beyond=0.25)
+    enough = ContestedStrategy(ACTIONS, CHECK, params, num_to_pick=2)
+    feed(enough)
+    assert chosen_id(enough.act(view(NOW))) in (1, 6)
+    short = ContestedStrategy(ACTIONS, CHECK, params, num_to_pick=3)
+    feed(short)
+    assert chosen_id(short.act(view(NOW))) == 4
+    with pytest.raises(ValueError, match="uncontested_beyond"):
+        ContestedParams(uncontested_beyond=0.0)

@@ -33,12 +33,13 @@ Rule, per decision:
      forearms cover the table between the hands and the person, where the hands' mean does
      not look;
 
-   With ``need_aware``: when the remaining blocks the goal check found occupied in at most
-   ``uncontested_below`` (decayed fraction) of the remembered arm states are at least the
-   blocks still to pick, the *least* contested candidate instead — the uncontested blocks
-   alone finish the episode, so no contested block is risked (a task started beside the
-   human's working area tends to be cut off by an arm); the most contested only while the
-   uncontested ones would not suffice;
+   With ``need_aware``: when the remaining uncontested blocks — found occupied in at most
+   ``uncontested_below`` (decayed fraction) of the remembered arm states, or, with
+   ``uncontested_beyond`` set, at least that far from the arms on decayed mean
+   (``arm_distance``) — are at least the blocks still to pick, the *least* contested
+   candidate instead: the uncontested blocks alone finish the episode, so no contested block
+   is risked (a task started beside the human's working area tends to be cut off by an
+   arm); the most contested only while the uncontested ones would not suffice;
 5. no block free: the lowest-id block. The env finds its goal occupied and holds
    ``occupied_hold`` without moving, whichever block was named (its goal check is this one,
    on the same arms), so the choice changes nothing.
@@ -76,6 +77,10 @@ class ContestedParams:
         need_aware: least contested first while the uncontested blocks suffice (module doc).
         uncontested_below: decayed occupancy fraction in [0, 1] up to which a block counts as
             uncontested (``need_aware``).
+        uncontested_beyond: metres, or None; when set, a block counts as uncontested from
+            this decayed mean arm distance on instead (``need_aware``; smooth in space, so
+            it reads the working area from the first decisions, where a few occupancy
+            samples say "free" for every block the arms were not on at those instants).
     """
 
     score: str = "hand_mean"
@@ -85,6 +90,7 @@ class ContestedParams:
     occupancy_tau: float = 30.0
     need_aware: bool = False
     uncontested_below: float = 0.1
+    uncontested_beyond: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("score", "tie_break"):
@@ -94,6 +100,9 @@ class ContestedParams:
             raise ValueError(f"clearance must be finite and >= 0 m, got {self.clearance}")
         if not 0.0 <= self.uncontested_below <= 1.0:
             raise ValueError(f"uncontested_below must be in [0, 1], got {self.uncontested_below}")
+        beyond = self.uncontested_beyond
+        if beyond is not None and not (math.isfinite(beyond) and beyond > 0):
+            raise ValueError(f"uncontested_beyond must be None or finite and > 0 m, got {beyond}")
         for name in ("memory_tau", "occupancy_tau"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
@@ -117,6 +126,9 @@ CONTESTED_VARIANTS = {
                                                 clearance=0.30),
     "contested_need_wide": ContestedParams(score="occupancy", tie_break="arm_distance",
                                            clearance=0.30, need_aware=True),
+    "contested_need_arms": ContestedParams(score="occupancy", tie_break="arm_distance",
+                                           clearance=0.20, need_aware=True,
+                                           uncontested_beyond=0.25),
 }
 
 
@@ -192,11 +204,16 @@ class ContestedStrategy:
         """Whether the uncontested remaining blocks are at least the blocks still to pick."""
         first = self._first_count if self._first_count is not None else len(blocks)
         needed = self.num_to_pick - (first - len(blocks))
-        uncontested = self._occupancy(blocks, now) <= self.params.uncontested_below
+        if self.params.uncontested_beyond is not None:
+            distance = self._contest("arm_distance", blocks, None, now)
+            uncontested = distance >= self.params.uncontested_beyond
+        else:
+            uncontested = self._occupancy(blocks, now) <= self.params.uncontested_below
         return int(uncontested.sum()) >= needed
 
-    def _contest(self, score: str, blocks, rows: np.ndarray, now: float) -> np.ndarray:
-        """(len(blocks),) ``score`` of each block, lower = more contested."""
+    def _contest(self, score: str, blocks, rows: np.ndarray | None, now: float) -> np.ndarray:
+        """(len(blocks),) ``score`` of each block, lower = more contested (``rows``: the
+        blocks' feature rows, for the feature scores)."""
         if score == "occupancy":
             return -self._occupancy(blocks, now)
         if score == "arm_distance":

@@ -42,7 +42,8 @@ LEARNED_NAMES = ("learned",)
 # core.contested.CONTESTED_VARIANTS.
 CONTESTED_NAMES = ("contested", "contested_nobar", "contested_memory", "contested_occupancy",
                    "contested_arms", "contested_occupancy_clear", "contested_need",
-                   "contested_occupancy_wide", "contested_need_wide")
+                   "contested_occupancy_wide", "contested_need_wide",
+                   "contested_need_arms")
 YARDSTICK_NAMES = ("oracle", "oracle_rollout")
 ALL_NAMES = STRATEGY_NAMES + LEARNED_NAMES + CONTESTED_NAMES + YARDSTICK_NAMES
 
