@@ -139,8 +139,8 @@ class ContestedStrategy:
         actions: action ↔ table mapping.
         goal_check: the env's goal check.
         params: :class:`ContestedParams`.
-        max_steps: the episode's step budget (the features' ``steps_left``; unused by the
-            rule, kept so the rows are the features' everywhere).
+        max_steps: the episode's step budget, for the per-block features (their
+            ``steps_left`` column, which the rule does not read).
         num_to_pick: blocks in the bin that end the episode (``need_aware``: the blocks
             still to pick are this less the blocks gone from the table since the first
             decision).
