@@ -480,14 +480,18 @@ def condition_table(scenes: list[Scene], locator: BlockLocator, conditions) -> s
 def paired_timing(scenes: list[Scene], locator: BlockLocator, other: BlockLocator, name: str,
                   conditions) -> str:
     """Markdown table: per condition, CPU and wall ms of both locators on each frame in turn
-    (so both see the same machine load) and the median of the per-frame CPU ratios."""
+    (so both see the same machine load) and the median of the per-frame CPU ratios.
+
+    The order alternates from scene to scene: the first locator to touch a fresh frame pays
+    its cache misses (~15 % of a frame's CPU here, measured with one locator against itself)."""
     lines = [f"| condition | CPU ms median, under test / {name} | wall ms median, under test / "
              f"{name} | CPU ratio median |", "|---|---|---|---|"]
     for condition in conditions:
         times = {k: [] for k in ("cpu", "wall", "other_cpu", "other_wall")}
-        for scene in scenes:
+        for index, scene in enumerate(scenes):
             image = condition.apply(scene.bgr, scene.seed)
-            for prefix, subject in (("", locator), ("other_", other)):
+            turns = (("", locator), ("other_", other))
+            for prefix, subject in turns[::-1] if index % 2 else turns:
                 start, cpu = time.perf_counter(), time.process_time()
                 subject.process(image, scene.camera)
                 times[prefix + "wall"].append(1e3 * (time.perf_counter() - start))
