@@ -5,6 +5,7 @@
     python bench/env_step.py --env-kwargs '{"motion": {"planner": "RRTConnect"}}'
     python bench/env_step.py --backend ros   # the same through sim_node + motion_server (DDS)
     python bench/env_step.py --physics both  # dynamic and kinematic World, ratio, CPU split
+    python bench/env_step.py --physics both --repeat 5  # median of 5 plain runs per fidelity
     python bench/env_step.py --backend both  # both backends, in one run: ratios of steps/s and CPU
     python bench/env_step.py --backend ros --executor single --motion-executor rclpy
     python bench/env_step.py --backend ros --sim-executor events
@@ -17,11 +18,11 @@ processes with the in-process env's. ``--executor`` is the executor spinning the
 ``--motion-executor`` the motion server's and ``--sim-executor`` sim_node's (each started with
 that executor in place of its own). ``--physics`` picks the World's fidelity (default: the
 env's, dynamic) for every backend; ``--physics both`` compares the fidelities in-process: each
-runs twice on the same workload, once plain (the steps per CPU-second figure) and once
-instrumented for the CPU split into physics (every PyBullet call), world bookkeeping (the
-World's own Python), executor (the per-tick checks and book-keeping of hrc_motion's executor),
-planning (OMPL), IK, policy (the strategy's choice) and the rest (env: observation, goal
-check, reward).
+runs on the same workload ``--repeat`` times plain (the steps per CPU-second figure: their
+median) and once instrumented for the CPU split into physics (every PyBullet call), world
+bookkeeping (the World's own Python), executor (the per-tick checks and book-keeping of
+hrc_motion's executor), planning (OMPL), IK, policy (the strategy's choice) and the rest (env:
+observation, goal check, reward).
 """
 
 from __future__ import annotations
@@ -270,31 +271,44 @@ def cpu_split():
 
 
 def compare_physics(modes: list[str], args) -> None:
-    """Per fidelity: a plain run (steps per CPU-second), then an instrumented one (CPU split)."""
+    """Per fidelity: ``args.repeat`` plain runs (steps per CPU-second: their median and
+    range, since the same seeded run's CPU time varies by up to a third from run to run
+    here), the fidelities taking turns so both see the same drift of the machine; then one
+    instrumented run each (CPU split)."""
+    cpus: dict[str, list[float]] = {mode: [] for mode in modes}
+    counts = {}
     rows = {}
+    for _ in range(args.repeat):
+        for mode in modes:
+            kwargs = {**args.env_kwargs, "physics": mode}
+            _, cpu, step_times, _, executed = run(args.env_id, kwargs, args.steps_, args.seed,
+                                                  args.strategy)
+            cpus[mode].append(cpu)
+            counts[mode] = (len(step_times), executed)  # the same in every run (seeded)
     for mode in modes:
         kwargs = {**args.env_kwargs, "physics": mode}
-        wall, cpu, step_times, _, executed = run(args.env_id, kwargs, args.steps_, args.seed,
-                                                 args.strategy)
         with cpu_split() as split:
             run(args.env_id, kwargs, args.steps_, args.seed, args.strategy)
-        rows[mode] = (len(step_times), executed, wall, cpu, dict(split.seconds))
+        rows[mode] = (*counts[mode], float(np.median(cpus[mode])), dict(split.seconds))
     print(f"env {args.env_id} {args.env_kwargs or ''}  strategy {args.strategy}  seed "
-          f"{args.seed}  steps {args.steps_}")
+          f"{args.seed}  steps {args.steps_}  plain runs per fidelity {args.repeat}")
     print(f"{'physics':>10}{'steps':>7}{'executed':>10}{'cpu s':>8}{'steps/cpu-s':>13}"
-          + "".join(f"{name:>10}" for name in SECTIONS) + "   (CPU split, % of the "
+          f"{'range':>14}" + "".join(f"{name:>10}" for name in SECTIONS)
+          + "   (cpu s, steps/cpu-s: median of the plain runs; CPU split: % of the "
           "instrumented run)")
-    for mode, (steps, executed, _, cpu, seconds) in rows.items():
+    for mode, (steps, executed, cpu, seconds) in rows.items():
         total = sum(seconds.values())
+        low, high = steps / max(cpus[mode]), steps / min(cpus[mode])
         print(f"{mode:>10}{steps:>7}{executed:>10}{cpu:>8.2f}{steps / cpu:>13.2f}"
+              f"{f'{low:.2f}-{high:.2f}':>14}"
               + "".join(f"{100 * seconds[name] / total:>9.1f}%" for name in SECTIONS))
-    for mode, (steps, _, _, _, seconds) in rows.items():
+    for mode, (steps, _, _, seconds) in rows.items():
         print(f"{mode:>10} CPU ms per step: " + ", ".join(
             f"{name} {1000 * seconds[name] / steps:.1f}" for name in SECTIONS))
     if len(rows) == 2:
         (_, a), (_, b) = rows.items()
         print(f"kinematic / dynamic steps per CPU-second: "
-              f"{(b[0] / b[3]) / (a[0] / a[3]):.2f}")
+              f"{(b[0] / b[2]) / (a[0] / a[2]):.2f}")
 
 
 def main() -> None:
@@ -309,6 +323,8 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--profile", action="store_true")
     parser.add_argument("--backend", choices=("inproc", "ros", "both"), default="inproc")
+    parser.add_argument("--repeat", type=int, default=3,
+                        help="--physics: plain runs per fidelity (their median is reported)")
     parser.add_argument("--physics", choices=("dynamic", "kinematic", "both"), default=None,
                         help="World fidelity; both: in-process, plain + instrumented (CPU split)")
     parser.add_argument("--executor", choices=ENV_EXECUTORS, default="project",
@@ -322,6 +338,8 @@ def main() -> None:
                              "DIR/<node>.prof and print each node's top functions")
     args = parser.parse_args()
     steps = args.steps or (60 if args.full else 12)
+    if args.repeat < 1:
+        parser.error("--repeat must be >= 1")
     profile = args.profile or args.full
     if args.physics == "both" or (args.physics and args.backend == "inproc"):
         if args.backend != "inproc":
