@@ -272,8 +272,8 @@ def cpu_split():
 
 def compare_physics(modes: list[str], args) -> None:
     """Per fidelity: ``args.repeat`` plain runs (steps per CPU-second: their median and
-    range, since the same seeded run's CPU time varies by up to a third from run to run
-    here), the fidelities taking turns so both see the same drift of the machine; then one
+    range, since the same seeded run's CPU time varies from run to run: docs/performance.md),
+    the fidelities taking turns so both see the same drift of the machine; then one
     instrumented run each (CPU split)."""
     cpus: dict[str, list[float]] = {mode: [] for mode in modes}
     counts = {}

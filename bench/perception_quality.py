@@ -483,7 +483,7 @@ def paired_timing(scenes: list[Scene], locator: BlockLocator, other: BlockLocato
     (so both see the same machine load) and the median of the per-frame CPU ratios.
 
     The order alternates from scene to scene: the first locator to touch a fresh frame pays
-    its cache misses (~15 % of a frame's CPU here, measured with one locator against itself)."""
+    its cache misses (docs/perception.md has what that does to a fixed order)."""
     lines = [f"| condition | CPU ms median, under test / {name} | wall ms median, under test / "
              f"{name} | CPU ratio median |", "|---|---|---|---|"]
     for condition in conditions:
