@@ -6,6 +6,7 @@
     python bench/env_step.py --backend ros   # the same through sim_node + motion_server (DDS)
     python bench/env_step.py --physics both  # dynamic and kinematic World, ratio, CPU split
     python bench/env_step.py --physics both --repeat 5  # median of 5 plain runs per fidelity
+    python bench/env_step.py --physics both --against-commit ef9cce8  # this tree vs a revision
     python bench/env_step.py --backend both  # both backends, in one run: ratios of steps/s and CPU
     python bench/env_step.py --backend ros --executor single --motion-executor rclpy
     python bench/env_step.py --backend ros --sim-executor events
@@ -18,11 +19,15 @@ processes with the in-process env's. ``--executor`` is the executor spinning the
 ``--motion-executor`` the motion server's and ``--sim-executor`` sim_node's (each started with
 that executor in place of its own). ``--physics`` picks the World's fidelity (default: the
 env's, dynamic) for every backend; ``--physics both`` compares the fidelities in-process: each
-runs on the same workload ``--repeat`` times plain (the steps per CPU-second figure: their
-median) and once instrumented for the CPU split into physics (every PyBullet call), world
-bookkeeping (the World's own Python), executor (the per-tick checks and book-keeping of
-hrc_motion's executor), planning (OMPL), IK, policy (the strategy's choice) and the rest (env:
-observation, goal check, reward).
+runs on the same workload ``--repeat`` times plain, each run a fresh child process (the
+steps per CPU-second figure: their median) and once instrumented for the CPU split into
+physics (every PyBullet call), world bookkeeping (the World's own Python), executor (the
+per-tick checks and book-keeping of hrc_motion's executor), planning (OMPL), IK, policy (the
+strategy's choice) and the rest (env: observation, goal check, reward).
+``--against-commit REV`` (with ``--physics``) times this tree against a git revision
+instead: every plain run is a child process with its tree's packages first on PYTHONPATH (the
+revision exported with ``git archive``), the trees and the fidelities taking turns, and the
+ratio of the medians is printed per fidelity.
 """
 
 from __future__ import annotations
@@ -271,24 +276,24 @@ def cpu_split():
 
 
 def compare_physics(modes: list[str], args) -> None:
-    """Per fidelity: ``args.repeat`` plain runs (steps per CPU-second: their median and
-    range, since the same seeded run's CPU time varies from run to run: docs/performance.md),
-    the fidelities taking turns so both see the same drift of the machine; then one
-    instrumented run each (CPU split)."""
-    cpus: dict[str, list[float]] = {mode: [] for mode in modes}
-    counts = {}
+    """Per fidelity: ``args.repeat`` plain runs, each in a child process (`timed_children`:
+    steps per CPU-second, their median and range), then one instrumented run of the steps
+    each in this process (CPU split)."""
+    from evaluation_equivalence import ROOT
+
+    runs = timed_children({"this tree": ROOT}, modes, args)
+    cpus = {mode: runs["this tree", mode][0] for mode in modes}
+    counts = {mode: runs["this tree", mode][1] for mode in modes}
+    import gymnasium as gym
+
+    import hrc_task_rl  # noqa: F401  (registers the ids)
+
     rows = {}
-    for _ in range(args.repeat):
-        for mode in modes:
-            kwargs = {**args.env_kwargs, "physics": mode}
-            _, cpu, step_times, _, executed = run(args.env_id, kwargs, args.steps_, args.seed,
-                                                  args.strategy)
-            cpus[mode].append(cpu)
-            counts[mode] = (len(step_times), executed)  # the same in every run (seeded)
     for mode in modes:
-        kwargs = {**args.env_kwargs, "physics": mode}
+        # Built outside the split: it times the steps, not the imports and the env's setup.
+        env = gym.make(args.env_id, **{**args.env_kwargs, "physics": mode}).unwrapped
         with cpu_split() as split:
-            run(args.env_id, kwargs, args.steps_, args.seed, args.strategy)
+            timed_steps(env, args.steps_, args.seed, args.strategy)
         rows[mode] = (*counts[mode], float(np.median(cpus[mode])), dict(split.seconds))
     print(f"env {args.env_id} {args.env_kwargs or ''}  strategy {args.strategy}  seed "
           f"{args.seed}  steps {args.steps_}  plain runs per fidelity {args.repeat}")
@@ -311,6 +316,70 @@ def compare_physics(modes: list[str], args) -> None:
               f"{(b[0] / b[2]) / (a[0] / a[2]):.2f}")
 
 
+def compare_commits(modes: list[str], args) -> None:
+    """Steps per CPU-second of this tree and of ``args.against_commit`` per fidelity: the
+    median (and range) of ``args.repeat`` plain runs each (`timed_children`)."""
+    import tempfile
+    from pathlib import Path
+
+    from evaluation_equivalence import ROOT, export_revision
+
+    with tempfile.TemporaryDirectory(prefix="hrc_env_step_") as scratch:
+        base = Path(scratch)
+        export_revision(args.against_commit, base)
+        trees = {"this tree": ROOT, args.against_commit: base}
+        runs = timed_children(trees, modes, args)
+    print(f"env {args.env_id} {args.env_kwargs or ''}  strategy {args.strategy}  seed "
+          f"{args.seed}  steps {args.steps_}  plain runs per tree and fidelity {args.repeat}")
+    print(f"{'physics':>10}{'tree':>14}{'executed':>10}{'cpu s':>8}{'steps/cpu-s':>13}"
+          f"{'range':>14}   (cpu s, steps/cpu-s: median of the runs)")
+    for mode in modes:
+        rates = {}
+        for name in trees:
+            cpus, (steps, executed) = runs[name, mode]
+            cpu = float(np.median(cpus))
+            rates[name] = steps / cpu
+            print(f"{mode:>10}{name:>14}{executed:>10}{cpu:>8.2f}{rates[name]:>13.2f}"
+                  f"{f'{steps / max(cpus):.2f}-{steps / min(cpus):.2f}':>14}")
+        print(f"{mode:>10} this tree / {args.against_commit}: "
+              f"{rates['this tree'] / rates[args.against_commit]:.2f}x steps per CPU-second")
+
+
+def timed_children(trees: dict, modes: list[str], args) -> dict:
+    """{(tree name, fidelity): (CPU seconds of ``args.repeat`` plain runs, (steps, executed))}:
+    each run a fresh child process (`child_run`), the trees and the fidelities taking turns
+    so all see the same drift of the machine (runs repeated in one process vary more)."""
+    runs = {(name, mode): ([], None) for name in trees for mode in modes}
+    for _ in range(args.repeat):
+        for mode in modes:
+            for name, tree in trees.items():
+                result = child_run(tree, mode, args)
+                runs[name, mode][0].append(result["cpu"])
+                # The same in every run (seeded).
+                runs[name, mode] = (runs[name, mode][0], (result["steps"], result["executed"]))
+    return runs
+
+
+def child_run(tree, mode: str, args) -> dict:
+    """One plain in-process run in a child process with ``tree``'s packages first on
+    PYTHONPATH: {"cpu": s, "steps": n, "executed": n}."""
+    import os
+    import subprocess
+    import sys
+
+    from evaluation_equivalence import PACKAGE_DIRS
+
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(tree / name) for name in PACKAGE_DIRS]
+                                        + [env.get("PYTHONPATH", "")])
+    command = [sys.executable, __file__, "--plain-run", "--physics", mode,
+               "--steps", str(args.steps_), "--seed", str(args.seed), "--strategy",
+               args.strategy, "--env-id", args.env_id, "--env-kwargs",
+               json.dumps(args.env_kwargs)]
+    out = subprocess.run(command, env=env, capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     size = parser.add_mutually_exclusive_group()
@@ -327,6 +396,10 @@ def main() -> None:
                         help="--physics: plain runs per fidelity (their median is reported)")
     parser.add_argument("--physics", choices=("dynamic", "kinematic", "both"), default=None,
                         help="World fidelity; both: in-process, plain + instrumented (CPU split)")
+    parser.add_argument("--against-commit", metavar="REV", default=None,
+                        help="--physics: time this tree against git revision REV (child "
+                             "processes, taking turns)")
+    parser.add_argument("--plain-run", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--executor", choices=ENV_EXECUTORS, default="project",
                         help="executor of the env's node (ROS backend)")
     parser.add_argument("--motion-executor", choices=MOTION_EXECUTORS, default="project",
@@ -341,6 +414,19 @@ def main() -> None:
     if args.repeat < 1:
         parser.error("--repeat must be >= 1")
     profile = args.profile or args.full
+    if args.plain_run:  # a child of compare_commits: one run, one JSON line
+        _, cpu, step_times, _, executed = run(args.env_id, {**args.env_kwargs,
+                                                            "physics": args.physics},
+                                              steps, args.seed, args.strategy)
+        print(json.dumps({"cpu": cpu, "steps": len(step_times), "executed": executed}))
+        return
+    if args.against_commit:
+        if not args.physics or args.backend != "inproc":
+            parser.error("--against-commit times in-process runs: give --physics")
+        args.steps_ = steps
+        compare_commits(["dynamic", "kinematic"] if args.physics == "both" else [args.physics],
+                        args)
+        return
     if args.physics == "both" or (args.physics and args.backend == "inproc"):
         if args.backend != "inproc":
             parser.error("--physics both compares in-process Worlds (--backend inproc)")
