@@ -41,51 +41,81 @@ def shoulder_position(scene: SceneConfig, side: Side) -> np.ndarray:
                      scene.arm_height + SHOULDER_ABOVE_ARM])
 
 
-def arm_poses(hands_xy: np.ndarray, scene: SceneConfig,
-              hand_offset: float = DEFAULT_HAND_OFFSET) -> tuple[ArmPose, ArmPose]:
-    """Keypoints of both arms from (2, 2) hand-sphere centres (left, right), metres."""
+Point = tuple[float, float, float]
+ArmPoints = tuple[Point, Point, Point]  # elbow, wrist, hand-sphere centre; metres
+
+
+def arm_points(hands_xy: np.ndarray, scene: SceneConfig,
+               hand_offset: float = DEFAULT_HAND_OFFSET) -> tuple[ArmPoints, ArmPoints]:
+    """Elbow, wrist and hand-sphere centre of both arms (SIDES order) from (2, 2) hand-sphere
+    centres (left, right), as plain floats: what `arm_poses` holds, for the per-tick path
+    (the World places the arm bodies and builds their capsules from these every tick)."""
     hands_xy = np.asarray(hands_xy, dtype=float).reshape(2, 2)
     height, forearm = float(scene.arm_height), float(scene.forearm_length)
-    poses = []
-    # Plain floats (this runs every control tick); the arrays are built once at the end.
+    points = []
     for side, (hand_x, hand_y) in zip(SIDES, hands_xy.tolist(), strict=True):
-        shoulder = shoulder_position(scene, side)
-        dx, dy = hand_x - float(shoulder[0]), hand_y - float(shoulder[1])
+        shoulder_x, shoulder_y = _shoulder_xy(scene, side)
+        dx, dy = hand_x - shoulder_x, hand_y - shoulder_y
         norm = math.hypot(dx, dy)
         # A hand right under its shoulder has no forearm direction: point it at the robot.
         ux, uy = (dx / norm, dy / norm) if norm > 1e-6 else (-1.0, 0.0)
         wrist_x, wrist_y = hand_x - hand_offset * ux, hand_y - hand_offset * uy
-        poses.append(ArmPose(
-            side, shoulder,
-            np.array([wrist_x - forearm * ux, wrist_y - forearm * uy, height]),
-            np.array([wrist_x, wrist_y, height]), np.array([hand_x, hand_y, height])))
-    return poses[0], poses[1]
+        points.append(((wrist_x - forearm * ux, wrist_y - forearm * uy, height),
+                       (wrist_x, wrist_y, height), (hand_x, hand_y, height)))
+    return points[0], points[1]
+
+
+def _shoulder_xy(scene: SceneConfig, side: Side) -> tuple[float, float]:
+    """`shoulder_position`'s x and y as floats (the same values)."""
+    y = -SHOULDER_HALF_WIDTH if side == Side.LEFT else SHOULDER_HALF_WIDTH
+    return float(scene.human_side_x + SHOULDER_BEHIND_EDGE), float(y)
+
+
+def poses_from_points(points, scene: SceneConfig) -> tuple[ArmPose, ArmPose]:
+    """The ArmPoses (shoulder included) of `arm_points` output."""
+    left, right = (ArmPose(side, shoulder_position(scene, side), np.array(elbow),
+                           np.array(wrist), np.array(hand))
+                   for side, (elbow, wrist, hand) in zip(SIDES, points, strict=True))
+    return left, right
+
+
+def arm_poses(hands_xy: np.ndarray, scene: SceneConfig,
+              hand_offset: float = DEFAULT_HAND_OFFSET) -> tuple[ArmPose, ArmPose]:
+    """Keypoints of both arms from (2, 2) hand-sphere centres (left, right), metres."""
+    return poses_from_points(arm_points(hands_xy, scene, hand_offset), scene)
 
 
 def arm_capsules(poses, scene: SceneConfig) -> tuple[Capsule, ...]:
     """Per arm a forearm cylinder (elbow -> wrist) and a hand sphere, in SIDES order."""
+    return capsules_from_points(
+        [tuple(np.asarray(v, dtype=np.float64).reshape(3).tolist()
+               for v in (pose.elbow, pose.wrist, pose.hand)) for pose in poses],
+        scene, sides=[Side(pose.side) for pose in poses])
+
+
+def capsules_from_points(points, scene: SceneConfig, sides=SIDES) -> tuple[Capsule, ...]:
+    """`arm_capsules` of `arm_points` output ((elbow, wrist, hand-sphere centre) float
+    triples per arm, in the order of ``sides``)."""
     forearm, hand = float(scene.forearm_radius), float(scene.hand_radius)
     if not (math.isfinite(forearm) and forearm > 0 and math.isfinite(hand) and hand > 0):
         raise ValueError(f"arm radii must be finite and > 0, got {forearm}, {hand}")
     capsules = []
     isfinite = math.isfinite
-    for pose in poses:
-        # Validated here once (finite float64 points), not again per Capsule (every tick).
-        elbow, wrist, hand_centre = (np.asarray(v, dtype=np.float64).reshape(3)
-                                     for v in (pose.elbow, pose.wrist, pose.hand))
-        if not all(map(isfinite, [*elbow.tolist(), *wrist.tolist(), *hand_centre.tolist()])):
+    for side, (elbow, wrist, hand_centre) in zip(sides, points, strict=True):
+        # Validated here once (finite floats), not again per Capsule (every tick).
+        if not all(map(isfinite, (*elbow, *wrist, *hand_centre))):
             raise ValueError("arm keypoints must be finite")
-        side = Side(pose.side)
-        capsules.append(Capsule.from_trusted(side, CapsuleKind.CYLINDER, elbow, wrist, forearm))
-        capsules.append(Capsule.from_trusted(side, CapsuleKind.SPHERE, hand_centre, hand_centre,
-                                             hand))
+        start, end, centre = np.array(elbow), np.array(wrist), np.array(hand_centre)
+        capsules.append(Capsule.from_trusted(side, CapsuleKind.CYLINDER, start, end, forearm))
+        capsules.append(Capsule.from_trusted(side, CapsuleKind.SPHERE, centre, centre, hand))
     return tuple(capsules)
 
 
 def arms_state(hands_xy: np.ndarray, scene: SceneConfig, stamp: float,
                hand_offset: float = DEFAULT_HAND_OFFSET) -> HumanArmsState:
     """HumanArmsState (4 capsules) for (2, 2) hand positions at time ``stamp`` (seconds)."""
-    return HumanArmsState(stamp, arm_capsules(arm_poses(hands_xy, scene, hand_offset), scene))
+    return HumanArmsState(stamp, capsules_from_points(arm_points(hands_xy, scene, hand_offset),
+                                                      scene))
 
 
 def body18_keypoints(poses) -> tuple[np.ndarray, np.ndarray]:

@@ -10,7 +10,7 @@ a query only when a rigorous bound proves its answer. A point of the robot moves
 the distance of every link downstream of joint i from that joint's axis (`ReachBound`, from
 the kinematic chain's link offsets and the links' collision AABBs); a held block moves by at
 most its centre's displacement plus its half-diagonal times its rotation angle; an arm
-primitive moves by at most `arm_shift`. So with the separation ``d`` known at one instant,
+primitive moves by at most `points_shift`. So with the separation ``d`` known at one instant,
 the separation later is in ``[d - shift, d + shift]``: a contact query is skipped while
 ``d - shift > CONTACT_MARGIN`` (no contact is possible; the contact set is the same as
 querying every physics step), and the separation query uses the horizon ``d + shift`` (its
@@ -193,17 +193,26 @@ def rigid_displacement(pose_a, pose_b, radius: float) -> float:
 
 def arm_shift(poses_a, poses_b, forearm_length: float, forearm_radius: float) -> float:
     """Upper bound (metres) on how far any point of the arm primitives moves between two sets
-    of poses (core/arms.ArmPose pairs): hand spheres by their centre's displacement, a forearm
-    cylinder (length L, radius r) by ``|d centre| + (L/2 + r) |d axis|``."""
+    of poses (core/arms.ArmPose pairs): `points_shift` of their keypoints."""
+    def points(poses):
+        return [(p.elbow.tolist(), p.wrist.tolist(), p.hand.tolist()) for p in poses]
+
+    return points_shift(points(poses_a), points(poses_b), forearm_length, forearm_radius)
+
+
+def points_shift(points_a, points_b, forearm_length: float, forearm_radius: float) -> float:
+    """Upper bound (metres) on how far any point of the arm primitives moves between two sets
+    of arm keypoints ((elbow, wrist, hand-sphere centre) per arm, core/arms.arm_points): hand
+    spheres by their centre's displacement, a forearm cylinder (length L, radius r) by
+    ``|d centre| + (L/2 + r) |d axis|``."""
     shift = 0.0
     lever = forearm_length / 2 + forearm_radius
-    for a, b in zip(poses_a, poses_b, strict=True):
-        elbow_a, wrist_a = a.elbow.tolist(), a.wrist.tolist()
-        elbow_b, wrist_b = b.elbow.tolist(), b.wrist.tolist()
+    for (elbow_a, wrist_a, hand_a), (elbow_b, wrist_b, hand_b) in zip(points_a, points_b,
+                                                                      strict=True):
         centre = math.dist([(e + w) / 2 for e, w in zip(elbow_a, wrist_a, strict=True)],
                            [(e + w) / 2 for e, w in zip(elbow_b, wrist_b, strict=True)])
         axis = math.dist(_unit(elbow_a, wrist_a), _unit(elbow_b, wrist_b))
-        shift = max(shift, centre + lever * axis, math.dist(a.hand.tolist(), b.hand.tolist()))
+        shift = max(shift, centre + lever * axis, math.dist(hand_a, hand_b))
     return shift
 
 

@@ -80,7 +80,7 @@ from hrc_domain.types import Block, BlockState, HumanArmsState
 from pybullet_utils.bullet_client import BulletClient
 
 from . import bodies
-from .arms import ArmPose, arm_capsules, arm_poses, segment_pose
+from .arms import ArmPose, arm_points, capsules_from_points, poses_from_points, segment_pose
 from .camera import CameraConfig
 from .grasp import HeldBlock, select_block
 from .human_motion import (
@@ -98,7 +98,7 @@ from .safety import (
     ReachBound,
     SafetyMonitor,
     SafetyStats,
-    arm_shift,
+    points_shift,
     rigid_displacement,
 )
 from .trajectory import TrajectoryFollower, validate_waypoints
@@ -401,8 +401,9 @@ class World:
             raise ValueError("trajectory position below the joint lower limits")
         if any(v > high + tolerance for v, high in zip(values, _Q_MAX, strict=True)):
             raise ValueError("trajectory position above the joint upper limits")
-        # Whole nanoseconds, as in follow_trajectory (np.round of one value, the same bits).
-        duration = float(np.round(duration * 1e9)) / 1e9
+        # Whole nanoseconds, as in follow_trajectory: round() rounds half to even as np.round
+        # does, the same bits for every finite value, without a numpy scalar call per tick.
+        duration = float(round(duration * 1e9)) / 1e9
         self._follower = TrajectoryFollower.one_waypoint(self.time, self._desired_now(),
                                                          duration, q)
         self._hold = self._follower.final_positions
@@ -494,7 +495,7 @@ class World:
         self._monitor.begin_tick()
         # The human moves first (per tick: at 30 Hz a hand moves ~1 cm), so contacts are
         # checked against where the arms are at the end of the tick.
-        previous_poses = self._poses
+        previous_points = self._points
         self._hands = self.human_model.advance(self.control_period)
         self._place_arms()
         safety_bodies = self._safety_bodies()
@@ -502,7 +503,7 @@ class World:
         # moved, is a lower bound on the distance at the start of this tick.
         bounded = self.separation_bound and self._separation_known
         if bounded:
-            shift = arm_shift(previous_poses, self._poses, self.scene.forearm_length,
+            shift = points_shift(previous_points, self._points, self.scene.forearm_length,
                               self.scene.forearm_radius)
             # inf reads "beyond the horizon": the horizon itself is the known lower bound.
             lower = min(self._monitor.tick_min_distance, DISTANCE_HORIZON) - shift
@@ -535,13 +536,13 @@ class World:
         """`step_control_period` without dynamics (module doc): the arms move, the robot is
         placed where the trajectory is at the tick's end, then one safety query."""
         self._monitor.begin_tick()
-        previous_poses = self._poses
+        previous_points = self._points
         self._hands = self.human_model.advance(self.control_period)
         self._place_arms()
         robot_bodies = self._safety_bodies()
         bounded = self.separation_bound and self._separation_known
         if bounded:
-            shift = arm_shift(previous_poses, self._poses, self.scene.forearm_length,
+            shift = points_shift(previous_points, self._points, self.scene.forearm_length,
                               self.scene.forearm_radius)
             start = (self._robot_state() if self._kinematic_joints is None
                      else (self._kinematic_joints, self._held_pose()))
@@ -627,16 +628,18 @@ class World:
 
     # ------------------------------------------------------------------------------ humans
     def _place_arms(self) -> None:
-        poses = arm_poses(self._hands, self.scene, self.hand_offset)
+        # Plain floats (arm_points) every tick; the ArmPoses only when asked (arm_poses()).
+        points = arm_points(self._hands, self.scene, self.hand_offset)
         client = self.client_id  # (direct calls: this runs every tick)
-        for pose, (cylinder, sphere) in zip(poses, (self._arm_bodies[:2], self._arm_bodies[2:]),
-                                            strict=True):
-            position, orientation = segment_pose(pose.elbow, pose.wrist)
+        for (elbow, wrist, hand), (cylinder, sphere) in zip(
+                points, (self._arm_bodies[:2], self._arm_bodies[2:]), strict=True):
+            position, orientation = segment_pose(elbow, wrist)
             p.resetBasePositionAndOrientation(cylinder, position, orientation,
                                               physicsClientId=client)
-            p.resetBasePositionAndOrientation(sphere, pose.hand, (0, 0, 0, 1),
+            p.resetBasePositionAndOrientation(sphere, hand, (0, 0, 0, 1),
                                               physicsClientId=client)
-        self._poses = poses
+        self._points = points
+        self._poses: tuple[ArmPose, ArmPose] | None = None
         self._arms_now: HumanArmsState | None = None  # human_arms() of these poses, once asked
 
     def _safety_bodies(self) -> list[int]:
@@ -647,12 +650,12 @@ class World:
 
     def human_arms(self) -> HumanArmsState:
         """The arms' capsules (left cylinder, left sphere, right cylinder, right sphere) now."""
-        # Built from the poses _place_arms derived from the same hands (arms_state's values),
+        # Built from the points _place_arms derived from the same hands (arms_state's values),
         # once per tick: the executor and the env both ask every tick.
         arms = self._arms_now
         if arms is None or arms.stamp != self.time:
-            arms = self._arms_now = HumanArmsState(self.time,
-                                                   arm_capsules(self._poses, self.scene))
+            arms = self._arms_now = HumanArmsState(
+                self.time, capsules_from_points(self._points, self.scene))
         return arms
 
     def hand_positions(self) -> np.ndarray:
@@ -661,6 +664,8 @@ class World:
 
     def arm_poses(self) -> tuple[ArmPose, ArmPose]:
         """Shoulder, elbow, wrist and hand keypoints of (left, right) now."""
+        if self._poses is None:
+            self._poses = poses_from_points(self._points, self.scene)
         return self._poses
 
     # ------------------------------------------------------------------------------ safety
