@@ -1,7 +1,8 @@
 """The World's per-tick fast paths give the general path's results bit for bit: a one-waypoint
 command (`follow_waypoint`) moves the arm as `follow_trajectory` does and rejects the same bad
 input; the kinematic tick's remembered joint state is what PyBullet reads back; the human
-motion's plain-float step is the numpy one."""
+motion's plain-float step is the numpy one; a one-segment linear trajectory samples as the
+general interpolation does."""
 
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ import pytest
 from hrc_domain.panda import Q_HOME, Q_MAX, Q_MIN
 from hrc_domain.scene import default_cell
 from hrc_sim.core.human_motion import GaussianModel
+from hrc_sim.core.trajectory import TrajectoryFollower
 from hrc_sim.core.world import World
 
 
@@ -93,3 +95,21 @@ def test_human_motion_step_is_the_numpy_step():
         max_step = model.speed / 30
         scale = np.where(distance > max_step, max_step / np.maximum(distance, 1e-12), 1.0)
         assert np.array_equal(got, positions + offset * scale)
+
+
+def test_a_one_segment_trajectory_samples_as_the_general_interpolation():
+    """The follower's precomputed linear segment (the World samples it every physics step)
+    gives the general path's positions and velocities bit for bit, before, inside and after
+    the segment, for one_waypoint and for the constructor's implicit first segment."""
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        start_time, duration = rng.uniform(0.0, 100.0), rng.uniform(1e-3, 0.5)
+        start, goal = rng.uniform(Q_MIN, Q_MAX), rng.uniform(Q_MIN, Q_MAX)
+        for follower in (TrajectoryFollower.one_waypoint(start_time, start, duration, goal),
+                         TrajectoryFollower(start_time, start, [duration], [goal])):
+            general = TrajectoryFollower.one_waypoint(start_time, start, duration, goal)
+            general._segment = None
+            for t in [start_time - 0.1, start_time, start_time + duration,
+                      start_time + duration + 0.1, *(start_time + rng.uniform(0, duration, 5))]:
+                (q, qd), (q_ref, qd_ref) = follower.sample(t), general.sample(t)
+                assert q.tobytes() == q_ref.tobytes() and qd.tobytes() == qd_ref.tobytes()

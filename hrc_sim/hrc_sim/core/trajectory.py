@@ -72,6 +72,18 @@ class TrajectoryFollower:
         self.times = times
         self.positions = positions
         self.velocities = velocities
+        self._segment = self._linear_segment()
+
+    def _linear_segment(self) -> tuple | None:
+        """(t0, t1, q0, q1, q1 - q0, (q1 - q0) / (t1 - t0)) of a linear trajectory of one
+        segment, else None: what `sample` computes for it on every call (the World samples
+        every physics step), computed once with the same operations."""
+        if self.velocities is not None or len(self.times) != 2:
+            return None
+        t0, t1 = float(self.times[0]), float(self.times[1])
+        q0, q1 = self.positions[0], self.positions[1]
+        change = q1 - q0
+        return t0, t1, q0, q1, change, change / (t1 - t0)
 
     @classmethod
     def one_waypoint(cls, start_time: float, start_positions: np.ndarray, duration: float,
@@ -87,6 +99,7 @@ class TrajectoryFollower:
             follower.times = np.array([duration])
             follower.positions = np.array([position], dtype=float)
         follower.velocities = None
+        follower._segment = follower._linear_segment()
         return follower
 
     @property
@@ -101,6 +114,14 @@ class TrajectoryFollower:
     def sample(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Desired (positions (dof,), velocities (dof,)) at sim time ``t`` seconds."""
         local = t - self.start_time
+        segment = self._segment
+        if segment is not None:  # the general path below, for its one linear segment
+            t0, t1, q0, q1, change, velocity = segment
+            if local <= t0:
+                return q0.copy(), np.zeros(len(q0))
+            if local >= t1:
+                return q1.copy(), np.zeros(len(q1))
+            return q0 + ((local - t0) / (t1 - t0)) * change, velocity.copy()
         times = self.times
         if local <= times[0]:
             return self.positions[0].copy(), np.zeros(self.positions.shape[1])
