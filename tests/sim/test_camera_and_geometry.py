@@ -2,17 +2,16 @@
 
 from __future__ import annotations
 
-import dataclasses
+import math
 
 import cv2
 import numpy as np
 import pytest
 from hrc_domain.scene import default_cell
 from hrc_domain.skeleton import ARM_KEYPOINTS, DEFAULT_HAND_OFFSET, hand_centre
-from hrc_domain.types import Capsule
+from hrc_domain.types import Capsule, CapsuleKind
 from hrc_sim.core import arms as arms_module
-from hrc_sim.core import safety as safety_module
-from hrc_sim.core.arms import SIDES, arm_capsules, arm_poses, body18_keypoints
+from hrc_sim.core.arms import SIDES, arm_poses, body18_keypoints, capsules_from_points
 from hrc_sim.core.markers import marker_side, marker_texture
 from hrc_sim.core.trajectory import TrajectoryFollower
 
@@ -103,43 +102,38 @@ def test_camera_worker_renders_what_the_world_renders(world):
     assert np.array_equal(rgb, world.render_camera()[0])
 
 
-def test_the_per_tick_arm_points_give_the_poses_capsules_and_shift_bit_for_bit():
+def test_the_per_tick_arm_points_are_the_poses_keypoints_bit_for_bit():
     """arm_points (floats, the World's per tick path) holds exactly the keypoints of
-    arm_poses; capsules_from_points and points_shift give what arm_capsules and arm_shift give
-    of the poses, on random hands and on a hand right under its shoulder."""
+    arm_poses, on random hands and on a hand right under its shoulder."""
     scene = default_cell()
     rng = np.random.default_rng(7)
     low, high = np.asarray(scene.workspace_low), np.asarray(scene.workspace_high)
     under = arms_module.shoulder_position(scene, SIDES[0])[:2]
     hands = [rng.uniform(low, high, size=(2, 2)) for _ in range(200)]
     hands.append(np.array([under, [0.6, 0.25]]))
-    previous = None
     for hand_xy in hands:
         points = arms_module.arm_points(hand_xy, scene)
         poses = arm_poses(hand_xy, scene)
         for pose, (elbow, wrist, hand) in zip(poses, points, strict=True):
             assert (pose.elbow.tolist(), pose.wrist.tolist(), pose.hand.tolist()) == (
                 list(elbow), list(wrist), list(hand))
-        for a, b in zip(arm_capsules(poses, scene),
-                        arms_module.capsules_from_points(points, scene), strict=True):
-            assert (a.side, a.kind, a.radius) == (b.side, b.kind, b.radius)
-            assert a.start.tolist() == b.start.tolist() and a.end.tolist() == b.end.tolist()
-        if previous is not None:
-            assert safety_module.arm_shift(previous[0], poses, scene.forearm_length,
-                                           scene.forearm_radius) == safety_module.points_shift(
-                previous[1], points, scene.forearm_length, scene.forearm_radius)
-        previous = poses, points
 
 
-def test_arm_capsules_equal_validated_capsules_and_reject_non_finite_poses():
-    """arm_capsules builds its Capsules without re-validating each (Capsule.from_trusted),
-    after one check of the poses: the same values as validated Capsules, read-only."""
+def test_capsules_from_points_equal_validated_capsules_and_reject_non_finite_points():
+    """capsules_from_points builds its Capsules without re-validating each
+    (Capsule.from_trusted), after one check of the points: the same values as validated
+    Capsules of the poses' keypoints, read-only."""
     scene = default_cell()
-    poses = arm_poses(np.array([[0.5, -0.2], [0.6, 0.25]]), scene)
-    capsules = arm_capsules(poses, scene)
-    for capsule in capsules:
-        validated = Capsule(capsule.side, capsule.kind, capsule.start, capsule.end,
-                            capsule.radius)
+    hands = np.array([[0.5, -0.2], [0.6, 0.25]])
+    points = arms_module.arm_points(hands, scene)
+    capsules = capsules_from_points(points, scene)
+    expected = []
+    for pose in arm_poses(hands, scene):
+        expected.append(Capsule(pose.side, CapsuleKind.CYLINDER, pose.elbow, pose.wrist,
+                                scene.forearm_radius))
+        expected.append(Capsule(pose.side, CapsuleKind.SPHERE, pose.hand, pose.hand,
+                                scene.hand_radius))
+    for capsule, validated in zip(capsules, expected, strict=True):
         assert np.array_equal(validated.start, capsule.start)
         assert np.array_equal(validated.end, capsule.end)
         assert (validated.side, validated.kind, validated.radius) == (
@@ -147,7 +141,6 @@ def test_arm_capsules_equal_validated_capsules_and_reject_non_finite_poses():
         assert type(capsule.side) is type(validated.side)
         assert type(capsule.radius) is float
         assert not capsule.start.flags.writeable and not capsule.end.flags.writeable
-    assert poses[0].elbow.flags.writeable  # the poses' own arrays are left alone
-    broken = dataclasses.replace(poses[0], wrist=np.array([np.nan, 0.0, 0.1]))
+    elbow, _, hand = points[0]
     with pytest.raises(ValueError, match="finite"):
-        arm_capsules((broken, poses[1]), scene)
+        capsules_from_points(((elbow, (math.nan, 0.0, 0.1), hand), points[1]), scene)

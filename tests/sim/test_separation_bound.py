@@ -2,7 +2,7 @@
 
 The World skips a physics step's contact query only when a bound proves no contact, and
 narrows the separation query's horizon to a bound on the distance; both bounds rest on
-`ReachBound` (robot points move at most sum R_i |dq_i|) and `arm_shift`. The tests check the
+`ReachBound` (robot points move at most sum R_i |dq_i|) and `points_shift`. The tests check the
 bounds themselves on random motions and compare whole episodes, contacts included, with a
 World that queries every physics step over the full horizon.
 """
@@ -13,8 +13,8 @@ import numpy as np
 import pybullet as p
 import pytest
 from hrc_domain.panda import FINGER_MAX, Q_HOME, Q_MAX, Q_MIN
-from hrc_sim.core.arms import arm_poses
-from hrc_sim.core.safety import ReachBound, arm_shift, rigid_displacement
+from hrc_sim.core.arms import arm_points, arm_poses
+from hrc_sim.core.safety import ReachBound, points_shift, rigid_displacement
 from hrc_sim.core.world import ARM_JOINTS, FINGER_JOINTS, World
 
 JOINTS = ARM_JOINTS + FINGER_JOINTS
@@ -62,14 +62,15 @@ def test_reach_bound_covers_every_point_of_random_motions(world):
     assert worst > 0.2  # the bound is not vacuous
 
 
-def test_arm_shift_and_rigid_displacement_bound_the_motion(world):
+def test_points_shift_and_rigid_displacement_bound_the_motion(world):
     scene = world.scene
     rng = np.random.default_rng(4)
     for _ in range(200):
         hands_a = rng.uniform(scene.workspace_low, scene.workspace_high, (2, 2))
         hands_b = hands_a + rng.normal(0.0, 0.05, (2, 2))
         poses_a, poses_b = arm_poses(hands_a, scene), arm_poses(hands_b, scene)
-        shift = arm_shift(poses_a, poses_b, scene.forearm_length, scene.forearm_radius)
+        shift = points_shift(arm_points(hands_a, scene), arm_points(hands_b, scene),
+                             scene.forearm_length, scene.forearm_radius)
         for a, b in zip(poses_a, poses_b, strict=True):
             # Points on the forearm cylinder's rim at both ends move less than the bound.
             for pa, pb_ in ((a.elbow, b.elbow), (a.wrist, b.wrist), (a.hand, b.hand)):

@@ -36,9 +36,7 @@ class ArmPose:
 
 def shoulder_position(scene: SceneConfig, side: Side) -> np.ndarray:
     """(3,) shoulder keypoint of ``side``, metres."""
-    y = -SHOULDER_HALF_WIDTH if side == Side.LEFT else SHOULDER_HALF_WIDTH
-    return np.array([scene.human_side_x + SHOULDER_BEHIND_EDGE, y,
-                     scene.arm_height + SHOULDER_ABOVE_ARM])
+    return np.array([*_shoulder_xy(scene, side), scene.arm_height + SHOULDER_ABOVE_ARM])
 
 
 Point = tuple[float, float, float]
@@ -66,7 +64,7 @@ def arm_points(hands_xy: np.ndarray, scene: SceneConfig,
 
 
 def _shoulder_xy(scene: SceneConfig, side: Side) -> tuple[float, float]:
-    """`shoulder_position`'s x and y as floats (the same values)."""
+    """x and y of ``side``'s shoulder keypoint, metres, as floats (the per-tick path)."""
     y = -SHOULDER_HALF_WIDTH if side == Side.LEFT else SHOULDER_HALF_WIDTH
     return float(scene.human_side_x + SHOULDER_BEHIND_EDGE), float(y)
 
@@ -85,23 +83,15 @@ def arm_poses(hands_xy: np.ndarray, scene: SceneConfig,
     return poses_from_points(arm_points(hands_xy, scene, hand_offset), scene)
 
 
-def arm_capsules(poses, scene: SceneConfig) -> tuple[Capsule, ...]:
-    """Per arm a forearm cylinder (elbow -> wrist) and a hand sphere, in SIDES order."""
-    return capsules_from_points(
-        [tuple(np.asarray(v, dtype=np.float64).reshape(3).tolist()
-               for v in (pose.elbow, pose.wrist, pose.hand)) for pose in poses],
-        scene, sides=[Side(pose.side) for pose in poses])
-
-
-def capsules_from_points(points, scene: SceneConfig, sides=SIDES) -> tuple[Capsule, ...]:
-    """`arm_capsules` of `arm_points` output ((elbow, wrist, hand-sphere centre) float
-    triples per arm, in the order of ``sides``)."""
+def capsules_from_points(points, scene: SceneConfig) -> tuple[Capsule, ...]:
+    """Per arm a forearm cylinder (elbow -> wrist) and a hand sphere, in SIDES order, from
+    `arm_points` output ((elbow, wrist, hand-sphere centre) float triples per arm)."""
     forearm, hand = float(scene.forearm_radius), float(scene.hand_radius)
     if not (math.isfinite(forearm) and forearm > 0 and math.isfinite(hand) and hand > 0):
         raise ValueError(f"arm radii must be finite and > 0, got {forearm}, {hand}")
     capsules = []
     isfinite = math.isfinite
-    for side, (elbow, wrist, hand_centre) in zip(sides, points, strict=True):
+    for side, (elbow, wrist, hand_centre) in zip(SIDES, points, strict=True):
         # Validated here once (finite floats), not again per Capsule (every tick).
         if not all(map(isfinite, (*elbow, *wrist, *hand_centre))):
             raise ValueError("arm keypoints must be finite")

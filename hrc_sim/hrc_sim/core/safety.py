@@ -191,15 +191,6 @@ def rigid_displacement(pose_a, pose_b, radius: float) -> float:
     return math.dist(pa, pb_) + radius * angle
 
 
-def arm_shift(poses_a, poses_b, forearm_length: float, forearm_radius: float) -> float:
-    """Upper bound (metres) on how far any point of the arm primitives moves between two sets
-    of poses (core/arms.ArmPose pairs): `points_shift` of their keypoints."""
-    def points(poses):
-        return [(p.elbow.tolist(), p.wrist.tolist(), p.hand.tolist()) for p in poses]
-
-    return points_shift(points(poses_a), points(poses_b), forearm_length, forearm_radius)
-
-
 def points_shift(points_a, points_b, forearm_length: float, forearm_radius: float) -> float:
     """Upper bound (metres) on how far any point of the arm primitives moves between two sets
     of arm keypoints ((elbow, wrist, hand-sphere centre) per arm, core/arms.arm_points): hand

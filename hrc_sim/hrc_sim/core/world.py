@@ -504,7 +504,7 @@ class World:
         bounded = self.separation_bound and self._separation_known
         if bounded:
             shift = points_shift(previous_points, self._points, self.scene.forearm_length,
-                              self.scene.forearm_radius)
+                                 self.scene.forearm_radius)
             # inf reads "beyond the horizon": the horizon itself is the known lower bound.
             lower = min(self._monitor.tick_min_distance, DISTANCE_HORIZON) - shift
             start = self._robot_state()
@@ -543,7 +543,7 @@ class World:
         bounded = self.separation_bound and self._separation_known
         if bounded:
             shift = points_shift(previous_points, self._points, self.scene.forearm_length,
-                              self.scene.forearm_radius)
+                                 self.scene.forearm_radius)
             start = (self._robot_state() if self._kinematic_joints is None
                      else (self._kinematic_joints, self._held_pose()))
         for _ in range(self.substeps):  # the same clock arithmetic as the dynamic tick
