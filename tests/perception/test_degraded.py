@@ -165,7 +165,7 @@ def test_a_square_without_a_white_quiet_zone_is_rejected(clean_image):
     grey = clean_image[..., 1]
     centre = np.array([60.0, 60.0])
     corners = centre + 12.0 * np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]])
-    detection = MarkerDetection(42, corners, *locator._verify(grey, 42, corners))
+    detection = MarkerDetection(42, corners, *locator._verify_all(grey, [42], [corners])[0])
     reason = locator.locate(detection, CAMERA)
     assert isinstance(reason, str) and "quiet zone" in reason
 
@@ -178,7 +178,7 @@ def test_a_marker_read_as_another_id_is_rejected(clean_image, claimed):
     grey = clean_image[..., 1]
     good = detection_of(clean_image, 5, locator)
     assert good.bit_margin > 3.0
-    contrast, margin = locator._verify(grey, claimed, good.corners)
+    contrast, margin = locator._verify_all(grey, [claimed], [good.corners])[0]
     assert margin == 0.0
     reason = locator.locate(MarkerDetection(claimed, good.corners, contrast, margin), CAMERA)
     assert isinstance(reason, str) and "ambiguous" in reason

@@ -277,7 +277,7 @@ class BlockLocator:
         self._codes = np.array([[np.rot90(cv2.aruco.Dictionary.getBitsFromByteList(
             dictionary.bytesList[i:i + 1], dictionary.markerSize), -r).ravel()
             for r in range(4)] for i in range(dictionary.bytesList.shape[0])], float)
-        # Where _verify samples, in cells from the marker's first corner: two rings of
+        # Where _verify_all samples, in cells from the marker's first corner: two rings of
         # 0.5-cell steps half a cell outside (quiet zone) and inside (black border) the
         # outline, then each inner cell's centre (3 x 3 points over its middle 40 %), row by
         # row from the first corner.
@@ -400,15 +400,11 @@ class BlockLocator:
                 taken.add(detection.corners)
         return recovered
 
-    def _verify(self, grey: np.ndarray, marker_id: int, corners: np.ndarray
-                ) -> tuple[float, float]:
-        """(MarkerDetection.contrast, MarkerDetection.bit_margin) of the marker ``marker_id``
-        with these corners in ``grey``."""
-        return self._verify_all(grey, [marker_id], [corners])[0]
-
     def _verify_all(self, grey: np.ndarray, marker_ids: list[int],
                     corners: list[np.ndarray]) -> list[tuple[float, float]]:
-        """``_verify`` of several markers, their samples read in one remap."""
+        """(MarkerDetection.contrast, MarkerDetection.bit_margin) of each marker
+        ``marker_ids[i]`` with corners ``corners[i]`` in ``grey``, their samples read in one
+        remap."""
         if not marker_ids:
             return []
         pixels = np.concatenate([cv2.perspectiveTransform(
