@@ -327,6 +327,9 @@ def compare_commits(modes: list[str], args) -> None:
     with tempfile.TemporaryDirectory(prefix="hrc_env_step_") as scratch:
         base = Path(scratch)
         export_revision(args.against_commit, base)
+        for mode in modes:
+            # Untimed: the export's first run fills its numba cache (compiles in the steps).
+            child_run(base, mode, args)
         trees = {"this tree": ROOT, args.against_commit: base}
         runs = timed_children(trees, modes, args)
     print(f"env {args.env_id} {args.env_kwargs or ''}  strategy {args.strategy}  seed "
@@ -349,15 +352,16 @@ def timed_children(trees: dict, modes: list[str], args) -> dict:
     """{(tree name, fidelity): (CPU seconds of ``args.repeat`` plain runs, (steps, executed))}:
     each run a fresh child process (`child_run`), the trees and the fidelities taking turns
     so all see the same drift of the machine (runs repeated in one process vary more)."""
-    runs = {(name, mode): ([], None) for name in trees for mode in modes}
+    cpus: dict[tuple[str, str], list[float]] = {(name, mode): [] for name in trees
+                                                 for mode in modes}
+    counts = {}
     for _ in range(args.repeat):
         for mode in modes:
             for name, tree in trees.items():
                 result = child_run(tree, mode, args)
-                runs[name, mode][0].append(result["cpu"])
-                # The same in every run (seeded).
-                runs[name, mode] = (runs[name, mode][0], (result["steps"], result["executed"]))
-    return runs
+                cpus[name, mode].append(result["cpu"])
+                counts[name, mode] = (result["steps"], result["executed"])  # seeded: fixed
+    return {key: (cpus[key], counts[key]) for key in cpus}
 
 
 def child_run(tree, mode: str, args) -> dict:
