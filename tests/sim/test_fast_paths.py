@@ -2,7 +2,7 @@
 command (`follow_waypoint`) moves the arm as `follow_trajectory` does and rejects the same bad
 input; the kinematic tick's remembered joint state is what PyBullet reads back; the human
 motion's plain-float step is the numpy one; a one-segment linear trajectory samples as the
-general interpolation does."""
+general interpolation does, as arrays and as the motor command's plain floats."""
 
 from __future__ import annotations
 
@@ -113,3 +113,6 @@ def test_a_one_segment_trajectory_samples_as_the_general_interpolation():
                       start_time + duration + 0.1, *(start_time + rng.uniform(0, duration, 5))]:
                 (q, qd), (q_ref, qd_ref) = follower.sample(t), general.sample(t)
                 assert q.tobytes() == q_ref.tobytes() and qd.tobytes() == qd_ref.tobytes()
+                # The motor command's plain floats: the same values, both paths.
+                for floats in (follower.sample_floats(t), general.sample_floats(t)):
+                    assert floats == (q_ref.tolist(), qd_ref.tolist())

@@ -73,6 +73,7 @@ class TrajectoryFollower:
         self.positions = positions
         self.velocities = velocities
         self._segment = self._linear_segment()
+        self._segment_floats = None
 
     def _linear_segment(self) -> tuple | None:
         """(t0, t1, q0, q1, q1 - q0, (q1 - q0) / (t1 - t0)) of a linear trajectory of one
@@ -100,6 +101,7 @@ class TrajectoryFollower:
             follower.positions = np.array([position], dtype=float)
         follower.velocities = None
         follower._segment = follower._linear_segment()
+        follower._segment_floats = None
         return follower
 
     @property
@@ -110,6 +112,28 @@ class TrajectoryFollower:
     @property
     def final_positions(self) -> np.ndarray:
         return self.positions[-1].copy()
+
+    def sample_floats(self, t: float) -> tuple[list, list]:
+        """`sample` as lists of Python floats, the same values (the dynamic World commands
+        the motors with them every physics step; PyBullet reads lists faster than arrays)."""
+        segment = self._segment
+        if segment is None:
+            q, qd = self.sample(t)
+            return q.tolist(), qd.tolist()
+        floats = self._segment_floats
+        if floats is None:
+            floats = self._segment_floats = tuple(
+                value.tolist() for value in (segment[2], segment[3], segment[4], segment[5]))
+        t0, t1 = segment[0], segment[1]
+        q0, q1, change, velocity = floats
+        local = t - self.start_time
+        if local <= t0:
+            return list(q0), [0.0] * len(q0)
+        if local >= t1:
+            return list(q1), [0.0] * len(q1)
+        # Element-wise as numpy's q0 + s * change: one multiply, then one add, per joint.
+        s = (local - t0) / (t1 - t0)
+        return [a + s * c for a, c in zip(q0, change, strict=True)], list(velocity)
 
     def sample(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Desired (positions (dof,), velocities (dof,)) at sim time ``t`` seconds."""

@@ -517,7 +517,7 @@ class World:
         moved = 0.0
         for _ in range(self.substeps):
             if self._follower is not None:
-                self._command_arm(*self._follower.sample(self.time))
+                self._command_arm(*self._follower.sample_floats(self.time))
             p.stepSimulation(physicsClientId=client)
             self.time += self.physics_dt
             if bounded:
@@ -605,12 +605,13 @@ class World:
     def _robot_displacement(self, start: tuple, positions: list | None = None) -> float:
         """Upper bound (metres) on how far any robot point (held block included) moved since
         ``start`` (a `_robot_state`); ``positions``: the joint positions now, if known."""
-        if positions is None:
-            positions, block = self._robot_state()
-        else:
-            block = self._held_pose()
+        client = self.client_id
+        if positions is None:  # (the dynamic tick asks every physics step: direct calls)
+            positions = [state[0] for state in p.getJointStates(
+                self.robot_id, _BOUND_JOINTS, physicsClientId=client)]
         moved = self._reach.displacement(start[0], positions)
-        if block is not None and start[1] is not None:
+        if self._held is not None and start[1] is not None:
+            block = p.getBasePositionAndOrientation(self._held.body, physicsClientId=client)
             moved = max(moved, rigid_displacement(start[1], block, self._block_radius))
         return moved
 
