@@ -165,6 +165,47 @@ class HumanArmsState:
     stamp: float
     capsules: tuple[Capsule, ...] = field(default_factory=tuple)
 
+    @classmethod
+    def of_arrays(cls, stamp: float, sides, kinds, starts: np.ndarray, ends: np.ndarray,
+                  radii: np.ndarray) -> HumanArmsState:
+        """A state from values its caller guarantees valid (Sides, CapsuleKinds, finite
+        (H, 3) float64 starts and ends, (H,) float64 radii > 0), without re-validating them:
+        the simulator builds one every control tick from keypoints it checked. The capsules
+        are read-only views of the arrays' rows, and `arrays` returns the arrays."""
+        for array in (starts, ends, radii):
+            array.setflags(write=False)
+        capsules = tuple(Capsule.from_trusted(side, kind, start, end, radius)
+                         for side, kind, start, end, radius
+                         in zip(sides, kinds, starts, ends, radii.tolist(), strict=True))
+        state = cls(stamp, capsules)
+        object.__setattr__(state, "_arrays", (starts, ends, radii))
+        return state
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(H, 3) starts, (H, 3) ends and (H,) radii of the capsules, float64 metres,
+        read-only: built once per state (the motion stack reads them every control tick).
+        Raises TypeError if a primitive is not a Capsule."""
+        arrays = self.__dict__.get("_arrays")
+        if arrays is None:
+            for capsule in self.capsules:
+                if not isinstance(capsule, Capsule):
+                    raise TypeError(f"expected hrc_sim Capsule, got {type(capsule).__name__}")
+            arrays = (np.array([c.start for c in self.capsules], dtype=np.float64).reshape(-1, 3),
+                      np.array([c.end for c in self.capsules], dtype=np.float64).reshape(-1, 3),
+                      np.array([c.radius for c in self.capsules], dtype=np.float64))
+            for array in arrays:
+                array.setflags(write=False)
+            object.__setattr__(self, "_arrays", arrays)
+        return arrays
+
+    def layout(self) -> tuple[tuple[Side, CapsuleKind], ...]:
+        """(side, kind) of each capsule, in order (built once per state)."""
+        layout = self.__dict__.get("_layout")
+        if layout is None:
+            layout = tuple((c.side, c.kind) for c in self.capsules)
+            object.__setattr__(self, "_layout", layout)
+        return layout
+
     def hand_xy(self, side: Side) -> np.ndarray | None:
         """(2,) table-plane position of that side's hand sphere, or None if absent."""
         for capsule in self.capsules:

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 from hrc_domain.scene import default_cell
 from hrc_domain.skeleton import ARM_KEYPOINTS, DEFAULT_HAND_OFFSET, hand_centre
-from hrc_domain.types import Capsule, CapsuleKind
+from hrc_domain.types import Capsule, CapsuleKind, HumanArmsState
 from hrc_sim.core import arms as arms_module
-from hrc_sim.core.arms import SIDES, arm_poses, body18_keypoints, capsules_from_points
+from hrc_sim.core.arms import SIDES, arm_poses, arms_state_from_points, body18_keypoints
 from hrc_sim.core.markers import marker_side, marker_texture
 from hrc_sim.core.trajectory import TrajectoryFollower
 
@@ -119,21 +119,23 @@ def test_the_per_tick_arm_points_are_the_poses_keypoints_bit_for_bit():
                 list(elbow), list(wrist), list(hand))
 
 
-def test_capsules_from_points_equal_validated_capsules_and_reject_non_finite_points():
-    """capsules_from_points builds its Capsules without re-validating each
+def test_arms_state_from_points_equals_validated_capsules_and_rejects_non_finite_points():
+    """arms_state_from_points builds its Capsules without re-validating each
     (Capsule.from_trusted), after one check of the points: the same values as validated
-    Capsules of the poses' keypoints, read-only."""
+    Capsules of the poses' keypoints, read-only; its arrays are the ones a state of those
+    Capsules builds."""
     scene = default_cell()
     hands = np.array([[0.5, -0.2], [0.6, 0.25]])
     points = arms_module.arm_points(hands, scene)
-    capsules = capsules_from_points(points, scene)
+    state = arms_state_from_points(2.5, points, scene)
     expected = []
     for pose in arm_poses(hands, scene):
         expected.append(Capsule(pose.side, CapsuleKind.CYLINDER, pose.elbow, pose.wrist,
                                 scene.forearm_radius))
         expected.append(Capsule(pose.side, CapsuleKind.SPHERE, pose.hand, pose.hand,
                                 scene.hand_radius))
-    for capsule, validated in zip(capsules, expected, strict=True):
+    assert state.stamp == 2.5
+    for capsule, validated in zip(state.capsules, expected, strict=True):
         assert np.array_equal(validated.start, capsule.start)
         assert np.array_equal(validated.end, capsule.end)
         assert (validated.side, validated.kind, validated.radius) == (
@@ -141,6 +143,11 @@ def test_capsules_from_points_equal_validated_capsules_and_reject_non_finite_poi
         assert type(capsule.side) is type(validated.side)
         assert type(capsule.radius) is float
         assert not capsule.start.flags.writeable and not capsule.end.flags.writeable
+    reference = HumanArmsState(2.5, tuple(expected))
+    for got, want in zip(state.arrays(), reference.arrays(), strict=True):
+        assert got.tobytes() == want.tobytes() and got.shape == want.shape
+        assert not got.flags.writeable
+    assert state.layout() == reference.layout()
     elbow, _, hand = points[0]
     with pytest.raises(ValueError, match="finite"):
-        capsules_from_points(((elbow, (math.nan, 0.0, 0.1), hand), points[1]), scene)
+        arms_state_from_points(0.0, ((elbow, (math.nan, 0.0, 0.1), hand), points[1]), scene)

@@ -24,8 +24,7 @@ _STILL = 1e-6  # metres; a primitive that moves less than this per horizon is no
 
 
 def _same_layout(a: HumanArmsState, b: HumanArmsState) -> bool:
-    return len(a.capsules) == len(b.capsules) and all(
-        (x.side, x.kind) == (y.side, y.kind) for x, y in zip(a.capsules, b.capsules))
+    return a.layout() == b.layout()
 
 
 def _displacements(previous: HumanArmsState | None, current: HumanArmsState, horizon: float,
@@ -61,8 +60,10 @@ def _change(previous: HumanArmsState, current: HumanArmsState) -> np.ndarray:
 
 def _end_points(arms: HumanArmsState) -> np.ndarray:
     """(2H, 3) start and end of each primitive, interleaved."""
-    return np.array([point for capsule in arms.capsules for point in (capsule.start,
-                                                                        capsule.end)])
+    start, end, _ = arms.arrays()
+    points = np.empty((2 * len(start), 3))
+    points[0::2], points[1::2] = start, end
+    return points
 
 
 def swept_arms(previous: HumanArmsState | None, current: HumanArmsState, horizon: float,

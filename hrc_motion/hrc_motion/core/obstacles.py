@@ -51,7 +51,11 @@ class HumanObstacles:
     @classmethod
     def from_capsules(cls, arms: Iterable[Capsule] | HumanArmsState) -> HumanObstacles:
         """The primitives of a HumanArmsState or a sequence of Capsules (empty: no human)."""
-        capsules = tuple(arms.capsules if isinstance(arms, HumanArmsState) else arms)
+        if isinstance(arms, HumanArmsState):
+            if not arms.capsules:
+                return EMPTY
+            return cls(*arms.arrays(), arms.capsules)  # (the state's arrays, built once)
+        capsules = tuple(arms)
         for capsule in capsules:
             if not isinstance(capsule, Capsule):
                 raise TypeError(f"expected hrc_sim Capsule, got {type(capsule).__name__}")

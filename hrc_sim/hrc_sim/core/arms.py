@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from hrc_domain.scene import SceneConfig
 from hrc_domain.skeleton import ARM_KEYPOINTS, BODY_18_INDEX, BODY_18_NAMES, DEFAULT_HAND_OFFSET
-from hrc_domain.types import Capsule, CapsuleKind, HumanArmsState, Side
+from hrc_domain.types import CapsuleKind, HumanArmsState, Side
 
 SIDES: tuple[Side, Side] = (Side.LEFT, Side.RIGHT)  # row order of (2, 2) hand arrays
 
@@ -83,29 +83,32 @@ def arm_poses(hands_xy: np.ndarray, scene: SceneConfig,
     return poses_from_points(arm_points(hands_xy, scene, hand_offset), scene)
 
 
-def capsules_from_points(points, scene: SceneConfig) -> tuple[Capsule, ...]:
-    """Per arm a forearm cylinder (elbow -> wrist) and a hand sphere, in SIDES order, from
-    `arm_points` output ((elbow, wrist, hand-sphere centre) float triples per arm)."""
+_LAYOUT_SIDES = (Side.LEFT, Side.LEFT, Side.RIGHT, Side.RIGHT)
+_LAYOUT_KINDS = (CapsuleKind.CYLINDER, CapsuleKind.SPHERE) * 2
+
+
+def arms_state_from_points(stamp: float, points, scene: SceneConfig) -> HumanArmsState:
+    """HumanArmsState at ``stamp`` (seconds) of `arm_points` output ((elbow, wrist,
+    hand-sphere centre) float triples per arm): per arm a forearm cylinder (elbow -> wrist)
+    and a hand sphere, in SIDES order, its `arrays` built from the points directly."""
     forearm, hand = float(scene.forearm_radius), float(scene.hand_radius)
     if not (math.isfinite(forearm) and forearm > 0 and math.isfinite(hand) and hand > 0):
         raise ValueError(f"arm radii must be finite and > 0, got {forearm}, {hand}")
-    capsules = []
-    isfinite = math.isfinite
-    for side, (elbow, wrist, hand_centre) in zip(SIDES, points, strict=True):
-        # Validated here once (finite floats), not again per Capsule (every tick).
-        if not all(map(isfinite, (*elbow, *wrist, *hand_centre))):
-            raise ValueError("arm keypoints must be finite")
-        start, end, centre = np.array(elbow), np.array(wrist), np.array(hand_centre)
-        capsules.append(Capsule.from_trusted(side, CapsuleKind.CYLINDER, start, end, forearm))
-        capsules.append(Capsule.from_trusted(side, CapsuleKind.SPHERE, centre, centre, hand))
-    return tuple(capsules)
+    (left_elbow, left_wrist, left_hand), (right_elbow, right_wrist, right_hand) = points
+    # Validated here once (finite floats), not again per Capsule (every tick).
+    if not all(map(math.isfinite, (*left_elbow, *left_wrist, *left_hand, *right_elbow,
+                                   *right_wrist, *right_hand))):
+        raise ValueError("arm keypoints must be finite")
+    starts = np.array((left_elbow, left_hand, right_elbow, right_hand), dtype=np.float64)
+    ends = np.array((left_wrist, left_hand, right_wrist, right_hand), dtype=np.float64)
+    radii = np.array((forearm, hand, forearm, hand))
+    return HumanArmsState.of_arrays(stamp, _LAYOUT_SIDES, _LAYOUT_KINDS, starts, ends, radii)
 
 
 def arms_state(hands_xy: np.ndarray, scene: SceneConfig, stamp: float,
                hand_offset: float = DEFAULT_HAND_OFFSET) -> HumanArmsState:
     """HumanArmsState (4 capsules) for (2, 2) hand positions at time ``stamp`` (seconds)."""
-    return HumanArmsState(stamp, capsules_from_points(arm_points(hands_xy, scene, hand_offset),
-                                                      scene))
+    return arms_state_from_points(stamp, arm_points(hands_xy, scene, hand_offset), scene)
 
 
 def body18_keypoints(poses) -> tuple[np.ndarray, np.ndarray]:

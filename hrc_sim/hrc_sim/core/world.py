@@ -80,7 +80,7 @@ from hrc_domain.types import Block, BlockState, HumanArmsState
 from pybullet_utils.bullet_client import BulletClient
 
 from . import bodies
-from .arms import ArmPose, arm_points, capsules_from_points, poses_from_points, segment_pose
+from .arms import ArmPose, arm_points, arms_state_from_points, poses_from_points, segment_pose
 from .camera import CameraConfig
 from .grasp import HeldBlock, select_block
 from .human_motion import (
@@ -657,8 +657,8 @@ class World:
         # once per tick: the executor and the env both ask every tick.
         arms = self._arms_now
         if arms is None or arms.stamp != self.time:
-            arms = self._arms_now = HumanArmsState(
-                self.time, capsules_from_points(self._points, self.scene))
+            arms = self._arms_now = arms_state_from_points(self.time, self._points,
+                                                           self.scene)
         return arms
 
     def hand_positions(self) -> np.ndarray:
