@@ -165,20 +165,22 @@ class HumanArmsState:
     stamp: float
     capsules: tuple[Capsule, ...] = field(default_factory=tuple)
 
-    @classmethod
-    def of_arrays(cls, stamp: float, sides, kinds, starts: np.ndarray, ends: np.ndarray,
+    @staticmethod
+    def of_arrays(stamp: float, sides, kinds, starts: np.ndarray, ends: np.ndarray,
                   radii: np.ndarray) -> HumanArmsState:
-        """A state from values its caller guarantees valid (Sides, CapsuleKinds, finite
-        (H, 3) float64 starts and ends, (H,) float64 radii > 0), without re-validating them:
-        the simulator builds one every control tick from keypoints it checked. The capsules
-        are read-only views of the arrays' rows, and `arrays` returns the arrays."""
+        """A state from values its caller guarantees valid (H Sides and CapsuleKinds,
+        finite (H, 3) float64 starts and ends, (H,) float64 radii > 0), without
+        re-validating them: the simulator builds one every control tick from keypoints it
+        checked. `arrays` returns the arrays (made read-only); the Capsules (read-only
+        views of their rows) are built when ``capsules`` is first read, which the motion
+        stack's per-tick path does not do."""
         for array in (starts, ends, radii):
             array.setflags(write=False)
-        capsules = tuple(Capsule.from_trusted(side, kind, start, end, radius)
-                         for side, kind, start, end, radius
-                         in zip(sides, kinds, starts, ends, radii.tolist(), strict=True))
-        state = cls(stamp, capsules)
-        object.__setattr__(state, "_arrays", (starts, ends, radii))
+        state = object.__new__(_ArraysArmsState)
+        setter = object.__setattr__
+        setter(state, "stamp", stamp)
+        setter(state, "_arrays", (starts, ends, radii))
+        setter(state, "_layout", tuple(zip(sides, kinds, strict=True)))
         return state
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -212,6 +214,22 @@ class HumanArmsState:
             if capsule.side == side and capsule.kind == CapsuleKind.SPHERE:
                 return np.array(capsule.start[:2])
         return None
+
+
+class _ArraysArmsState(HumanArmsState):
+    """A HumanArmsState made by `HumanArmsState.of_arrays`: its Capsules are built from
+    the arrays when first read."""
+
+    @property
+    def capsules(self) -> tuple[Capsule, ...]:
+        capsules = self.__dict__.get("_capsules")
+        if capsules is None:
+            starts, ends, radii = self._arrays
+            capsules = tuple(Capsule.from_trusted(side, kind, start, end, radius)
+                             for (side, kind), start, end, radius
+                             in zip(self._layout, starts, ends, radii.tolist(), strict=True))
+            object.__setattr__(self, "_capsules", capsules)
+        return capsules
 
 
 @dataclass(frozen=True)

@@ -31,7 +31,8 @@ class HumanObstacles:
     Args:
         start, end: (H, 3) metres; a sphere has start == end.
         radius: (H,) metres, without inflation.
-        capsules: the Capsules these arrays hold, if they came from Capsules.
+        capsules: the Capsules these arrays hold, if they came from Capsules (or the
+            HumanArmsState holding them, whose Capsules are then read only when asked).
     """
 
     __slots__ = ("start", "end", "radius", "_capsules", "_centre", "_reach", "_scalar",
@@ -52,9 +53,8 @@ class HumanObstacles:
     def from_capsules(cls, arms: Iterable[Capsule] | HumanArmsState) -> HumanObstacles:
         """The primitives of a HumanArmsState or a sequence of Capsules (empty: no human)."""
         if isinstance(arms, HumanArmsState):
-            if not arms.capsules:
-                return EMPTY
-            return cls(*arms.arrays(), arms.capsules)  # (the state's arrays, built once)
+            start, end, radius = arms.arrays()  # (the state's arrays, built once)
+            return cls(start, end, radius, arms) if len(radius) else EMPTY
         capsules = tuple(arms)
         for capsule in capsules:
             if not isinstance(capsule, Capsule):
@@ -70,6 +70,8 @@ class HumanObstacles:
     @property
     def capsules(self) -> tuple:
         """The primitives as Capsules (when built from them) or `Primitive`s."""
+        if isinstance(self._capsules, HumanArmsState):
+            self._capsules = tuple(self._capsules.capsules)
         if self._capsules is None:
             self._capsules = tuple(Primitive(s, e, float(r)) for s, e, r in
                                    zip(self.start, self.end, self.radius, strict=True))
