@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from hrc_domain.panda import Q_MAX, Q_MIN
 from hrc_domain.types import Capsule, HumanArmsState
-from hrc_motion.core import arm_prediction, collision, kinematics, waypoints
+from hrc_motion.core import arm_prediction, collision, kernels, kinematics, waypoints
 from hrc_motion.core import obstacles as obstacles_module
 from hrc_motion.core.collision import CollisionModel
 from hrc_motion.core.obstacles import HumanObstacles
@@ -113,6 +113,12 @@ def test_compiled_path_check_equals_numpy(held):
     model.set_held_object(held)
     qs = rng.uniform(Q_MIN, Q_MAX, size=(N, 7))
     obstacles = HumanObstacles.from_capsules(arms)
+    # The bounding spheres the compiled check derives are the obstacles' own, bitwise.
+    for sample in [obstacles] + [HumanObstacles.from_capsules(random_arms(rng))
+                                 for _ in range(500)]:
+        centre, reach = kernels.human_balls(sample.start, sample.end, sample.radius)
+        assert centre.tobytes() == sample.centre.tobytes()
+        assert reach.tobytes() == sample.reach.tobytes()
     for margin in (0.0, 0.03):
         for self_collision in (False, True):
             compiled = model.path_in_collision(qs, margin, self_collision, obstacles)
@@ -197,3 +203,24 @@ def test_compiled_per_tick_waypoints_equal_numpy():
     still = np.zeros((3, 7))
     assert waypoints.per_tick_waypoints(still, max_step).shape == (0, 7)
     assert waypoints.per_tick_waypoints(still[:1], max_step).shape == (0, 7)
+
+
+def test_compiled_motion_rows_equal_the_stacked_numpy_rows():
+    """The executor's per-tick rows in one compiled call (kernels.motion_rows): goal and
+    current configuration (or neither), the window, then the motion through it; the same
+    rows as stacking them around the numpy time parametrisation, bit for bit."""
+    rng = np.random.default_rng(8)
+    resolution = np.full(7, 0.02)
+    for case in range(2000):
+        q_now, q_goal = rng.uniform(Q_MIN, Q_MAX, size=(2, 7))
+        window = q_now + np.cumsum(rng.normal(0.0, 0.03, size=(rng.integers(1, 11), 7)), 0)
+        if case % 9 == 0:
+            window[0] = q_now  # a first waypoint where the robot is
+        between = waypoints._per_tick_waypoints_numpy(np.vstack([q_now, window]), resolution)
+        for goal in (q_goal, None):
+            head = [] if goal is None else [goal[None], q_now[None]]
+            rows, samples = kernels.motion_rows(goal, q_now, window, resolution)
+            assert samples == len(between)
+            assert rows.tobytes() == np.vstack([*head, window, between]).tobytes()
+    window[0, 3] = np.nan
+    assert kernels.motion_rows(None, q_now, window, resolution)[1] == -1

@@ -360,8 +360,8 @@ class CollisionModel:
         obstacles = self.obstacles if obstacles is None else obstacles
         hits, overlap, segments = kernels.path_hits(
             qs, self.finger_opening, self.static_margin, self.bin_low, self.bin_high,
-            obstacles.start, obstacles.end, obstacles.radius, obstacles.centre,
-            obstacles.reach, self.inflation + margin, self.held_radius,
+            obstacles.start, obstacles.end, obstacles.radius, self.inflation + margin,
+            self.held_radius,
             SELF_PAIRS if self_collision else None)
         n, link = np.nonzero(overlap)
         if len(n):

@@ -68,6 +68,7 @@ import numpy as np
 from hrc_domain.panda import Q_MAX, Q_MIN, QD_MAX
 from hrc_domain.types import HumanArmsState
 
+from . import kernels
 from .arms_view import ArmsView
 from .executor_config import (
     LATENCY_CHARGES,
@@ -260,12 +261,19 @@ class Executor:
         return bool(np.all(self._configs_valid(self._motion_configs(
             self.robot.joint_positions(), window))))
 
-    def _motion_configs(self, q_now: np.ndarray, window: np.ndarray) -> np.ndarray:
+    def _motion_configs(self, q_now: np.ndarray, window: np.ndarray,
+                        q_goal: np.ndarray | None = None) -> np.ndarray:
         """The configurations `_motion_free` checks: the (K, 7) waypoints, then the motion
-        through them from ``q_now`` sampled every `check_resolution` rad."""
-        between = per_tick_waypoints(np.vstack([q_now, window]),
-                                     np.full(7, self.config.check_resolution))
-        return np.vstack([window, between])
+        through them from ``q_now`` sampled every `check_resolution` rad; with ``q_goal``,
+        the goal and ``q_now`` before them (`_tick_checks`). One compiled call
+        (kernels.motion_rows)."""
+        resolution = np.full(7, self.config.check_resolution)
+        rows, samples = kernels.motion_rows(q_goal, q_now, window, resolution)
+        if samples < 0:  # a non-finite motion: the general path raises numpy's error
+            between = per_tick_waypoints(np.vstack([q_now, window]), resolution)
+            head = [] if q_goal is None else [q_goal[None], q_now[None]]
+            rows = np.vstack([*head, window, between])
+        return rows
 
     def _tick_checks(self, q_goal: np.ndarray, window: np.ndarray | None
                      ) -> tuple[bool, bool, bool | None]:
@@ -274,12 +282,11 @@ class Executor:
         `_config_valid` twice and `_motion_free` (a row's answer does not depend on the
         others). None for the window when none is given."""
         q_now = self.robot.joint_positions()
-        rows = [q_goal[None], q_now[None]]
-        if window is not None:
-            rows.append(self._motion_configs(q_now, window))
-        valid = self._configs_valid(np.vstack(rows))
-        return (bool(valid[0]), bool(valid[1]),
-                None if window is None else bool(np.all(valid[2:])))
+        if window is None:
+            valid = self._configs_valid(np.array((q_goal, q_now)))
+            return bool(valid[0]), bool(valid[1]), None
+        valid = self._configs_valid(self._motion_configs(q_now, window, q_goal))
+        return bool(valid[0]), bool(valid[1]), bool(valid[2:].all())
 
     def _config_valid(self, q: np.ndarray) -> bool:
         """Collision_Check of the (7,) configuration against this tick's checked arms."""

@@ -394,10 +394,30 @@ def _held_hits(grasp, held_radius, bin_low, bin_high, human_start, human_end, hu
 
 
 @numba.njit(cache=True, nogil=True)
+def _human_balls(human_start, human_end, human_radius):
+    """(H, 3) centres and (H,) radii of the primitives' bounding spheres (obstacles.py's
+    ``HumanObstacles.centre`` and ``reach``, in numpy's operation order)."""
+    humans = human_start.shape[0]
+    centre, reach = np.empty((humans, 3)), np.empty(humans)
+    for h in range(humans):
+        s, e = human_start[h], human_end[h]
+        for c in range(3):
+            centre[h, c] = 0.5 * (s[c] + e[c])
+        x, y, z = e[0] - s[0], e[1] - s[1], e[2] - s[2]
+        reach[h] = 0.5 * np.sqrt(x * x + y * y + z * z) + human_radius[h]
+    return centre, reach
+
+
+def human_balls(human_start: np.ndarray, human_end: np.ndarray, human_radius: np.ndarray):
+    """`_human_balls` of H primitives ((H, 3), (H, 3), (H,))."""
+    return _human_balls(human_start, human_end, human_radius)
+
+
+@numba.njit(cache=True, nogil=True)
 def _path_hits(qs, finger, frame_of, local, joint_cos, joint_sin, joint_one, flange, hand,
                grasp_in_hand, finger_z, grasp_frame, radii, base_index, static_margin,
-               bin_low, bin_high, human_start, human_end, human_radius, human_centre,
-               human_reach, inflation, held_radius, self_first, self_second):
+               bin_low, bin_high, human_start, human_end, human_radius, inflation,
+               held_radius, self_first, self_second):
     """One call of the whole fast check of (N, 7) configurations but the bin's exact
     distance: FK, table, human arms (within ``inflation``), the held sphere
     (``held_radius`` > 0) and, with pairs given, self-collision. Returns (hits (N,),
@@ -408,6 +428,7 @@ def _path_hits(qs, finger, frame_of, local, joint_cos, joint_sin, joint_one, fla
                                  bin_high)
     n = hits.shape[0]
     if human_start.shape[0]:
+        human_centre, human_reach = _human_balls(human_start, human_end, human_radius)
         human = _human_hits(segments, radii, human_start, human_end, human_radius,
                             human_centre, human_reach, inflation)
         for m in range(n):
@@ -429,9 +450,8 @@ def _path_hits(qs, finger, frame_of, local, joint_cos, joint_sin, joint_one, fla
 
 def path_hits(qs: np.ndarray, finger: float, static_margin: float, bin_low: np.ndarray,
               bin_high: np.ndarray, human_start: np.ndarray, human_end: np.ndarray,
-              human_radius: np.ndarray, human_centre: np.ndarray, human_reach: np.ndarray,
-              inflation: float, held_radius: float | None, pairs: np.ndarray | None
-              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+              human_radius: np.ndarray, inflation: float, held_radius: float | None,
+              pairs: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """`_path_hits` of (N, 7) configurations (``held_radius`` None: nothing held; ``pairs``
     None: no self-collision check)."""
     qs = np.ascontiguousarray(qs, dtype=np.float64).reshape(-1, 7)
@@ -441,7 +461,7 @@ def path_hits(qs: np.ndarray, finger: float, static_margin: float, bin_low: np.n
     return _path_hits(qs, float(finger), FRAMES, LOCAL_HOMOGENEOUS, _JOINT_COS, _JOINT_SIN,
                       _JOINT_ONE, _FLANGE, _HAND, _GRASP_IN_HAND, FINGER_BASE_Z, GRASP_FRAME,
                       RADII, BASE_INDEX, float(static_margin), bin_low, bin_high, human_start,
-                      human_end, human_radius, human_centre, human_reach, float(inflation),
+                      human_end, human_radius, float(inflation),
                       0.0 if held_radius is None else float(held_radius), first, second)
 
 
@@ -508,12 +528,15 @@ def warm_up() -> None:
     pairs = np.array([[1, 8]])
     self_hits(segments, pairs)
     path_hits(qs, 0.04, 0.0, -one.repeat(3), one.repeat(3), point, point + 0.1, one * 0.05,
-              point, one, 0.02, 0.05, pairs)
+              0.02, 0.05, pairs)
+    human_balls(point, point + 0.1, one * 0.05)
     clearances_or_self_hit(qs, 0.04, point, point + 0.1, one * 0.05, 0.05, pairs)
     change = np.full((2, 3), 0.01)
     swept(point, point, one, change, 1.0, 0.005, 2, 1e-6)
     moved(point, point, change, 1.0, 0.005)
     per_tick_waypoints(np.vstack([qs, qs + 0.1]), np.full(7, 0.05))
+    motion_rows(qs[0], qs[0], qs + 0.1, np.full(7, 0.05))
+    motion_rows(None, qs[0], qs + 0.1, np.full(7, 0.05))
 
 
 @numba.njit(cache=True, nogil=True)
@@ -565,6 +588,38 @@ def _per_tick_waypoints(path, max_step):
 def per_tick_waypoints(path: np.ndarray, max_step: np.ndarray):
     """`_per_tick_waypoints` of a (N >= 2, D) path and (D,) steps: (waypoints, K)."""
     return _per_tick_waypoints(_writable(path), _writable(max_step))
+
+
+@numba.njit(cache=True, nogil=True)
+def _motion_rows(q_goal, q_now, window, resolution, lead):
+    """The rows the executor checks in one call: (``lead`` = 2) the goal and the current
+    configuration, then the (K, D) window, then the motion q_now -> window sampled every
+    ``resolution`` (`_per_tick_waypoints` of [q_now, window]). Returns (rows, M samples),
+    M = -1 when the motion's tick time is not finite."""
+    k, dof = window.shape
+    path = np.empty((k + 1, dof))
+    path[0] = q_now
+    path[1:] = window
+    between, m = _per_tick_waypoints(path, resolution)
+    if m < 0:
+        return np.empty((0, dof)), m
+    rows = np.empty((lead + k + m, dof))
+    if lead:
+        rows[0] = q_goal
+        rows[1] = q_now
+    rows[lead:lead + k] = window
+    rows[lead + k:] = between
+    return rows, m
+
+
+def motion_rows(q_goal: np.ndarray | None, q_now: np.ndarray, window: np.ndarray,
+                resolution: np.ndarray):
+    """`_motion_rows` of (D,) configurations and a (K >= 1, D) window, with the goal and
+    q_now first unless ``q_goal`` is None: (rows, M)."""
+    q_now = _writable(q_now)
+    lead = 0 if q_goal is None else 2
+    return _motion_rows(q_now if q_goal is None else _writable(q_goal), q_now,
+                        _writable(window), _writable(resolution), lead)
 
 
 @numba.njit(cache=True, nogil=True)
