@@ -14,11 +14,7 @@ primitive moves by at most `points_shift`. So with the separation ``d`` known at
 the separation later is in ``[d - shift, d + shift]``: a contact query is skipped while
 ``d - shift > CONTACT_MARGIN`` (no contact is possible; the contact set is the same as
 querying every physics step), and the separation query uses the horizon ``d + shift`` (its
-result is exact: the closest pair lies within it). The same bound holds per (robot body, arm
-primitive) pair: each pair keeps a floor under its own distance (its last measured distance,
-or the horizon it was queried to and found nothing within), lowered by ``shift`` every tick;
-the pairs are queried nearest floor first, and a pair whose floor exceeds the smallest
-distance found so far (by `PAIR_SLACK`) cannot hold the minimum and is not queried.
+result is exact: the closest pair lies within it).
 """
 
 from __future__ import annotations
@@ -33,9 +29,6 @@ DISTANCE_HORIZON = 1.5  # metres; farther than this the distance reads as inf
 CONTACT_MARGIN = 0.002  # metres; a contact query runs when the bound is below this
 # Added to the separation horizon so a bound that is tight to the last bit still finds the pair.
 HORIZON_MARGIN = 0.005
-# Metres a pair's floor must exceed the best distance found before the pair is skipped:
-# room for PyBullet's own tolerance between its distances and the motion bound.
-PAIR_SLACK = 0.005
 
 
 @dataclass
@@ -69,9 +62,6 @@ class SafetyMonitor:
         self.tick_contacts: set = set()
         self.tick_min_distance = float("inf")
         self._previous_contacts: set = set()
-        # (robot body, arm index) -> metres the pair's distance was at least at the end of
-        # the last tick (module doc); empty until a query over the full horizon.
-        self._floors: dict[tuple[int, int], float] = {}
 
     def begin_tick(self) -> None:
         self.tick_contacts = set()
@@ -84,61 +74,36 @@ class SafetyMonitor:
                 for point in p.getClosestPoints(body, arm, 0.0, physicsClientId=client):
                     self.tick_contacts.add((body, point[3], index))
 
-    def distance(self, robot_bodies, upper_bound: float = math.inf,
-                 change: float | None = None) -> float:
+    def distance(self, robot_bodies, upper_bound: float = math.inf) -> float:
         """Smallest robot-arm distance now, metres (inf beyond DISTANCE_HORIZON).
 
         ``upper_bound``: metres the distance is known not to exceed (see the module doc); the
         query then only looks that far, and falls back to the full horizon if it finds nothing.
-        ``change``: metres by which any pair's distance can have shrunk since the last query
-        (the arms' shift plus the robot's displacement); given, pairs whose floor proves them
-        farther than the closest pair found are not queried (module doc). None: every pair.
         """
         horizon = min(DISTANCE_HORIZON, upper_bound + HORIZON_MARGIN)
-        best = self._closest(robot_bodies, horizon, change)
+        best = self._closest(robot_bodies, horizon)
         if math.isinf(best) and horizon < DISTANCE_HORIZON:
-            best = self._closest(robot_bodies, DISTANCE_HORIZON, None)
+            best = self._closest(robot_bodies, DISTANCE_HORIZON)
         return best
 
-    def _closest(self, robot_bodies, horizon: float, change: float | None) -> float:
-        """The smallest distance within ``horizon`` over the pairs (inf: none within it);
-        records each queried pair's floor."""
-        client = self._client
-        floors = self._floors
-        pairs = [(body, index) for body in robot_bodies for index in range(len(self.arm_bodies))]
-        if change is None:
-            floors.clear()  # (a pair of a body no longer in the set must not keep its floor)
-        if change is not None and all(pair in floors for pair in pairs):
-            order = sorted(((floors[pair] - change, pair) for pair in pairs),
-                           key=lambda item: item[0])
-        else:
-            order = [(-math.inf, pair) for pair in pairs]
+    def _closest(self, robot_bodies, horizon: float) -> float:
         best = math.inf
-        for floor, (body, index) in order:
-            if floor > best + PAIR_SLACK:
-                floors[body, index] = floor  # still a floor, lowered by this tick's change
-                continue
-            reach = min(horizon, best + HORIZON_MARGIN)
-            nearest = math.inf
-            for point in p.getClosestPoints(body, self.arm_bodies[index], reach,
-                                            physicsClientId=client):
-                if point[8] < nearest:
-                    nearest = point[8]
-            floors[body, index] = reach if math.isinf(nearest) else nearest
-            if nearest < best:
-                best = nearest
+        client = self._client
+        for body in robot_bodies:
+            for arm in self.arm_bodies:
+                for point in p.getClosestPoints(body, arm, horizon, physicsClientId=client):
+                    if point[8] < best:
+                        best = point[8]
         return float(best)
 
-    def end_tick(self, robot_bodies, upper_bound: float = math.inf,
-                 change: float | None = None) -> None:
+    def end_tick(self, robot_bodies, upper_bound: float = math.inf) -> None:
         """Close the tick: distance at its end, and the episode accumulators."""
-        self._close_tick(self.distance(robot_bodies, upper_bound, change))
+        self._close_tick(self.distance(robot_bodies, upper_bound))
 
-    def end_tick_single_query(self, robot_bodies, upper_bound: float = math.inf,
-                              change: float | None = None) -> None:
+    def end_tick_single_query(self, robot_bodies, upper_bound: float = math.inf) -> None:
         """Close a tick whose only safety instant is its end (the kinematic World): the
         separation, then the contact pairs when it is within ``CONTACT_MARGIN``."""
-        distance = self.distance(robot_bodies, upper_bound, change)
+        distance = self.distance(robot_bodies, upper_bound)
         if distance <= CONTACT_MARGIN:
             self.collect_contacts(robot_bodies)
         self._close_tick(distance)

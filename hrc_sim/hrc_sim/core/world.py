@@ -529,8 +529,7 @@ class World:
             self._follower = None  # the hold target already equals its last waypoint
         self._update_bin_states()
         upper = (self._monitor.tick_min_distance + shift + moved) if bounded else np.inf
-        self._monitor.end_tick(safety_bodies, upper_bound=upper,
-                               change=shift + moved if bounded else None)
+        self._monitor.end_tick(safety_bodies, upper_bound=upper)
         self._separation_known = True
 
     def _step_kinematic(self) -> None:
@@ -567,12 +566,11 @@ class World:
         self._arm_state_cache = (np.array(positions[:7]), np.array(velocities))
         if self._held is not None:
             self._held.carry()
-        upper, change = np.inf, None
+        upper = np.inf
         if bounded:
             moved = self._robot_displacement(start, positions)
             upper = min(self._monitor.tick_min_distance, DISTANCE_HORIZON) + shift + moved
-            change = shift + moved
-        self._monitor.end_tick_single_query(robot_bodies, upper_bound=upper, change=change)
+        self._monitor.end_tick_single_query(robot_bodies, upper_bound=upper)
         self._separation_known = True
 
     def _rest_released(self, body: int, centre: np.ndarray, in_bin: bool) -> None:
