@@ -122,10 +122,12 @@ def safety_trace(world: World, seed: int, targets: dict) -> list:
     return trace
 
 
+@pytest.mark.parametrize("physics", ["dynamic", "kinematic"])
 @pytest.mark.parametrize("seed", [1, 7])
-def test_bounded_safety_truth_equals_querying_every_step(world, ik, seed):
+def test_bounded_safety_truth_equals_querying_every_step(world, ik, seed, physics):
     targets = waypoints(world, ik, seed)
-    reference, bounded = World(separation_bound=False), World()
+    reference = World(separation_bound=False, physics=physics)
+    bounded = World(physics=physics)
     try:
         expected = safety_trace(reference, seed, targets)
         got = safety_trace(bounded, seed, targets)
