@@ -49,7 +49,7 @@ def segment_distance(p0, p1, q0, q1) -> np.ndarray:
     return np.sqrt((closest * closest).sum(-1))
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True)
 def _distance(p00, p01, p02, p10, p11, p12, q00, q01, q02, q10, q11, q12) -> float:
     d10, d11, d12 = p10 - p00, p11 - p01, p12 - p02
     d20, d21, d22 = q10 - q00, q11 - q01, q12 - q02
@@ -85,14 +85,14 @@ def _distance(p00, p01, p02, p10, p11, p12, q00, q01, q02, q10, q11, q12) -> flo
     return np.sqrt(dx * dx + dy * dy + dz * dz)
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True)
 def segment_distance_one(p0, p1, q0, q1) -> float:
     """Distance (metres) between segments p0–p1 and q0–q1 (3-sequences), compiled."""
     return _distance(p0[0], p0[1], p0[2], p1[0], p1[1], p1[2],
                      q0[0], q0[1], q0[2], q1[0], q1[1], q1[2])
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True)
 def segment_distances(p0, p1, q0, q1) -> np.ndarray:
     """(N,) distances between the rows of (N, 3) arrays p0–p1 and q0–q1, compiled."""
     n = p0.shape[0]

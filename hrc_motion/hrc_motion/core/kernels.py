@@ -9,7 +9,9 @@ element-wise steps are done in numpy's order), which is what keeps a seeded run'
 the same whichever path ran (tests/motion/test_kernels.py compares them on random inputs,
 bitwise and to 1e-9 m).
 
-numba is a pinned dependency; the compiled code is cached on disk (``cache=True``).
+numba is a pinned dependency; the compiled code is cached on disk (``cache=True``). The
+kernels keep the GIL: releasing and taking it back costs more per call than most per-tick
+kernels compute, and no caller runs them in parallel threads (docs/performance.md).
 """
 
 from __future__ import annotations
@@ -59,7 +61,7 @@ def _fma(typingctx, a, b, c):
     return signature, codegen
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True)
 def _matmul4(a, b, out):
     """out = a @ b for (4, 4) matrices, accumulated as OpenBLAS does."""
     for i in range(4):
@@ -70,7 +72,7 @@ def _matmul4(a, b, out):
             out[i, j] = _fma(a[i, 3], b[3, j], c)
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True)
 def _frames(q, finger, joint_cos, joint_sin, joint_one, flange, hand, grasp_in_hand,
             finger_z, out):
     """The 13 link frames of one configuration into out (13, 4, 4) (kinematics.py's FK)."""
@@ -115,7 +117,7 @@ def _writable(array) -> np.ndarray:
     return array if array.flags.writeable else array.copy()
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True)
 def _segments(qs, finger, frame_of, local, joint_cos, joint_sin, joint_one, flange, hand,
               grasp_in_hand, finger_z, grasp_frame):
     """(N, L, 2, 3) capsule axis end points and (N, 3) grasp points (collision.py's
@@ -140,7 +142,7 @@ def _segments(qs, finger, frame_of, local, joint_cos, joint_sin, joint_one, flan
     return segments, grasp
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True)
 def _axis_distance(p00, p01, p02, p10, p11, p12, q00, q01, q02, q10, q11, q12):
     """hrc_domain.geometry.segment_distance (the branch-free numpy form) for one pair, in
     numpy's operation order."""
@@ -166,7 +168,7 @@ def _axis_distance(p00, p01, p02, p10, p11, p12, q00, q01, q02, q10, q11, q12):
     return np.sqrt(x * x + y * y + z * z)
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True)
 def _bounding_sphere(s, e, radius):
     """(centre x, y, z, reach): a ball about the segment's midpoint holding the capsule."""
     x, y, z = e[0] - s[0], e[1] - s[1], e[2] - s[2]
@@ -174,7 +176,7 @@ def _bounding_sphere(s, e, radius):
             0.5 * np.sqrt(x * x + y * y + z * z) + radius)
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True)
 def _clearances(segments, grasp, radii, human_start, human_end, human_radius, held_radius):
     """(N,) min over robot capsules (and the held sphere when held_radius > 0) of the surface
     distance to the human primitives (collision.py's ``min_distances``).
@@ -262,7 +264,7 @@ def clearances(segments: np.ndarray, grasp: np.ndarray, human_start: np.ndarray,
                        0.0 if held_radius is None else float(held_radius))
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True)
 def _human_hits(segments, radii, human_start, human_end, human_radius, human_centre,
                 human_reach, inflation):
     """(N,) bool: some robot capsule is closer than ``inflation`` to a human primitive
@@ -303,7 +305,7 @@ def human_hits(segments: np.ndarray, human_start: np.ndarray, human_end: np.ndar
                        human_reach, float(inflation))
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True)
 def _self_hits(segments, radii, first, second):
     """(N,) bool: a (first[p], second[p]) capsule pair of the (N, L, 2, 3) axes overlaps
     (collision.py's ``_self_hits``: the same bounding-sphere filter, then the axis test)."""
@@ -344,7 +346,7 @@ def self_hits(segments: np.ndarray, pairs: np.ndarray) -> np.ndarray:
                       np.ascontiguousarray(pairs[:, 1], dtype=np.int64))
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True)
 def _static_hits(segments, radii, base_index, static_margin, bin_low, bin_high):
     """(N,) bool: a capsule other than the base reaches below ``static_margin`` (the table);
     and (N, L) bool: its bounding box overlaps the bin box (collision.py's
@@ -367,7 +369,7 @@ def _static_hits(segments, radii, base_index, static_margin, bin_low, bin_high):
     return table, overlap
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True)
 def _held_hits(grasp, held_radius, bin_low, bin_high, human_start, human_end, human_radius,
                inflation):
     """(N,) bool: the held sphere at the (N, 3) grasp points touches the bin box or comes
@@ -393,7 +395,7 @@ def _held_hits(grasp, held_radius, bin_low, bin_high, human_start, human_end, hu
     return hits
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True)
 def _human_balls(human_start, human_end, human_radius):
     """(H, 3) centres and (H,) radii of the primitives' bounding spheres (obstacles.py's
     ``HumanObstacles.centre`` and ``reach``, in numpy's operation order)."""
@@ -413,7 +415,7 @@ def human_balls(human_start: np.ndarray, human_end: np.ndarray, human_radius: np
     return _human_balls(human_start, human_end, human_radius)
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True)
 def _path_hits(qs, finger, frame_of, local, joint_cos, joint_sin, joint_one, flange, hand,
                grasp_in_hand, finger_z, grasp_frame, radii, base_index, static_margin,
                bin_low, bin_high, human_start, human_end, human_radius, inflation,
@@ -465,7 +467,7 @@ def path_hits(qs: np.ndarray, finger: float, static_margin: float, bin_low: np.n
                       0.0 if held_radius is None else float(held_radius), first, second)
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True)
 def _clearances_or_self_hit(qs, finger, frame_of, local, joint_cos, joint_sin, joint_one,
                             flange, hand, grasp_in_hand, finger_z, grasp_frame, radii,
                             human_start, human_end, human_radius, held_radius, self_first,
@@ -539,7 +541,7 @@ def warm_up() -> None:
     motion_rows(None, qs[0], qs + 0.1, np.full(7, 0.05))
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True)
 def _per_tick_waypoints(path, max_step):
     """waypoints.py's ``_per_tick_waypoints_numpy`` of a (N >= 2, D) path: the same
     cumulative tick time (a running sum), linspace samples (``k * step``, the last one the
@@ -590,7 +592,7 @@ def per_tick_waypoints(path: np.ndarray, max_step: np.ndarray):
     return _per_tick_waypoints(_writable(path), _writable(max_step))
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True)
 def _motion_rows(q_goal, q_now, window, resolution, lead):
     """The rows the executor checks in one call: (``lead`` = 2) the goal and the current
     configuration, then the (K, D) window, then the motion q_now -> window sampled every
@@ -622,7 +624,7 @@ def motion_rows(q_goal: np.ndarray | None, q_now: np.ndarray, window: np.ndarray
                         _writable(window), _writable(resolution), lead)
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True)
 def _capped_moves(change, scale, cap):
     """(R, 3) ``change * scale``, each row shortened to length ``cap`` when longer
     (arm_prediction.py's ``_displacements``, in its operation order)."""
@@ -637,12 +639,12 @@ def _capped_moves(change, scale, cap):
     return moves
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True)
 def _norm3(v):
     return np.sqrt((v[0] * v[0] + v[1] * v[1]) + v[2] * v[2])
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True)
 def _swept(start, end, radius, change, scale, cap, copies, still):
     """The primitives (start, end, radius) plus each one that moves more than ``still`` moved
     on by k / copies of its capped displacement, k = 1 .. copies (arm_prediction.py's
@@ -672,7 +674,7 @@ def _swept(start, end, radius, change, scale, cap, copies, still):
     return out_start, out_end, out_radius
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True)
 def _moved(start, end, change, scale, cap):
     """Every primitive moved on by its capped displacement (arm_prediction.py's
     ``obstacles_after``)."""
