@@ -70,6 +70,27 @@ def test_follow_waypoint_rejects_what_follow_trajectory_rejects(world, bad):
     assert str(fast.value) == str(general.value)
 
 
+def test_follow_waypoint_accepts_and_rejects_at_the_limit_tolerance_as_follow_trajectory(
+        world):
+    """Within validate_waypoints' 1e-6 rad of a limit both accept; beyond, both reject with
+    the same message, also when one joint is below and a later one above its limit."""
+    above_and_below = Q_MIN - 1e-3
+    above_and_below[5] = Q_MAX[5] + 1e-3
+    cases = [Q_MIN - 0.5e-6, Q_MAX + 0.5e-6, Q_MIN - 2e-6, Q_MAX + 2e-6, above_and_below,
+             np.where(np.arange(7) == 3, np.inf, Q_HOME)]
+    for position in cases:
+        outcomes = []
+        for command in (lambda: world.follow_trajectory([0.1], position[None]),
+                        lambda: world.follow_waypoint(0.1, position)):
+            try:
+                command()
+                outcomes.append("accepted")
+            except ValueError as error:
+                outcomes.append(str(error))
+        assert outcomes[0] == outcomes[1], (position, outcomes)
+    world.set_joint_positions(Q_HOME)
+
+
 def test_kinematic_tick_remembers_what_pybullet_reads_back(world):
     rng = np.random.default_rng(2)
     for _ in range(30):

@@ -115,7 +115,10 @@ MAX_SEED = 2**32 - 1
 PHYSICS_MODES = ("dynamic", "kinematic")
 _BOUND_JOINTS = ARM_JOINTS + FINGER_JOINTS
 _ZERO_VELOCITY = (0.0,) * 7
-_Q_MIN, _Q_MAX = Q_MIN.tolist(), Q_MAX.tolist()  # plain floats for per-tick checks
+# The limits follow_trajectory accepts (validate_waypoints' 1e-6 rad tolerance), as plain
+# floats for the per-tick check of follow_waypoint.
+_Q_LOW = [low - 1e-6 for low in Q_MIN.tolist()]
+_Q_HIGH = [high + 1e-6 for high in Q_MAX.tolist()]
 
 
 @dataclass(frozen=True)
@@ -392,15 +395,18 @@ class World:
         if q.shape != (7,):
             raise ValueError(f"positions must have shape (1, 7), got {(1, *q.shape)}")
         values = q.tolist()
-        if not (math.isfinite(duration) and all(map(math.isfinite, values))):
-            raise ValueError("trajectory times and positions must be finite (no NaN/inf)")
-        if duration < 0:
-            raise ValueError("time_from_start must be >= 0 and strictly increasing")
-        tolerance = 1e-6
-        if any(v < low - tolerance for v, low in zip(values, _Q_MIN, strict=True)):
-            raise ValueError("trajectory position below the joint lower limits")
-        if any(v > high + tolerance for v, high in zip(values, _Q_MAX, strict=True)):
-            raise ValueError("trajectory position above the joint upper limits")
+        # One pass for the usual command (finite, within the limits: NaN and inf fail the
+        # comparisons); anything else goes through the checks in follow_trajectory's order.
+        if not (0.0 <= duration < math.inf and all(
+                low <= v <= high for v, low, high in zip(values, _Q_LOW, _Q_HIGH))):
+            if not (math.isfinite(duration) and all(map(math.isfinite, values))):
+                raise ValueError("trajectory times and positions must be finite (no NaN/inf)")
+            if duration < 0:
+                raise ValueError("time_from_start must be >= 0 and strictly increasing")
+            if any(v < low for v, low in zip(values, _Q_LOW, strict=True)):
+                raise ValueError("trajectory position below the joint lower limits")
+            if any(v > high for v, high in zip(values, _Q_HIGH, strict=True)):
+                raise ValueError("trajectory position above the joint upper limits")
         # Whole nanoseconds, as in follow_trajectory: round() rounds half to even as np.round
         # does, the same bits for every finite value, without a numpy scalar call per tick.
         duration = float(round(duration * 1e9)) / 1e9
