@@ -80,8 +80,8 @@ def test_follow_waypoint_accepts_and_rejects_at_the_limit_tolerance_as_follow_tr
              np.where(np.arange(7) == 3, np.inf, Q_HOME)]
     for position in cases:
         outcomes = []
-        for command in (lambda: world.follow_trajectory([0.1], position[None]),
-                        lambda: world.follow_waypoint(0.1, position)):
+        for command in (lambda q=position: world.follow_trajectory([0.1], q[None]),
+                        lambda q=position: world.follow_waypoint(0.1, q)):
             try:
                 command()
                 outcomes.append("accepted")

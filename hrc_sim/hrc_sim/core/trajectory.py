@@ -9,11 +9,37 @@ is held. A new trajectory replaces the running one (the caller owns that).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+
+NOT_FINITE = "trajectory times and positions must be finite (no NaN/inf)"
+NOT_INCREASING = "time_from_start must be >= 0 and strictly increasing"
+BELOW_LIMITS = "trajectory position below the joint lower limits"
+ABOVE_LIMITS = "trajectory position above the joint upper limits"
+LIMIT_TOLERANCE = 1e-6  # radians a waypoint may lie beyond a joint limit
+
+
+def check_one_waypoint(duration: float, values: list, low: list, high: list) -> None:
+    """`validate_waypoints` of one waypoint in plain floats (the same acceptance and
+    messages): ``duration`` seconds, ``values`` its positions, ``low`` and ``high`` the
+    limits with the tolerance already applied. The usual command takes one pass (NaN and
+    inf fail the comparisons); anything else is checked in validate_waypoints' order."""
+    if 0.0 <= duration < math.inf and all(
+            lo <= v <= hi for v, lo, hi in zip(values, low, high, strict=True)):
+        return
+    if not (math.isfinite(duration) and all(map(math.isfinite, values))):
+        raise ValueError(NOT_FINITE)
+    if duration < 0:
+        raise ValueError(NOT_INCREASING)
+    if any(v < lo for v, lo in zip(values, low, strict=True)):
+        raise ValueError(BELOW_LIMITS)
+    if any(v > hi for v, hi in zip(values, high, strict=True)):
+        raise ValueError(ABOVE_LIMITS)
 
 
 def validate_waypoints(times, positions, velocities=None, dof: int = 7,
-                       q_min=None, q_max=None, tolerance: float = 1e-6):
+                       q_min=None, q_max=None, tolerance: float = LIMIT_TOLERANCE):
     """Check and convert waypoints; returns float arrays (N,), (N, dof), (N, dof) or None.
 
     Raises ValueError with a message naming what is wrong (shape, NaN/inf, ordering, limits).
@@ -25,13 +51,13 @@ def validate_waypoints(times, positions, velocities=None, dof: int = 7,
     if positions.shape != (len(times), dof):
         raise ValueError(f"positions must have shape ({len(times)}, {dof}), got {positions.shape}")
     if not (np.isfinite(times).all() and np.isfinite(positions).all()):
-        raise ValueError("trajectory times and positions must be finite (no NaN/inf)")
+        raise ValueError(NOT_FINITE)
     if times[0] < 0 or (np.diff(times) <= 0).any():
-        raise ValueError("time_from_start must be >= 0 and strictly increasing")
+        raise ValueError(NOT_INCREASING)
     if q_min is not None and (positions < np.asarray(q_min) - tolerance).any():
-        raise ValueError("trajectory position below the joint lower limits")
+        raise ValueError(BELOW_LIMITS)
     if q_max is not None and (positions > np.asarray(q_max) + tolerance).any():
-        raise ValueError("trajectory position above the joint upper limits")
+        raise ValueError(ABOVE_LIMITS)
     if velocities is not None:
         velocities = np.asarray(velocities, dtype=float)
         if velocities.shape != positions.shape:

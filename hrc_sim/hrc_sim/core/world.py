@@ -64,7 +64,6 @@ from __future__ import annotations
 
 import contextlib
 import logging
-import math
 import shutil
 import tempfile
 from dataclasses import dataclass
@@ -101,7 +100,12 @@ from .safety import (
     points_shift,
     rigid_displacement,
 )
-from .trajectory import TrajectoryFollower, validate_waypoints
+from .trajectory import (
+    LIMIT_TOLERANCE,
+    TrajectoryFollower,
+    check_one_waypoint,
+    validate_waypoints,
+)
 
 log = logging.getLogger(__name__)
 
@@ -115,10 +119,10 @@ MAX_SEED = 2**32 - 1
 PHYSICS_MODES = ("dynamic", "kinematic")
 _BOUND_JOINTS = ARM_JOINTS + FINGER_JOINTS
 _ZERO_VELOCITY = (0.0,) * 7
-# The limits follow_trajectory accepts (validate_waypoints' 1e-6 rad tolerance), as plain
-# floats for the per-tick check of follow_waypoint.
-_Q_LOW = [low - 1e-6 for low in Q_MIN.tolist()]
-_Q_HIGH = [high + 1e-6 for high in Q_MAX.tolist()]
+# The limits follow_trajectory accepts (with validate_waypoints' tolerance), as plain floats
+# for the per-tick check of follow_waypoint.
+_Q_LOW = [low - LIMIT_TOLERANCE for low in Q_MIN.tolist()]
+_Q_HIGH = [high + LIMIT_TOLERANCE for high in Q_MAX.tolist()]
 
 
 @dataclass(frozen=True)
@@ -394,19 +398,7 @@ class World:
         q = np.asarray(position, dtype=float)
         if q.shape != (7,):
             raise ValueError(f"positions must have shape (1, 7), got {(1, *q.shape)}")
-        values = q.tolist()
-        # One pass for the usual command (finite, within the limits: NaN and inf fail the
-        # comparisons); anything else goes through the checks in follow_trajectory's order.
-        if not (0.0 <= duration < math.inf and all(
-                low <= v <= high for v, low, high in zip(values, _Q_LOW, _Q_HIGH))):
-            if not (math.isfinite(duration) and all(map(math.isfinite, values))):
-                raise ValueError("trajectory times and positions must be finite (no NaN/inf)")
-            if duration < 0:
-                raise ValueError("time_from_start must be >= 0 and strictly increasing")
-            if any(v < low for v, low in zip(values, _Q_LOW, strict=True)):
-                raise ValueError("trajectory position below the joint lower limits")
-            if any(v > high for v, high in zip(values, _Q_HIGH, strict=True)):
-                raise ValueError("trajectory position above the joint upper limits")
+        check_one_waypoint(duration, q.tolist(), _Q_LOW, _Q_HIGH)
         # Whole nanoseconds, as in follow_trajectory: round() rounds half to even as np.round
         # does, the same bits for every finite value, without a numpy scalar call per tick.
         duration = float(round(duration * 1e9)) / 1e9
