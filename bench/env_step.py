@@ -327,10 +327,11 @@ def compare_commits(modes: list[str], args) -> None:
     with tempfile.TemporaryDirectory(prefix="hrc_env_step_") as scratch:
         base = Path(scratch)
         export_revision(args.against_commit, base)
-        for mode in modes:
-            # Untimed: the export's first run fills its numba cache (compiles in the steps).
-            child_run(base, mode, args)
         trees = {"this tree": ROOT, args.against_commit: base}
+        for tree in trees.values():
+            for mode in modes:
+                # Untimed: a tree's first run fills its numba cache (compiles in the steps).
+                child_run(tree, mode, args)
         runs = timed_children(trees, modes, args)
     print(f"env {args.env_id} {args.env_kwargs or ''}  strategy {args.strategy}  seed "
           f"{args.seed}  steps {args.steps_}  plain runs per tree and fidelity {args.repeat}")
