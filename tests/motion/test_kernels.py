@@ -224,3 +224,46 @@ def test_compiled_motion_rows_equal_the_stacked_numpy_rows():
             assert rows.tobytes() == np.vstack([*head, window, between]).tobytes()
     window[0, 3] = np.nan
     assert kernels.motion_rows(None, q_now, window, resolution)[1] == -1
+
+
+_SIGNATURES_AFTER_WARM_UP = """
+import json, numba
+import gymnasium as gym
+import hrc_task_rl  # noqa: F401  (registers the ids)
+from hrc_domain import geometry
+from hrc_motion.core import kernels
+from hrc_task_rl.core.strategies import make_strategy
+
+def signatures():
+    return {f"{module.__name__}.{name}": [str(s) for s in kernel.signatures]
+            for module in (kernels, geometry) for name, kernel in vars(module).items()
+            if isinstance(kernel, numba.core.registry.CPUDispatcher)}
+
+env = gym.make("HrcTask-v0", physics="kinematic").unwrapped  # builds the stack: warm_up
+warm = signatures()
+strategy = make_strategy("random", env.task.actions, env.goal_check, seed=0)
+env.reset(seed=0)
+executed = 0
+for _ in range(3):
+    _, _, _, _, info = env.step(strategy.act(env.planner_view()))
+    executed += int(info["task_id"] >= 0)
+env.close()
+print(json.dumps({"executed": executed, "new": {
+    name: [s for s in sigs if s not in warm.get(name, [])]
+    for name, sigs in signatures().items() if set(sigs) - set(warm.get(name, []))}}))
+"""
+
+
+def test_warm_up_loads_every_signature_the_ticks_call():
+    """A compiled kernel is loaded once per argument type (read-only arrays are a type of
+    their own): after the stack's warm_up, pick-and-drops call no signature it did not load,
+    so no process loads or compiles kernels inside its control ticks."""
+    import json
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", _SIGNATURES_AFTER_WARM_UP], check=True,
+                         capture_output=True, text=True, timeout=600).stdout
+    report = json.loads(out.strip().splitlines()[-1])
+    assert report["executed"] >= 1
+    assert report["new"] == {}

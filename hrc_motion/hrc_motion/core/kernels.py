@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import numba
 import numpy as np
+from hrc_domain.geometry import segment_distance_one
 from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
@@ -33,6 +34,7 @@ from hrc_motion.core.kinematics import (
     FINGER_BASE_Z,
     GRASP_FRAME,
 )
+from hrc_motion.core.obstacles import HumanObstacles
 
 EPS = 1e-12
 # Metres: `_clearances` skips a pair only when its lower bound beats the best by this much,
@@ -521,21 +523,24 @@ def warm_up() -> None:
     on a tiny input: a process pays numba's first-call cost (a fraction of a second of CPU)
     here, when the motion stack is built, instead of in its first control tick."""
     qs = np.zeros((1, 7))
-    point = np.zeros((1, 3))
-    one = np.ones(1)
+    # The obstacle arguments as the per-tick path passes them: HumanObstacles' read-only
+    # arrays (read-only is part of a compiled signature).
+    arm = HumanObstacles(np.zeros((1, 3)), np.full((1, 3), 0.1), np.full(1, 0.05))
+    point, one = arm.start, np.ones(1)
     segments, grasp = segments_and_grasp(qs, 0.04)
     frames(qs[0], 0.04)
-    clearances(segments, grasp, point, point + 0.1, one * 0.05, 0.05)
-    human_hits(segments, point, point + 0.1, one * 0.05, point, one, 0.02)
+    clearances(segments, grasp, point, arm.end, arm.radius, 0.05)
+    human_hits(segments, point, arm.end, arm.radius, point, one, 0.02)
     pairs = np.array([[1, 8]])
     self_hits(segments, pairs)
-    path_hits(qs, 0.04, 0.0, -one.repeat(3), one.repeat(3), point, point + 0.1, one * 0.05,
+    path_hits(qs, 0.04, 0.0, -one.repeat(3), one.repeat(3), point, arm.end, arm.radius,
               0.02, 0.05, pairs)
-    human_balls(point, point + 0.1, one * 0.05)
-    clearances_or_self_hit(qs, 0.04, point, point + 0.1, one * 0.05, 0.05, pairs)
+    human_balls(point, arm.end, arm.radius)
+    clearances_or_self_hit(qs, 0.04, point, arm.end, arm.radius, 0.05, pairs)
     change = np.full((2, 3), 0.01)
-    swept(point, point, one, change, 1.0, 0.005, 2, 1e-6)
+    swept(point, point, arm.radius, change, 1.0, 0.005, 2, 1e-6)
     moved(point, point, change, 1.0, 0.005)
+    segment_distance_one((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (1.0, 1.0, 0.0))
     per_tick_waypoints(np.vstack([qs, qs + 0.1]), np.full(7, 0.05))
     motion_rows(qs[0], qs[0], qs + 0.1, np.full(7, 0.05))
     motion_rows(None, qs[0], qs + 0.1, np.full(7, 0.05))

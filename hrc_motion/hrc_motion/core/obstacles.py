@@ -5,7 +5,10 @@ no inflation), and derives what the checks need from them on first use (bounding
 the bounding box, Python floats for the single-configuration check, primitives for FCL). It is
 built either from Capsules (`from_capsules`, the values `CollisionModel.set_human_arms` derives)
 or from arrays directly (arm_prediction.py's sweeps: no Capsule object per predicted copy).
-Immutable by convention: nothing writes to its arrays after construction.
+Its arrays are read-only: a HumanArmsState's arrays (read-only, built once per state) are
+held as they are, and numba compiles a kernel once per argument type, in which read-only is
+part of the type, so every obstacle array reaching a kernel is of the one kind
+`kernels.warm_up` loads.
 """
 
 from __future__ import annotations
@@ -15,6 +18,14 @@ from typing import NamedTuple
 
 import numpy as np
 from hrc_domain.types import Capsule, HumanArmsState
+
+
+def _read_only(array: np.ndarray) -> np.ndarray:
+    """``array``, marked read-only (a view when it is writable: the caller's stays so)."""
+    if array.flags.writeable:
+        array = array.view()
+        array.setflags(write=False)
+    return array
 
 
 class Primitive(NamedTuple):
@@ -40,9 +51,9 @@ class HumanObstacles:
 
     def __init__(self, start: np.ndarray, end: np.ndarray, radius: np.ndarray,
                  capsules: tuple | None = None) -> None:
-        self.start = np.ascontiguousarray(start, dtype=np.float64).reshape(-1, 3)
-        self.end = np.ascontiguousarray(end, dtype=np.float64).reshape(-1, 3)
-        self.radius = np.ascontiguousarray(radius, dtype=np.float64).reshape(-1)
+        self.start = _read_only(np.ascontiguousarray(start, dtype=np.float64).reshape(-1, 3))
+        self.end = _read_only(np.ascontiguousarray(end, dtype=np.float64).reshape(-1, 3))
+        self.radius = _read_only(np.ascontiguousarray(radius, dtype=np.float64).reshape(-1))
         if not (len(self.start) == len(self.end) == len(self.radius)):
             raise ValueError("start, end and radius must describe the same primitives")
         self._capsules = capsules
