@@ -6,7 +6,6 @@ origin on the table top, z up, +x towards the human), metres and radians.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from enum import IntEnum
 
@@ -33,10 +32,6 @@ class BlockState(IntEnum):
     ON_TABLE = 0
     HELD = 1
     IN_BIN = 2
-
-
-_SIDES = {int(side): side for side in Side}
-_KINDS = {int(kind): kind for kind in CapsuleKind}
 
 
 def _vec3(value) -> np.ndarray:
@@ -128,29 +123,6 @@ class Capsule:
         setter(moved, "end", end)
         setter(moved, "radius", self.radius)
         return moved
-
-    @classmethod
-    def many(cls, sides, kinds, starts, ends, radii) -> tuple[Capsule, ...]:
-        """K primitives from K sides and kinds, K (3,) start and end points and K radii
-        (metres): the constructor's checks with plain floats, for the few primitives of a
-        message read every control tick."""
-        if not len(sides) == len(kinds) == len(starts) == len(ends) == len(radii):
-            raise ValueError("Capsule.many needs as many sides, kinds, starts, ends and radii")
-        capsules = []
-        isfinite = math.isfinite
-        for side, kind, start, end, radius in zip(sides, kinds, starts, ends, radii):
-            start, end, radius = tuple(map(float, start)), tuple(map(float, end)), float(radius)
-            if len(start) != 3 or len(end) != 3:
-                raise ValueError("Capsule end points must have 3 coordinates")
-            if not all(map(isfinite, start + end)):
-                raise ValueError("Capsule end points must be finite")
-            if not (isfinite(radius) and radius > 0.0):
-                raise ValueError(f"Capsule radius must be finite and > 0, got {radius}")
-            capsules.append(cls.from_trusted(
-                _SIDES[side] if side in _SIDES else Side(side),
-                _KINDS[kind] if kind in _KINDS else CapsuleKind(kind),
-                _vec3(start), _vec3(end), radius))
-        return tuple(capsules)
 
 
 @dataclass(frozen=True)

@@ -115,3 +115,46 @@ def test_other_bytes_are_left_to_rclpy():
     safety = serialize_message(random_safety(random.Random(4)))
     for cut in range(len(safety)):
         assert cdr.sim_safety_fields(safety[:cut]) is None
+
+
+def test_arms_from_fields_equal_capsules_checked_one_by_one():
+    """The (K, 7) array check accepts what the Capsule constructor accepts, holds the same
+    values and names the same bad capsule."""
+    from hrc_domain.ros.conversions import human_arms_from_fields
+    from hrc_domain.types import Capsule
+
+    rng = random.Random(5)
+    bad_values = (math.nan, math.inf, -math.inf, 0.0, -0.01)
+    accepted = rejected = 0
+    for _ in range(400):
+        rows = []
+        for _ in range(rng.randrange(0, 6)):
+            numbers = [rng.uniform(-1.0, 1.0) for _ in range(6)] + [rng.uniform(0.01, 0.1)]
+            side, kind = rng.randrange(2), rng.randrange(2)
+            if rng.random() < 0.1:
+                numbers[rng.randrange(7)] = rng.choice(bad_values)
+            if rng.random() < 0.03:
+                side = rng.choice((2, -1))
+            if rng.random() < 0.03:
+                kind = 7
+            rows.append((side, kind, tuple(numbers)))
+        try:
+            want = [Capsule(side, kind, np.array(n[:3]), np.array(n[3:6]), n[6])
+                    for side, kind, n in rows]
+        except ValueError:
+            want = None
+        if want is None or any(c.radius <= 0 for c in want):
+            with pytest.raises(ValueError, match=r"capsule \d"):
+                human_arms_from_fields(1, 5, rows)
+            rejected += 1
+            continue
+        arms = human_arms_from_fields(1, 5, rows)
+        accepted += 1
+        assert arms.stamp == 1.000000005 and len(arms.capsules) == len(want)
+        for got, ref in zip(arms.capsules, want, strict=True):
+            assert (got.side, got.kind, got.radius) == (ref.side, ref.kind, ref.radius)
+            assert got.start.tolist() == ref.start.tolist()
+            assert got.end.tolist() == ref.end.tolist()
+        starts, ends, radii = arms.arrays()
+        assert starts.shape == (len(rows), 3) and not radii.flags.writeable
+    assert accepted > 100 and rejected > 50

@@ -10,7 +10,7 @@ import numpy as np
 from builtin_interfaces.msg import Time
 
 from hrc_domain.ros import cdr
-from hrc_domain.types import Capsule, HumanArmsState
+from hrc_domain.types import Capsule, CapsuleKind, HumanArmsState, Side
 from hrc_interfaces.msg import HumanArms
 
 
@@ -34,14 +34,25 @@ def human_arms_from_msg(msg: HumanArms) -> HumanArmsState:
 
 def human_arms_from_fields(sec: int, nanosec: int, rows) -> HumanArmsState:
     """HumanArmsState from a HumanArms' stamp and its capsules as rows (side, kind, (start x,
-    y, z, end x, y, z, radius)). Raises ValueError naming the bad capsule."""
+    y, z, end x, y, z, radius)). Raises ValueError naming the bad capsule.
+
+    The rows are checked as one (K, 7) array and the state holds that array's columns
+    (`HumanArmsState.of_arrays`): the motion stack reads arrays every control tick, and the
+    Capsules are built only when something reads them."""
     try:
-        capsules = Capsule.many([row[0] for row in rows], [row[1] for row in rows],
-                                [row[2][:3] for row in rows], [row[2][3:6] for row in rows],
-                                [row[2][6] for row in rows])
-    except ValueError:
-        capsules = _capsules_one_by_one(rows)  # raises, saying which capsule is wrong
-    return HumanArmsState(seconds(sec, nanosec), capsules)
+        layout = [(Side(row[0]), CapsuleKind(row[1])) for row in rows]
+        values = np.array([row[2] for row in rows], dtype=np.float64).reshape(-1, 7)
+    except (ValueError, TypeError):
+        values = None
+    if (values is None or len(values) != len(rows) or not np.isfinite(values).all()
+            or not (values[:, 6] > 0.0).all()):
+        _capsules_one_by_one(rows)  # raises, saying which capsule is wrong
+        raise ValueError("malformed capsule rows")  # rows the per-capsule checks accept
+    return HumanArmsState.of_arrays(seconds(sec, nanosec), [side for side, _ in layout],
+                                    [kind for _, kind in layout],
+                                    np.ascontiguousarray(values[:, 0:3]),
+                                    np.ascontiguousarray(values[:, 3:6]),
+                                    np.ascontiguousarray(values[:, 6]))
 
 
 def read_human_arms(msg: HumanArms | bytes) -> tuple[str, HumanArmsState]:
