@@ -136,6 +136,7 @@ def ros_env(env_kwargs: dict, process_cpu: dict | None = None, executor_name: st
         spinner.start()
         try:
             env = HrcRosEnv(node, timeout=60.0, **env_kwargs)
+            serving_and_idle(env, processes, timeout=60.0)
             started = {name: cpu_seconds(proc.pid) for name, proc in processes.items()}
             yield env
         finally:
@@ -146,6 +147,24 @@ def ros_env(env_kwargs: dict, process_cpu: dict | None = None, executor_name: st
             node.destroy_node()
             rclpy.try_shutdown(context=context)
             spinner.join(timeout=2.0)
+
+
+def serving_and_idle(env, processes: dict, timeout: float) -> None:
+    """Wait until the env's servers are up (the motion server offers its actions once its
+    stack and compiled kernels are loaded) and the node processes idle: their start-up is
+    not the steps' CPU, as the in-process figure starts after ``gym.make``."""
+    deadline = time.monotonic() + timeout
+    while (missing := env.world.missing() or env.executor.missing()) is not None:
+        if time.monotonic() > deadline:
+            raise TimeoutError(f"still waiting for {missing} after {timeout:.0f} s")
+        time.sleep(0.05)
+    before = {name: cpu_seconds(proc.pid) for name, proc in processes.items()}
+    while time.monotonic() < deadline:
+        time.sleep(0.25)
+        now = {name: cpu_seconds(proc.pid) for name, proc in processes.items()}
+        if all(now[name] - before[name] < 0.02 for name in now):
+            return
+        before = now
 
 
 def cpu_seconds(pid: int) -> float:
