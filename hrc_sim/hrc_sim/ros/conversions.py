@@ -124,16 +124,19 @@ class HumanArmsBuffer:
         self.msg = HumanArms(header=header(0, frame_id), source=HumanArms.SOURCE_GROUND_TRUTH)
 
     def fill(self, arms: HumanArmsState, stamp_ns: int) -> HumanArms:
-        """The message of ``arms`` (metres) stamped ``stamp_ns``."""
+        """The message of ``arms`` (metres) stamped ``stamp_ns``, from the state's `arrays`
+        and `layout` (the World's per-tick state then builds no Capsules)."""
         msg = self.msg
-        if len(msg.capsules) != len(arms.capsules):
-            msg.capsules = [ArmCapsule() for _ in arms.capsules]
-        for out, capsule in zip(msg.capsules, arms.capsules):
-            out.side, out.kind, out.radius = int(capsule.side), int(capsule.kind), float(
-                capsule.radius)
+        starts, ends, radii = arms.arrays()
+        layout = arms.layout()
+        if len(msg.capsules) != len(layout):
+            msg.capsules = [ArmCapsule() for _ in layout]
+        for out, (side, kind), (sx, sy, sz), (ex, ey, ez), radius in zip(
+                msg.capsules, layout, starts.tolist(), ends.tolist(), radii.tolist()):
+            out.side, out.kind, out.radius = int(side), int(kind), radius
             start, end = out.start, out.end
-            start.x, start.y, start.z = capsule.start.tolist()
-            end.x, end.y, end.z = capsule.end.tolist()
+            start.x, start.y, start.z = sx, sy, sz
+            end.x, end.y, end.z = ex, ey, ez
         msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(stamp_ns), NANO)
         return msg
 

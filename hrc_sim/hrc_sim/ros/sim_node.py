@@ -413,8 +413,13 @@ class SimNode(Node):
                         raise ValueError("stamped before the current episode began")
                     start_time = (start_ns - self._episode_start_tick * self._period_ns
                                   ) / cv.NANO
-                self.world.follow_trajectory(times, positions, velocities,
-                                             start_time=start_time)
+                if start_time is None and velocities is None and len(times) == 1:
+                    # The one waypoint a controller sends per tick, started on receipt:
+                    # follow_trajectory's checks, errors and follower in one pass.
+                    self.world.follow_waypoint(times[0], positions[0])
+                else:
+                    self.world.follow_trajectory(times, positions, velocities,
+                                                 start_time=start_time)
             except ValueError as exc:
                 self._drop_trajectory(exc)
                 return
