@@ -72,9 +72,13 @@ class MotionGoalCheck:
                  phases: tuple[str, ...] = ("approach", "descend"),
                  cache_size: int = 256) -> None:
         from hrc_domain.panda import Q_HOME
+        from hrc_motion.core import kernels
         from hrc_motion.core.collision import CollisionModel
         from hrc_motion.core.pick_and_drop import PickAndDrop
 
+        # The compiled kernels its IK and collision test call are loaded now, not in the
+        # first check (a ROS env's process builds no motion stack, which would load them).
+        kernels.warm_up()
         self.scene = scene or default_cell()
         self.model = CollisionModel(self.scene, inflation=inflation)
         self._goals_of = PickAndDrop(executor=None, scene=self.scene).joint_goals
