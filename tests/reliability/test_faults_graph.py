@@ -111,7 +111,9 @@ def test_a_dead_server_still_listed_beside_its_restart_does_not_fault_the_next_s
     the dead one leaving the graph mid-task (2 s lease) is no fault."""
     use_short_lease(ros_graph)
     motion = start_motion(ros_graph)
-    start_sim(ros_graph)
+    # The lease runs on the wall clock, so the task must too: a sync clock ticks as fast as
+    # the graph computes, and a fast enough graph finished the task within the lease.
+    start_sim(ros_graph, clock_mode="realtime")
     env = make_env(ros_peer.node)
     env.reset(seed=4)
     servers = "/motion/execute_task/_action/status"
@@ -119,8 +121,9 @@ def test_a_dead_server_still_listed_beside_its_restart_does_not_fault_the_next_s
     def listed() -> int:
         return len(ros_peer.node.get_publishers_info_by_topic(servers))
 
-    # A slow robot: the task outlasts the dead server's 2 s lease by far.
-    start_motion(ros_graph, label="motion_server_replacement", speed_scale=0.1,
+    # A slow robot at 30 ticks per wall second: the task outlasts the dead server's 2 s
+    # lease by far.
+    start_motion(ros_graph, label="motion_server_replacement", speed_scale=0.25,
                  max_duration=60.0)
     ros_peer.wait_for(lambda: listed() == 2, NO_HANG, "both motion servers")
     motion.kill()
