@@ -132,7 +132,8 @@ class HumanArmsBuffer:
         if len(msg.capsules) != len(layout):
             msg.capsules = [ArmCapsule() for _ in layout]
         for out, (side, kind), (sx, sy, sz), (ex, ey, ez), radius in zip(
-                msg.capsules, layout, starts.tolist(), ends.tolist(), radii.tolist()):
+                msg.capsules, layout, starts.tolist(), ends.tolist(), radii.tolist(),
+                strict=True):
             out.side, out.kind, out.radius = int(side), int(kind), radius
             start, end = out.start, out.end
             start.x, start.y, start.z = sx, sy, sz
