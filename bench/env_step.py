@@ -38,6 +38,7 @@ import cProfile
 import io
 import json
 import pstats
+import sys
 import time
 
 import numpy as np
@@ -165,6 +166,9 @@ def serving_and_idle(env, processes: dict, timeout: float) -> None:
         if all(now[name] - before[name] < 0.02 for name in now):
             return
         before = now
+    # Measured anyway, but the figures then hold some start-up CPU: say so.
+    print(f"note: the node processes were still busy after {timeout:.0f} s; their CPU below "
+          "includes what they were doing", file=sys.stderr)
 
 
 def cpu_seconds(pid: int) -> float:
