@@ -99,7 +99,6 @@ def ros_env(env_kwargs: dict, process_cpu: dict | None = None, executor_name: st
     ``profile_dir`` each node runs under bench/node_profile.py and writes
     ``profile_dir/<node>.prof`` when it stops."""
     import os
-    import sys
     import tempfile
     import threading
     from pathlib import Path
@@ -393,7 +392,6 @@ def child_run(tree, mode: str, args) -> dict:
     PYTHONPATH: {"cpu": s, "steps": n, "executed": n}."""
     import os
     import subprocess
-    import sys
 
     from evaluation_equivalence import PACKAGE_DIRS
 
