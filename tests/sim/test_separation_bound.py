@@ -4,7 +4,8 @@ The World skips a physics step's contact query only when a bound proves no conta
 narrows the separation query's horizon to a bound on the distance; both bounds rest on
 `ReachBound` (robot points move at most sum R_i |dq_i|) and `points_shift`. The tests check the
 bounds themselves on random motions and compare whole episodes, contacts included, with a
-World that queries every physics step over the full horizon.
+World that queries every physics step over the full horizon, and that the per-pair bounds do
+leave pairs unqueried.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import numpy as np
 import pybullet as p
 import pytest
 from hrc_domain.panda import FINGER_MAX, Q_HOME, Q_MAX, Q_MIN
+from hrc_sim.core import safety
 from hrc_sim.core.arms import arm_points, arm_poses
 from hrc_sim.core.safety import ReachBound, points_shift, rigid_displacement
 from hrc_sim.core.world import ARM_JOINTS, FINGER_JOINTS, World
@@ -124,15 +126,35 @@ def safety_trace(world: World, seed: int, targets: dict) -> list:
 
 @pytest.mark.parametrize("physics", ["dynamic", "kinematic"])
 @pytest.mark.parametrize("seed", [1, 7])
-def test_bounded_safety_truth_equals_querying_every_step(world, ik, seed, physics):
+def test_bounded_safety_truth_equals_querying_every_step(world, ik, seed, physics,
+                                                         monkeypatch):
     targets = waypoints(world, ik, seed)
     reference = World(separation_bound=False, physics=physics)
     bounded = World(physics=physics)
+    queries = {}
     try:
-        expected = safety_trace(reference, seed, targets)
-        got = safety_trace(bounded, seed, targets)
+        for name, world in (("reference", reference), ("bounded", bounded)):
+            counting = QueryCounter()
+            monkeypatch.setattr(safety, "p", counting)
+            queries[name] = (safety_trace(world, seed, targets), counting)
     finally:
         reference.close()
         bounded.close()
+    (expected, full), (got, fewer) = queries["reference"], queries["bounded"]
     assert got == expected
     assert any(contacts for contacts, *_ in expected)  # the scenario does touch an arm
+    assert fewer.closest_points < full.closest_points
+
+
+class QueryCounter:
+    """pybullet for core/safety.py, counting its getClosestPoints calls."""
+
+    def __init__(self) -> None:
+        self.closest_points = 0
+
+    def getClosestPoints(self, *args, **kwargs):  # noqa: N802 (pybullet's name)
+        self.closest_points += 1
+        return p.getClosestPoints(*args, **kwargs)
+
+    def __getattr__(self, name):
+        return getattr(p, name)

@@ -13,8 +13,10 @@ most its centre's displacement plus its half-diagonal times its rotation angle; 
 primitive moves by at most `points_shift`. So with the separation ``d`` known at one instant,
 the separation later is in ``[d - shift, d + shift]``: a contact query is skipped while
 ``d - shift > CONTACT_MARGIN`` (no contact is possible; the contact set is the same as
-querying every physics step), and the separation query uses the horizon ``d + shift`` (its
-result is exact: the closest pair lies within it).
+querying every physics step). The separation is kept per (robot body, arm primitive) pair:
+a pair whose lower bound exceeds another pair's upper bound cannot hold the minimum and is
+not queried, and a queried pair looks only as far as its upper bound ``d + shift`` (the
+result is exact: the closest pair is queried, and lies within its horizon).
 """
 
 from __future__ import annotations
@@ -62,6 +64,8 @@ class SafetyMonitor:
         self.tick_contacts: set = set()
         self.tick_min_distance = float("inf")
         self._previous_contacts: set = set()
+        # (robot body, arm body) -> [distance at its last query, drift since] (`distance`).
+        self._pairs: dict[tuple[int, int], list[float]] = {}
 
     def begin_tick(self) -> None:
         self.tick_contacts = set()
@@ -74,36 +78,68 @@ class SafetyMonitor:
                 for point in p.getClosestPoints(body, arm, 0.0, physicsClientId=client):
                     self.tick_contacts.add((body, point[3], index))
 
-    def distance(self, robot_bodies, upper_bound: float = math.inf) -> float:
+    def distance(self, robot_bodies, drift: float | None = None) -> float:
         """Smallest robot-arm distance now, metres (inf beyond DISTANCE_HORIZON).
 
-        ``upper_bound``: metres the distance is known not to exceed (see the module doc); the
-        query then only looks that far, and falls back to the full horizon if it finds nothing.
+        ``drift``: metres any robot point and any arm point moved by at most, together, since
+        the last call (see the module doc); None when unknown (every pair is queried over the
+        full horizon). Each (robot body, arm primitive) pair keeps bounds ``[lower, upper]``
+        on its distance, widened by every drift: a pair whose lower bound exceeds the
+        smallest upper bound cannot hold the minimum and is not queried; the others are
+        queried as far as that smallest upper bound (the narrow phase's cost grows with the
+        horizon). The closest pair is queried and lies within the horizon, so the result is
+        exact.
         """
-        horizon = min(DISTANCE_HORIZON, upper_bound + HORIZON_MARGIN)
-        best = self._closest(robot_bodies, horizon)
-        if math.isinf(best) and horizon < DISTANCE_HORIZON:
-            best = self._closest(robot_bodies, DISTANCE_HORIZON)
-        return best
-
-    def _closest(self, robot_bodies, horizon: float) -> float:
-        best = math.inf
-        client = self._client
+        pairs = self._pairs
+        if drift is None:
+            pairs.clear()
+        smallest_upper = math.inf
         for body in robot_bodies:
             for arm in self.arm_bodies:
+                bounds = pairs.get((body, arm))
+                if bounds is None:
+                    pairs[(body, arm)] = bounds = [-math.inf, math.inf]
+                elif drift:
+                    bounds[0] -= drift
+                    bounds[1] += drift
+                if bounds[1] < smallest_upper:
+                    smallest_upper = bounds[1]
+        horizon = min(DISTANCE_HORIZON, smallest_upper + HORIZON_MARGIN)
+        best = self._closest(robot_bodies, smallest_upper, horizon)
+        if math.isinf(best) and horizon < DISTANCE_HORIZON:
+            best = self._closest(robot_bodies, math.inf, DISTANCE_HORIZON)  # every pair
+        return best
+
+    def _closest(self, robot_bodies, smallest_upper: float, horizon: float) -> float:
+        """Query every pair that may hold the minimum (`distance`) within ``horizon``; record
+        each pair's distance, or ``horizon`` as its lower bound when it lies beyond."""
+        pairs, client = self._pairs, self._client
+        best = math.inf
+        for body in robot_bodies:
+            for arm in self.arm_bodies:
+                bounds = pairs[(body, arm)]
+                if bounds[0] > smallest_upper:
+                    continue  # farther than a pair known to be closer: not the minimum
+                found = math.inf
                 for point in p.getClosestPoints(body, arm, horizon, physicsClientId=client):
-                    if point[8] < best:
-                        best = point[8]
+                    if point[8] < found:
+                        found = point[8]
+                if math.isinf(found):
+                    bounds[0] = horizon
+                else:
+                    bounds[0] = bounds[1] = found
+                    if found < best:
+                        best = found
         return float(best)
 
-    def end_tick(self, robot_bodies, upper_bound: float = math.inf) -> None:
+    def end_tick(self, robot_bodies, drift: float | None = None) -> None:
         """Close the tick: distance at its end, and the episode accumulators."""
-        self._close_tick(self.distance(robot_bodies, upper_bound))
+        self._close_tick(self.distance(robot_bodies, drift))
 
-    def end_tick_single_query(self, robot_bodies, upper_bound: float = math.inf) -> None:
+    def end_tick_single_query(self, robot_bodies, drift: float | None = None) -> None:
         """Close a tick whose only safety instant is its end (the kinematic World): the
         separation, then the contact pairs when it is within ``CONTACT_MARGIN``."""
-        distance = self.distance(robot_bodies, upper_bound)
+        distance = self.distance(robot_bodies, drift)
         if distance <= CONTACT_MARGIN:
             self.collect_contacts(robot_bodies)
         self._close_tick(distance)

@@ -526,8 +526,7 @@ class World:
         if self._follower is not None and self.time >= self._follower.end_time:
             self._follower = None  # the hold target already equals its last waypoint
         self._update_bin_states()
-        upper = (self._monitor.tick_min_distance + shift + moved) if bounded else np.inf
-        self._monitor.end_tick(safety_bodies, upper_bound=upper)
+        self._monitor.end_tick(safety_bodies, drift=(shift + moved) if bounded else None)
         self._separation_known = True
 
     def _step_kinematic(self) -> None:
@@ -564,11 +563,8 @@ class World:
         self._arm_state_cache = (np.array(positions[:7]), np.array(velocities))
         if self._held is not None:
             self._held.carry()
-        upper = np.inf
-        if bounded:
-            moved = self._robot_displacement(start, positions)
-            upper = min(self._monitor.tick_min_distance, DISTANCE_HORIZON) + shift + moved
-        self._monitor.end_tick_single_query(robot_bodies, upper_bound=upper)
+        drift = (shift + self._robot_displacement(start, positions)) if bounded else None
+        self._monitor.end_tick_single_query(robot_bodies, drift=drift)
         self._separation_known = True
 
     def _rest_released(self, body: int, centre: np.ndarray, in_bin: bool) -> None:
