@@ -50,10 +50,12 @@ class RosTaskWorld:
             node.create_client(Trigger, perception_reset_service, callback_group=callback_group)
             if perception_reset_service else None)
         # The task list and the arms are read when the env decides (once per RL step), not on
-        # every message.
+        # every message; taken as bytes, so only the newest valid one is deserialised (an RL
+        # step holds about a hundred ticks: a full history of arms).
         self._tasks_topic = PolledTopic(node, TaskObjectArray, tasks_topic, "tasks",
                                         depth=TASK_HISTORY, raw=True)
-        self._arms_topic = PolledTopic(node, HumanArms, arms_topic, "arms", depth=TASK_HISTORY)
+        self._arms_topic = PolledTopic(node, HumanArms, arms_topic, "arms", depth=TASK_HISTORY,
+                                       raw=True)
 
     def _on_tasks(self, msg: TaskObjectArray) -> bool:
         """Validate and keep ``msg``; False (with a warning) when it is dropped."""
