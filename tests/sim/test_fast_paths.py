@@ -2,7 +2,8 @@
 command (`follow_waypoint`) moves the arm as `follow_trajectory` does and rejects the same bad
 input; the kinematic tick's remembered joint state is what PyBullet reads back; the human
 motion's plain-float step is the numpy one; a one-segment linear trajectory samples as the
-general interpolation does, as arrays and as the motor command's plain floats."""
+general interpolation does, as arrays and as the motor command's plain floats; a tick whose
+human motion was prepared ahead (`prepare_next_tick`) is the tick computed in one go."""
 
 from __future__ import annotations
 
@@ -46,6 +47,48 @@ def test_follow_waypoint_is_follow_trajectory_of_one_waypoint(physics):
     finally:
         fast.close()
         general.close()
+
+
+def arms_record(world: World) -> tuple:
+    """The arms a tick shows: capsules (stamp and arrays) and the placed bodies' poses."""
+    arms = world.human_arms()
+    bodies = tuple(world.pb.getBasePositionAndOrientation(body) for body in world._arm_bodies)
+    return (arms.stamp, *(a.tobytes() for a in arms.arrays()), bodies,
+            world.hand_positions().tobytes())
+
+
+@pytest.mark.parametrize("physics", ["kinematic", "dynamic"])
+def test_a_prepared_tick_is_the_tick_computed_at_once(physics):
+    rng = np.random.default_rng(8)
+    prepared, plain = World(physics=physics), World(physics=physics)
+    try:
+        for world in (prepared, plain):
+            world.reset(4, human_model="gaussian")
+        q = Q_HOME.copy()
+        for tick in range(60 if physics == "kinematic" else 20):
+            before = arms_record(prepared)
+            prepared.prepare_next_tick()
+            prepared.prepare_next_tick()  # a second call prepares nothing more
+            assert arms_record(prepared) == before  # still this tick's until the step
+            if tick % 7 == 0:
+                q = np.clip(q + rng.normal(0.0, 0.05, 7), Q_MIN, Q_MAX)
+                for world in (prepared, plain):
+                    world.follow_waypoint(world.control_period * 2, q)
+            if tick == 12:  # the body set changes between the preparation and the step
+                for world in (prepared, plain):
+                    world.gripper_close()
+            prepared.step_control_period()
+            plain.step_control_period()
+            assert tick_record(prepared) == tick_record(plain)
+            assert arms_record(prepared) == arms_record(plain)
+        prepared.prepare_next_tick()  # discarded by the reset: the new episode starts afresh
+        for world in (prepared, plain):
+            world.reset(5, human_model="gaussian")
+            world.step_control_period()
+        assert arms_record(prepared) == arms_record(plain)
+    finally:
+        prepared.close()
+        plain.close()
 
 
 @pytest.fixture(scope="module")

@@ -293,6 +293,7 @@ class World:
 
         self.human_model = model
         self._hands = model.reset(np.random.default_rng(human_seq))
+        self._next_human = None  # a tick prepared for the previous model
         self._place_arms()
         self.time = 0.0
         self._follower: TrajectoryFollower | None = None
@@ -493,16 +494,12 @@ class World:
         self._monitor.begin_tick()
         # The human moves first (per tick: at 30 Hz a hand moves ~1 cm), so contacts are
         # checked against where the arms are at the end of the tick.
-        previous_points = self._points
-        self._hands = self.human_model.advance(self.control_period)
-        self._place_arms()
+        shift = self._move_human()
         safety_bodies = self._safety_bodies()
         # Separation bounds (core/safety.py): the last tick's distance, less how far the arms
         # moved, is a lower bound on the distance at the start of this tick.
         bounded = self.separation_bound and self._separation_known
         if bounded:
-            shift = points_shift(previous_points, self._points, self.scene.forearm_length,
-                                 self.scene.forearm_radius)
             # inf reads "beyond the horizon": the horizon itself is the known lower bound.
             lower = min(self._monitor.tick_min_distance, DISTANCE_HORIZON) - shift
             start = self._robot_state()
@@ -533,14 +530,10 @@ class World:
         """`step_control_period` without dynamics (module doc): the arms move, the robot is
         placed where the trajectory is at the tick's end, then one safety query."""
         self._monitor.begin_tick()
-        previous_points = self._points
-        self._hands = self.human_model.advance(self.control_period)
-        self._place_arms()
+        shift = self._move_human()
         robot_bodies = self._safety_bodies()
         bounded = self.separation_bound and self._separation_known
         if bounded:
-            shift = points_shift(previous_points, self._points, self.scene.forearm_length,
-                                 self.scene.forearm_radius)
             start = (self._robot_state() if self._kinematic_joints is None
                      else (self._kinematic_joints, self._held_pose()))
         for _ in range(self.substeps):  # the same clock arithmetic as the dynamic tick
@@ -622,16 +615,68 @@ class World:
                 self._block_states[block_id] = BlockState.IN_BIN
 
     # ------------------------------------------------------------------------------ humans
-    def _place_arms(self) -> None:
+    def prepare_next_tick(self) -> None:
+        """Compute the human's part of the next `step_control_period` now.
+
+        The arms move independently of the robot, so a caller with idle time before the next
+        tick (the sync sim node, while its controller decides) takes that work off the tick:
+        the hands' next positions, the arm keypoints and body poses, their shift (the
+        separation bound) and the next tick's `human_arms`. The human model advances now;
+        everything the World reports stays this tick's until the step, which uses what was
+        prepared (the same values as computing them in the step). A reset discards it.
+        """
+        self._require_episode()
+        if self._next_human is not None:
+            return
+        hands = self.human_model.advance(self.control_period)
+        points = arm_points(hands, self.scene, self.hand_offset)
+        stamp = self.time
+        for _ in range(self.substeps):  # the tick's own clock arithmetic
+            stamp += self.physics_dt
+        self._next_human = (hands, points, self._arm_body_poses(points), self._shift(points),
+                            arms_state_from_points(stamp, points, self.scene))
+
+    def _move_human(self) -> float:
+        """The tick's human motion (prepared or computed now): the arm bodies placed;
+        returns how far any arm point moved (`points_shift`, metres)."""
+        prepared, self._next_human = self._next_human, None
+        if prepared is None:
+            self._hands = self.human_model.advance(self.control_period)
+            points = arm_points(self._hands, self.scene, self.hand_offset)
+            shift = self._shift(points)
+            self._place_arms(points)
+            return shift
+        self._hands, points, poses, shift, arms = prepared
+        self._place_arms(points, poses)
+        self._arms_now = arms  # stamped with the time this tick ends at (human_arms checks)
+        return shift
+
+    def _shift(self, points) -> float:
+        """`points_shift` from the arms placed now to ``points``, metres."""
+        return points_shift(self._points, points, self.scene.forearm_length,
+                            self.scene.forearm_radius)
+
+    @staticmethod
+    def _arm_body_poses(points) -> list[tuple]:
+        """(position, orientation) of the four arm bodies (cylinder, sphere per arm) at
+        `arm_points` output."""
+        poses = []
+        for elbow, wrist, hand in points:
+            poses.append(segment_pose(elbow, wrist))
+            poses.append((hand, (0, 0, 0, 1)))
+        return poses
+
+    def _place_arms(self, points=None, poses=None) -> None:
+        """Place the arm bodies at ``points`` (`arm_points` output; None: those of the hands
+        now) and ``poses`` (their `_arm_body_poses`, when known)."""
         # Plain floats (arm_points) every tick; the ArmPoses only when asked (arm_poses()).
-        points = arm_points(self._hands, self.scene, self.hand_offset)
+        if points is None:
+            points = arm_points(self._hands, self.scene, self.hand_offset)
+        if poses is None:
+            poses = self._arm_body_poses(points)
         client = self.client_id  # (direct calls: this runs every tick)
-        for (elbow, wrist, hand), (cylinder, sphere) in zip(
-                points, (self._arm_bodies[:2], self._arm_bodies[2:]), strict=True):
-            position, orientation = segment_pose(elbow, wrist)
-            p.resetBasePositionAndOrientation(cylinder, position, orientation,
-                                              physicsClientId=client)
-            p.resetBasePositionAndOrientation(sphere, hand, (0, 0, 0, 1),
+        for body, (position, orientation) in zip(self._arm_bodies, poses, strict=True):
+            p.resetBasePositionAndOrientation(body, position, orientation,
                                               physicsClientId=client)
         self._points = points
         self._poses: tuple[ArmPose, ArmPose] | None = None

@@ -234,6 +234,9 @@ class SimNode(Node):
             self._ticks += 1
             self._publish_state()
             self._publish_worker_frame()
+            # The next tick's human motion, while the controller decides on this state (in
+            # sync mode the tick waits for it; in realtime mode the timer's idle time).
+            self.world.prepare_next_tick()
 
     # ------------------------------------------------------------------------- serving
     def spin(self, executor=None) -> None:
