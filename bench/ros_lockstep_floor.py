@@ -12,8 +12,9 @@ safety truth folded into fewer messages).
     python bench/ros_lockstep_floor.py [--ticks 3000] [--messages 3] [--listeners 1]
 
 ``--listeners N`` adds N processes subscribed to the sim's topics that never take a message.
-Prints CPU microseconds per tick of the sim and robot processes, their sum, and the
-listeners' (not in the sum).
+Prints CPU microseconds per tick of the sim and robot processes, their sum, the listeners'
+(not in the sum), and the wall time of a tick (publish to acknowledgement): what a tick
+waits beyond the two processes' CPU is the wake-ups'.
 """
 
 from __future__ import annotations
@@ -114,7 +115,7 @@ def listener(domain: int, count: int, seconds: float) -> None:
 
 
 def sim(domain: int, count: int, ticks: int, warm: int, listeners: int = 0
-        ) -> tuple[float, float, float]:
+        ) -> tuple[float, float, float, float]:
     side = Side("floor_sim", domain, [("/floor/ack", Header)], topics(count))
     outgoing = messages(count)
     quiet = [subprocess.Popen([sys.executable, __file__, "--role", "listener", "--domain",
@@ -129,16 +130,16 @@ def sim(domain: int, count: int, ticks: int, warm: int, listeners: int = 0
     while side.node.count_publishers("/floor/ack") == 0:
         time.sleep(0.05)
     time.sleep(0.5)
-    start = time.process_time()
+    start, wall_start = time.process_time(), time.perf_counter()
     quiet_start = [0.0] * listeners
     for tick in range(ticks + warm):
         if tick == warm:
-            start = time.process_time()
+            start, wall_start = time.process_time(), time.perf_counter()
             quiet_start = [cpu_seconds(process.pid) for process in quiet]
         for publisher, message in zip(side.publishers, outgoing, strict=True):
             publisher.publish(message)
         side.wait_for(0)
-    sim_cpu = time.process_time() - start
+    sim_cpu, wall = time.process_time() - start, time.perf_counter() - wall_start
     quiet_cpu = sum(cpu_seconds(process.pid) - before
                     for process, before in zip(quiet, quiet_start, strict=True))
     out, _ = child.communicate(timeout=60)
@@ -147,7 +148,7 @@ def sim(domain: int, count: int, ticks: int, warm: int, listeners: int = 0
         process.wait()
     side.close()
     robot_total = float(out.split()[-1])
-    return sim_cpu, robot_total, quiet_cpu
+    return sim_cpu, robot_total, quiet_cpu, wall
 
 
 
@@ -170,16 +171,17 @@ def main() -> None:
     warm = 300
     # The robot's CPU of the warm-up ticks and start-up is taken from a second, warm-up-only
     # run and subtracted: its process time is read once, at its end.
-    sim_cpu, robot_all, quiet_cpu = sim(args.domain, args.messages, args.ticks, warm,
-                                        args.listeners)
-    _, robot_warm, _ = sim(args.domain, args.messages, 0, warm, args.listeners)
+    sim_cpu, robot_all, quiet_cpu, wall = sim(args.domain, args.messages, args.ticks, warm,
+                                              args.listeners)
+    _, robot_warm, _, _ = sim(args.domain, args.messages, 0, warm, args.listeners)
     robot_cpu = robot_all - robot_warm
     per = 1e6 / args.ticks
     listening = (f", listeners {quiet_cpu * per:.0f} us" if args.listeners else "")
     print(f"{args.messages} message(s) sim -> robot + 1 ack per tick, {args.listeners} "
           f"listener(s), {args.ticks} ticks: "
           f"sim {sim_cpu * per:.0f} us, robot {robot_cpu * per:.0f} us, "
-          f"both {(sim_cpu + robot_cpu) * per:.0f} us of CPU per tick{listening}")
+          f"both {(sim_cpu + robot_cpu) * per:.0f} us of CPU per tick{listening}; "
+          f"a tick takes {wall * per:.0f} us of wall time")
 
 
 if __name__ == "__main__":
