@@ -141,6 +141,16 @@ class VisualState:
     hands: np.ndarray
 
 
+def _arm_body_poses(points) -> list[tuple]:
+    """(position, orientation) of the four arm bodies (cylinder, sphere per arm) at
+    `arm_points` output."""
+    poses = []
+    for elbow, wrist, hand in points:
+        poses.append(segment_pose(elbow, wrist))
+        poses.append((hand, (0, 0, 0, 1)))
+    return poses
+
+
 class World:
     """One simulated HRC cell in its own PyBullet client (see the module docstring).
 
@@ -633,7 +643,7 @@ class World:
         stamp = self.time
         for _ in range(self.substeps):  # the tick's own clock arithmetic
             stamp += self.physics_dt
-        self._next_human = (hands, points, self._arm_body_poses(points), self._shift(points),
+        self._next_human = (hands, points, _arm_body_poses(points), self._shift(points),
                             arms_state_from_points(stamp, points, self.scene))
 
     def _move_human(self) -> float:
@@ -656,16 +666,6 @@ class World:
         return points_shift(self._points, points, self.scene.forearm_length,
                             self.scene.forearm_radius)
 
-    @staticmethod
-    def _arm_body_poses(points) -> list[tuple]:
-        """(position, orientation) of the four arm bodies (cylinder, sphere per arm) at
-        `arm_points` output."""
-        poses = []
-        for elbow, wrist, hand in points:
-            poses.append(segment_pose(elbow, wrist))
-            poses.append((hand, (0, 0, 0, 1)))
-        return poses
-
     def _place_arms(self, points=None, poses=None) -> None:
         """Place the arm bodies at ``points`` (`arm_points` output; None: those of the hands
         now) and ``poses`` (their `_arm_body_poses`, when known)."""
@@ -673,7 +673,7 @@ class World:
         if points is None:
             points = arm_points(self._hands, self.scene, self.hand_offset)
         if poses is None:
-            poses = self._arm_body_poses(points)
+            poses = _arm_body_poses(points)
         client = self.client_id  # (direct calls: this runs every tick)
         for body, (position, orientation) in zip(self._arm_bodies, poses, strict=True):
             p.resetBasePositionAndOrientation(body, position, orientation,
