@@ -312,3 +312,32 @@ def test_ros_robot_tick_safety_from_sim_truth(ros_peer, safety_topic):
             assert not sim.subscribed and got == [None] * 4
     finally:
         node.destroy_node()
+
+
+def test_ros_robot_starts_a_task_from_a_state_it_has_not_answered(ros_peer):
+    """`RosRobot.synchronise`: the state a tick's answer brought (the one a sync sim now waits
+    on) is where a task starts, with no newer state to wait for; a state from a clock that
+    went back behind what it answered may have a successor on the way: that one is waited
+    for (and none comes here)."""
+    import rclpy
+    from hrc_motion.ros.ros_robot import RosRobot
+
+    node = rclpy.create_node("ros_robot_synchronise_test", context=ros_peer.context)
+    try:
+        robot = RosRobot(node, 1.0 / 30.0, state_timeout=1.0, arms_wait=0.0, safety_topic="")
+        sim = _SimReplyingToAcks(robot, node, round(1e9 / 30.0))
+        robot._ack_pub = sim
+        robot._on_joint_state(sim.joint_state(0))
+        assert robot.synchronise(timeout=30.0)  # nothing answered yet: the first state
+        sim.replies = [[(0, None)], [(0, None)]]
+        robot.tick()
+        robot.tick()
+        held = robot.now()
+        # The sim waits on the reply to the second answer; it sends nothing before the next.
+        assert robot.synchronise(timeout=30.0)
+        assert robot.now() == held == 2 * sim.period_ns / 1e9
+        robot._on_joint_state(sim.joint_state(0))  # a restarted sim's first state
+        assert not robot.synchronise(timeout=0.2)  # waited for a newer one: none came
+        assert robot.now() == 0.0
+    finally:
+        node.destroy_node()

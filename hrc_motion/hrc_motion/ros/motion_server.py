@@ -111,9 +111,9 @@ def node_settings_error(value: dict) -> str:
     return ""
 
 
-# Wall seconds a task waits for a state newer than the one held (RosRobot.synchronise): long
-# enough for one in flight, short enough to add little when the held one is the latest (a sync
-# sim only re-publishes its state every sync.republish_period).
+# Wall seconds a task waits for a state newer than the one held when this robot already
+# answered that one (RosRobot.synchronise): long enough for one in flight, short enough to add
+# little when none comes (a sync sim only re-publishes its state every sync.republish_period).
 SYNCHRONISE_WAIT = 0.1
 
 # Wall seconds between two looks at the task list while a goal waits for its task id.

@@ -116,6 +116,7 @@ class RosRobot:
         self._arms: HumanArmsState | None = None
         self._last_command: np.ndarray | None = None
         self._last_command_stamp = -np.inf  # robot time the last trajectory was published at
+        self._answered_stamp = -np.inf  # the state the last command or acknowledgement answered
         self._pending: np.ndarray | None = None
         self._trajectory = conversions.TrajectoryBuffer(self._period)
         self.dropped_messages = 0
@@ -277,20 +278,27 @@ class RosRobot:
         return self._read_until(lambda: self._q is not None, timeout)
 
     def synchronise(self, timeout: float) -> bool:
-        """Wait up to ``timeout`` for a JointState newer than this call, then (``arms_wait``)
-        for its arms; False when none came (the state held is then the latest there is).
+        """Catch up with the robot's state before a task: take what arrived; unless the state
+        held then is one this robot has not answered yet, wait up to ``timeout`` for a newer
+        JointState. Then (``arms_wait``) wait for its arms. False when no newer state came
+        (the state held is then the latest there is).
 
-        A task must start from the state the robot is in now. With a ``sync`` sim the state
-        held here can be a tick older than the one the sim waits on when another controller
-        (the task planner holding, or a reset) advanced it a moment ago: that newer state is
-        then already on its way, and commands computed from the older one would be applied a
-        tick late, so the same seed would not give the same run. A realtime robot publishes
-        every period anyway.
+        A task must start from the state the robot is in now. A ``sync`` sim waits for an
+        answer (a command or an acknowledgement) to the newest state it published, and this
+        robot is the controller that answers: a state it has not answered is that newest one,
+        and none newer comes before it does, so the task starts at once. A reset publishes
+        its state before it answers the reset's caller, so that state is here before a goal
+        sent after the reset. A state this robot already answered (or one from a clock that
+        went back) may have a successor on its way: commands computed from the older state
+        would be applied a tick late, so the same seed would not give the same run; the wait
+        covers that. A realtime robot publishes every period anyway.
         """
         self._take_all()
         with self._condition:
             received = self._states_received
-        if not self._read_until(lambda: self._states_received > received, timeout):
+            unanswered = self._stamp > self._answered_stamp + 0.5 * self._period
+        if not unanswered and not self._read_until(lambda: self._states_received > received,
+                                                   timeout):
             return False
         with self._condition:
             target = self._stamp - 0.5 * self._period
@@ -338,8 +346,10 @@ class RosRobot:
                 and np.array_equal(command, self._last_command)):
             self._last_command, self._last_command_stamp = command, start
             self._trajectory_pub.publish(self._trajectory.fill(command))
+            self._answered_stamp = start
         elif start_msg is not None:
             self._ack_pub.publish(Header(stamp=start_msg))
+            self._answered_stamp = start
         # Half a period of slack: stamps are rounded to the sim's physics step.
         # A state from a clock that went back (the sim reset or restarted while this tick
         # began) is the next state too: waiting for one newer than ``start`` would wait for
