@@ -5,11 +5,10 @@ and through the task_planner node's StepRecords — and the in-process run's out
 (tests/task_rl/test_equivalence_graph.py checks fixed action lists; here a strategy decides from
 the observations, and whole-episode metrics are compared.)
 
-What holds and what does not (seed 11, measured while writing this): before the motion server
-waited for a state newer than the one it held at a task's start (``RosRobot.synchronise``) and
-HrcRosEnv counted its wait from a state sent after it began (``RosTaskExecutor.hold``), 2 of 5
-runs in one graph differed in replans (0 vs 1) and separation (0.042 vs 0.035 m). Since, every
-run seen agrees in every
+What holds and what does not (seed 11): without the motion server catching up with the state
+the sim waits on at a task's start (``RosRobot.synchronise``) and HrcRosEnv counting its wait
+from a state sent after it began (``RosTaskExecutor.hold``), 2 of 5 runs in one graph differed
+in replans (0 vs 1) and separation (0.042 vs 0.035 m). With them, every run seen agrees in every
 outcome (task, achieved, occupied goal, replans, contacts, reward), but the minimum separation
 is still not bit-repeatable: mostly equal, sometimes off by 1e-13 m, and once a last-bit
 difference grew through a replan to 0.025 vs 0.035 m (not root-caused). So distances are
