@@ -40,6 +40,7 @@ import json
 import pstats
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -101,7 +102,6 @@ def ros_env(env_kwargs: dict, process_cpu: dict | None = None, executor_name: st
     import os
     import tempfile
     import threading
-    from pathlib import Path
 
     import rclpy
     from hrc_task_rl.ros.ros_env import HrcRosEnv
@@ -173,7 +173,6 @@ def serving_and_idle(env, processes: dict, timeout: float) -> None:
 def cpu_seconds(pid: int) -> float:
     """User + system CPU seconds of a running process (Linux /proc)."""
     import os
-    from pathlib import Path
 
     fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
@@ -342,7 +341,6 @@ def compare_commits(modes: list[str], args) -> None:
     """Steps per CPU-second of this tree and of ``args.against_commit`` per fidelity: the
     median (and range) of ``args.repeat`` plain runs each (`timed_children`)."""
     import tempfile
-    from pathlib import Path
 
     from evaluation_equivalence import ROOT, export_revision
 
@@ -465,6 +463,8 @@ def main() -> None:
     backends = ("inproc", "ros") if args.backend == "both" else (args.backend,)
 
     rows = {}
+    if args.profile_nodes:
+        Path(args.profile_nodes).mkdir(parents=True, exist_ok=True)  # the nodes write there
     for backend in backends:
         profiler = cProfile.Profile() if profile else None
         if profiler:
@@ -514,7 +514,6 @@ def print_row(backend: str, args, result, process_cpu: dict) -> None:
 
 def print_node_profiles(directory: str, process_cpu: dict, top: int = 25) -> None:
     """Each node's functions by own time (cProfile in all threads: shares, not figures)."""
-    from pathlib import Path
 
     for name in process_cpu:
         path = Path(directory) / f"{name}.prof"

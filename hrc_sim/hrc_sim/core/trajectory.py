@@ -94,6 +94,11 @@ class TrajectoryFollower:
                 v0 = (np.zeros_like(start_positions) if start_velocities is None
                       else np.asarray(start_velocities, dtype=float))
                 velocities = np.vstack([v0, velocities])
+        self._set(start_time, times, positions, velocities)
+
+    def _set(self, start_time: float, times: np.ndarray, positions: np.ndarray,
+             velocities: np.ndarray | None) -> None:
+        """Hold the (implicit segment included) waypoints and what sampling precomputes."""
         self.start_time = float(start_time)
         self.times = times
         self.positions = positions
@@ -118,16 +123,12 @@ class TrajectoryFollower:
         """The follower of one validated waypoint ``position`` (dof,) at ``duration`` s,
         linear (no velocities): what the constructor builds of ``times=[duration]``."""
         follower = cls.__new__(cls)
-        follower.start_time = float(start_time)
         if duration > 0:
-            follower.times = np.array([0.0, duration])
-            follower.positions = np.array([start_positions, position], dtype=float)
+            times = np.array([0.0, duration])
+            positions = np.array([start_positions, position], dtype=float)
         else:
-            follower.times = np.array([duration])
-            follower.positions = np.array([position], dtype=float)
-        follower.velocities = None
-        follower._segment = follower._linear_segment()
-        follower._segment_floats = None
+            times, positions = np.array([duration]), np.array([position], dtype=float)
+        follower._set(start_time, times, positions, None)
         return follower
 
     @property
