@@ -186,24 +186,31 @@ class RosRobot:
                             subscription.msg_type, subscription.raw)) is not None:
                         callback(taken[0])
 
-    def _read_until(self, predicate, timeout: float, wait_on: int | None = None) -> bool:
+    def _read_until(self, predicate, timeout: float, wait_on: int | None = None,
+                    wait_first: bool = False) -> bool:
         """Take messages until ``predicate()`` (evaluated under the lock) holds; False if it
         still does not after ``timeout`` wall seconds; True at once if it already holds. Between
         takes it waits on the subscription number ``wait_on`` (the one the predicate waits
         for) or on all: the sim publishes a tick's arms and safety truth before its joint
         state, so waiting on the joint state alone wakes once per tick rather than once per
-        message, and the take after it usually holds the tick's arms and truth as well."""
+        message, and the take after it usually holds the tick's arms and truth as well.
+        ``wait_first``: wait before the first take (what is waited for was just asked for,
+        so a take now would find the queues empty; a wait returns at once on a message that
+        is there already)."""
         deadline = time.monotonic() + timeout
         waited = (self._subscriptions if wait_on is None
                   else self._subscriptions[wait_on:wait_on + 1])
         with self._condition:
             if predicate():
                 return True
+        take = not wait_first
         while True:
-            self._take_all()
-            with self._condition:
-                if predicate():
-                    return True
+            if take:
+                self._take_all()
+                with self._condition:
+                    if predicate():
+                        return True
+            take = True
             remaining = deadline - time.monotonic()
             if remaining <= 0 or not self._node.context.ok():
                 return False
@@ -357,7 +364,7 @@ class RosRobot:
         newer = self._read_until(
             lambda: self._stamp >= start + 0.5 * self._period or (
                 self._states_received > count and self._stamp < start - 0.5 * self._period),
-            self._state_timeout, _JOINT_STATES)
+            self._state_timeout, _JOINT_STATES, wait_first=True)
         if not newer:
             raise RobotTimeout(f"no new /joint_states for {self._state_timeout:.1f} s "
                                f"({self.publishers_of(self._subscriptions[0][0].topic_name)})")
