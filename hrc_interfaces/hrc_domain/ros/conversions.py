@@ -24,6 +24,12 @@ def seconds(sec: int, nanosec: int) -> float:
     return float(sec) + 1e-9 * float(nanosec)
 
 
+# A message's side and kind numbers -> the enums (a dict lookup, not an Enum call per field:
+# this runs for every capsule of every tick); a number outside them is a KeyError.
+_SIDES = {int(side): side for side in Side}
+_KINDS = {int(kind): kind for kind in CapsuleKind}
+
+
 def human_arms_from_msg(msg: HumanArms) -> HumanArmsState:
     """HumanArms -> HumanArmsState (stamp from the header, seconds). Raises ValueError."""
     return human_arms_from_fields(
@@ -40,9 +46,9 @@ def human_arms_from_fields(sec: int, nanosec: int, rows) -> HumanArmsState:
     (`HumanArmsState.of_arrays`): the motion stack reads arrays every control tick, and the
     Capsules are built only when something reads them."""
     try:
-        layout = [(Side(row[0]), CapsuleKind(row[1])) for row in rows]
+        layout = [(_SIDES[row[0]], _KINDS[row[1]]) for row in rows]
         values = np.array([row[2] for row in rows], dtype=np.float64).reshape(-1, 7)
-    except (ValueError, TypeError):
+    except (KeyError, ValueError, TypeError):
         values = None
     if (values is None or len(values) != len(rows) or not np.isfinite(values).all()
             or not (values[:, 6] > 0.0).all()):
