@@ -146,6 +146,8 @@ def test_kinematic_tick_remembers_what_pybullet_reads_back(world):
         assert world._kinematic_joints == [s[0] for s in states]
         assert world.joint_positions().tolist() == [s[0] for s in states[:7]]
         assert world.joint_velocities().tolist() == [s[1] for s in states[:7]]
+        assert world.finger_positions().tolist() == [s[0] for s in states[7:]]
+        assert world.finger_velocities().tolist() == [s[1] for s in states[7:]]
 
 
 def test_human_motion_step_is_the_numpy_step():

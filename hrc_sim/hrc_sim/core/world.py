@@ -206,7 +206,8 @@ class World:
         self.pb = BulletClient(connection_mode=p.GUI if gui else p.DIRECT)
         self.client_id: int = self.pb._client
         self.robot_id = -1
-        self._arm_state_cache: tuple[np.ndarray, np.ndarray] | None = None
+        # (positions, velocities) over _BOUND_JOINTS, once read (`_joint_state`).
+        self._joint_state_cache: tuple[np.ndarray, np.ndarray] | None = None
         # Arm + finger joint positions the last kinematic tick set (what PyBullet reads back,
         # bit for bit); None once anything else moved the robot.
         self._kinematic_joints: list[float] | None = None
@@ -224,7 +225,7 @@ class World:
     # ----------------------------------------------------------------------------- episodes
     def _build_static_world(self) -> None:
         pb = self.pb
-        self._arm_state_cache = None
+        self._joint_state_cache = None
         self._kinematic_joints = None  # the robot state changed outside a kinematic tick
         pb.resetSimulation()
         pb.setAdditionalSearchPath(pybullet_data.getDataPath())
@@ -321,28 +322,30 @@ class World:
     # ------------------------------------------------------------------------------- robot
     def joint_positions(self) -> np.ndarray:
         """(7,) arm joint positions, radians."""
-        return self._arm_state()[0].copy()
+        return self._joint_state()[0][:7].copy()
 
     def joint_velocities(self) -> np.ndarray:
         """(7,) arm joint velocities, rad/s."""
-        return self._arm_state()[1].copy()
+        return self._joint_state()[1][:7].copy()
 
-    def _arm_state(self) -> tuple[np.ndarray, np.ndarray]:
-        """(positions, velocities) of the arm as PyBullet reports them, read once per change
-        of the robot's state (a tick, a teleport, a reset): the executor asks many times."""
-        if self._arm_state_cache is None:
-            states = p.getJointStates(self.robot_id, ARM_JOINTS, physicsClientId=self.client_id)
-            self._arm_state_cache = (np.array([s[0] for s in states]),
+    def _joint_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """(positions, velocities) (9,) over the arm then the finger joints as PyBullet
+        reports them, read once per change of the robot's state (a tick, a teleport, a
+        reset): the executor and the sim node's joint state ask many times."""
+        if self._joint_state_cache is None:
+            states = p.getJointStates(self.robot_id, _BOUND_JOINTS,
+                                      physicsClientId=self.client_id)
+            self._joint_state_cache = (np.array([s[0] for s in states]),
                                      np.array([s[1] for s in states]))
-        return self._arm_state_cache
+        return self._joint_state_cache
 
     def finger_positions(self) -> np.ndarray:
         """(2,) finger joint positions, metres each."""
-        return np.array([s[0] for s in self.pb.getJointStates(self.robot_id, FINGER_JOINTS)])
+        return self._joint_state()[0][7:].copy()
 
     def finger_velocities(self) -> np.ndarray:
         """(2,) finger joint velocities, m/s each."""
-        return np.array([s[1] for s in self.pb.getJointStates(self.robot_id, FINGER_JOINTS)])
+        return self._joint_state()[1][7:].copy()
 
     def finger_width(self) -> float:
         """Total gripper opening, metres."""
@@ -436,7 +439,7 @@ class World:
         return self._hold.copy()
 
     def _teleport(self, q, finger: float | None) -> None:
-        self._arm_state_cache = None
+        self._joint_state_cache = None
         self._kinematic_joints = None  # the robot state changed outside a kinematic tick
         for joint, value in zip(ARM_JOINTS, q, strict=True):
             self.pb.resetJointState(self.robot_id, joint, float(value), 0.0)
@@ -496,7 +499,7 @@ class World:
     def step_control_period(self) -> None:
         """Advance one control period: physics substeps, human motion, safety truth."""
         self._require_episode()
-        self._arm_state_cache = None
+        self._joint_state_cache = None
         if self.physics == "kinematic":
             self._step_kinematic()
             return
@@ -563,7 +566,7 @@ class World:
             physicsClientId=self.client_id)
         # PyBullet reads back exactly these doubles: no read of the joint states this tick.
         self._kinematic_joints = positions
-        self._arm_state_cache = (np.array(positions[:7]), np.array(velocities))
+        self._joint_state_cache = (np.array(positions), np.array(velocities + [0.0, 0.0]))
         if self._held is not None:
             self._held.carry()
         drift = (shift + self._robot_displacement(start, positions)) if bounded else None
@@ -756,7 +759,7 @@ class World:
     def show_visual_state(self, state: VisualState) -> None:
         """Teleport robot, blocks and arms to ``state`` (rendering only: physics is not run)."""
         self._require_episode()
-        self._arm_state_cache = None
+        self._joint_state_cache = None
         self._kinematic_joints = None  # the robot state changed outside a kinematic tick
         for joint, value in zip(ARM_JOINTS + FINGER_JOINTS,
                                 (*state.joint_positions, *state.finger_positions), strict=True):
