@@ -7,6 +7,7 @@ human motion was prepared ahead (`prepare_next_tick`) is the tick computed in on
 
 from __future__ import annotations
 
+import contextlib
 import math
 
 import numpy as np
@@ -25,13 +26,23 @@ def tick_record(world: World) -> tuple:
             world.min_human_distance(), world.contacts_this_step(), world.held_block())
 
 
+@contextlib.contextmanager
+def two_worlds(physics: str, seed: int):
+    """Two Worlds of one fidelity reset to the same episode (gaussian arms), closed after."""
+    worlds = World(physics=physics), World(physics=physics)
+    try:
+        for world in worlds:
+            world.reset(seed, human_model="gaussian")
+        yield worlds
+    finally:
+        for world in worlds:
+            world.close()
+
+
 @pytest.mark.parametrize("physics", ["kinematic", "dynamic"])
 def test_follow_waypoint_is_follow_trajectory_of_one_waypoint(physics):
     rng = np.random.default_rng(5)
-    fast, general = World(physics=physics), World(physics=physics)
-    try:
-        for world in (fast, general):
-            world.reset(11, human_model="gaussian")
+    with two_worlds(physics, 11) as (fast, general):
         q = Q_HOME.copy()
         for tick in range(40 if physics == "kinematic" else 12):
             q = np.clip(q + rng.normal(0.0, 0.03, 7), Q_MIN, Q_MAX)
@@ -44,9 +55,6 @@ def test_follow_waypoint_is_follow_trajectory_of_one_waypoint(physics):
             fast.step_control_period()
             general.step_control_period()
             assert tick_record(fast) == tick_record(general)
-    finally:
-        fast.close()
-        general.close()
 
 
 def arms_record(world: World) -> tuple:
@@ -60,10 +68,7 @@ def arms_record(world: World) -> tuple:
 @pytest.mark.parametrize("physics", ["kinematic", "dynamic"])
 def test_a_prepared_tick_is_the_tick_computed_at_once(physics):
     rng = np.random.default_rng(8)
-    prepared, plain = World(physics=physics), World(physics=physics)
-    try:
-        for world in (prepared, plain):
-            world.reset(4, human_model="gaussian")
+    with two_worlds(physics, 4) as (prepared, plain):
         q = Q_HOME.copy()
         for tick in range(60 if physics == "kinematic" else 20):
             before = arms_record(prepared)
@@ -86,9 +91,6 @@ def test_a_prepared_tick_is_the_tick_computed_at_once(physics):
             world.reset(5, human_model="gaussian")
             world.step_control_period()
         assert arms_record(prepared) == arms_record(plain)
-    finally:
-        prepared.close()
-        plain.close()
 
 
 @pytest.fixture(scope="module")
