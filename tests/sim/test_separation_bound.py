@@ -84,6 +84,37 @@ def test_points_shift_and_rigid_displacement_bound_the_motion(world):
     assert moved == pytest.approx(0.1 + 0.05 * angle)
 
 
+
+def test_a_pair_that_cannot_hold_the_minimum_is_not_queried(world, monkeypatch):
+    """`SafetyMonitor.distance`: once every pair's distance is known, a drift of 0 leaves
+    only the closest pair to query, and a drift d every pair within 2 d of it; each time the
+    same distance as querying every pair."""
+    world.reset(3, num_blocks=4, human_model="gaussian")
+    monitor, bodies = world._monitor, world._safety_bodies()
+    queried = []
+    closest_points = p.getClosestPoints
+
+    def counted(body_a, body_b, distance, **kwargs):
+        queried.append((body_a, body_b))
+        return closest_points(body_a, body_b, distance, **kwargs)
+
+    pairs = [(body, arm) for body in bodies for arm in monitor.arm_bodies]
+    every = {}
+    for body, arm in pairs:
+        found = [point[8] for point in p.getClosestPoints(
+            body, arm, safety.DISTANCE_HORIZON, physicsClientId=world.client_id)]
+        every[body, arm] = min(found, default=np.inf)
+    nearest = min(every.values())
+    monkeypatch.setattr(p, "getClosestPoints", counted)
+    assert monitor.distance(bodies, None) == nearest  # unknown: every pair
+    assert sorted(queried) == sorted(pairs)
+    for drift in (0.0, 0.05):
+        queried.clear()
+        assert monitor.distance(bodies, drift) == nearest
+        within = [pair for pair, d in every.items() if d - 2 * drift <= nearest]
+        assert sorted(queried) == sorted(within)
+    assert len(within) < len(pairs)  # the arms are not all as near: some pair was left out
+
 def waypoints(world: World, ik, seed: int) -> dict:
     """Joint targets of the scenario (IK on the fixture World; the human motion is the
     episode's own, so the hand position at tick 80 is known in advance)."""
@@ -131,30 +162,25 @@ def test_bounded_safety_truth_equals_querying_every_step(world, ik, seed, physic
     targets = waypoints(world, ik, seed)
     reference = World(separation_bound=False, physics=physics)
     bounded = World(physics=physics)
-    queries = {}
+    separation_queries = []
+    closest_points = p.getClosestPoints
+
+    def counted(body_a, body_b, distance, **kwargs):
+        if distance > 0.0:  # (contact queries look no farther than 0)
+            separation_queries[-1] += 1
+        return closest_points(body_a, body_b, distance, **kwargs)
+
+    monkeypatch.setattr(p, "getClosestPoints", counted)
     try:
-        for name, world in (("reference", reference), ("bounded", bounded)):
-            counting = QueryCounter()
-            monkeypatch.setattr(safety, "p", counting)
-            queries[name] = (safety_trace(world, seed, targets), counting)
+        separation_queries.append(0)
+        expected = safety_trace(reference, seed, targets)
+        separation_queries.append(0)
+        got = safety_trace(bounded, seed, targets)
     finally:
         reference.close()
         bounded.close()
-    (expected, full), (got, fewer) = queries["reference"], queries["bounded"]
     assert got == expected
     assert any(contacts for contacts, *_ in expected)  # the scenario does touch an arm
-    assert fewer.closest_points < full.closest_points
-
-
-class QueryCounter:
-    """pybullet for core/safety.py, counting its getClosestPoints calls."""
-
-    def __init__(self) -> None:
-        self.closest_points = 0
-
-    def getClosestPoints(self, *args, **kwargs):  # noqa: N802 (pybullet's name)
-        self.closest_points += 1
-        return p.getClosestPoints(*args, **kwargs)
-
-    def __getattr__(self, name):
-        return getattr(p, name)
+    # The per-pair bounds leave pairs out: fewer separation queries than every pair every tick.
+    every_pair, per_pair = separation_queries
+    assert 0 < per_pair < every_pair, separation_queries
