@@ -353,10 +353,9 @@ class RosRobot:
                 and np.array_equal(command, self._last_command)):
             self._last_command, self._last_command_stamp = command, start
             self._trajectory_pub.publish(self._trajectory.fill(command))
-            self._answered_stamp = start
         elif start_msg is not None:
             self._ack_pub.publish(Header(stamp=start_msg))
-            self._answered_stamp = start
+        self._answered_stamp = start  # (-inf while no state came: nothing was answered)
         # Half a period of slack: stamps are rounded to the sim's physics step.
         # A state from a clock that went back (the sim reset or restarted while this tick
         # began) is the next state too: waiting for one newer than ``start`` would wait for

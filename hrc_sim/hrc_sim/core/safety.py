@@ -64,7 +64,7 @@ class SafetyMonitor:
         self.tick_contacts: set = set()
         self.tick_min_distance = float("inf")
         self._previous_contacts: set = set()
-        # (robot body, arm body) -> [distance at its last query, drift since] (`distance`).
+        # (robot body, arm body) -> [lower, upper] bounds on the pair's distance (`distance`).
         self._pairs: dict[tuple[int, int], list[float]] = {}
 
     def begin_tick(self) -> None:

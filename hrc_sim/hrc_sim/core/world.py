@@ -336,7 +336,7 @@ class World:
             states = p.getJointStates(self.robot_id, _BOUND_JOINTS,
                                       physicsClientId=self.client_id)
             self._joint_state_cache = (np.array([s[0] for s in states]),
-                                     np.array([s[1] for s in states]))
+                                       np.array([s[1] for s in states]))
         return self._joint_state_cache
 
     def finger_positions(self) -> np.ndarray:
@@ -549,8 +549,7 @@ class World:
         if bounded:
             start = (self._robot_state() if self._kinematic_joints is None
                      else (self._kinematic_joints, self._held_pose()))
-        for _ in range(self.substeps):  # the same clock arithmetic as the dynamic tick
-            self.time += self.physics_dt
+        self.time = self._tick_end_time()
         if self._follower is not None:
             q, qd = self._follower.sample(self.time)
             if self.time >= self._follower.end_time:
@@ -643,11 +642,16 @@ class World:
             return
         hands = self.human_model.advance(self.control_period)
         points = arm_points(hands, self.scene, self.hand_offset)
-        stamp = self.time
-        for _ in range(self.substeps):  # the tick's own clock arithmetic
-            stamp += self.physics_dt
         self._next_human = (hands, points, _arm_body_poses(points), self._shift(points),
-                            arms_state_from_points(stamp, points, self.scene))
+                            arms_state_from_points(self._tick_end_time(), points, self.scene))
+
+    def _tick_end_time(self) -> float:
+        """The time the tick starting now ends at: the dynamic tick's clock arithmetic (one
+        ``physics_dt`` added per substep), so every fidelity stamps the same bits."""
+        time = self.time
+        for _ in range(self.substeps):
+            time += self.physics_dt
+        return time
 
     def _move_human(self) -> float:
         """The tick's human motion (prepared or computed now): the arm bodies placed;
