@@ -84,6 +84,25 @@ def test_trajectory_follower_interpolates_like_jtc():
     assert np.allclose(cubic.sample(2.0)[0], [2.0, 0.0])
 
 
+def test_every_episode_renders_its_markers_in_either_fidelity(world):
+    """The marker textures go on when a frame is rendered: a World that kept its textures
+    from the last episode (kinematic) and one rebuilt at each reset (dynamic) render the
+    same markers, for a second episode with other blocks too."""
+    from hrc_sim.core.world import World
+
+    detector = cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_4X4_50),
+                                       cv2.aruco.DetectorParameters())
+    parked = dict(human_model="static", static_positions=[0.95, -0.3, 0.95, 0.3])
+    with World(physics="kinematic") as kinematic:
+        for seed, blocks in ((8, 12), (9, 10)):
+            kinematic.reset(seed, num_blocks=blocks, **parked)
+            world.reset(seed, num_blocks=blocks, **parked)
+            rgb = kinematic.render_camera()[0]
+            assert np.array_equal(rgb, world.render_camera()[0])
+            _, ids, _ = detector.detectMarkers(np.ascontiguousarray(rgb[:, :, ::-1]))
+            assert sorted(ids.ravel().tolist()) == list(range(blocks))
+
+
 def test_camera_worker_renders_what_the_world_renders(world):
     from hrc_sim.core.render_worker import CameraWorker
 

@@ -52,8 +52,9 @@ def make_bin(pb, scene: SceneConfig) -> int:
 
 
 def make_block(pb, scene: SceneConfig, position, yaw: float, obj_path: str,
-               texture_id: int, shapes: dict | None = None) -> int:
-    """A dynamic cube with the marker texture on its top face (see core/markers.py).
+               texture_id: int | None = None, shapes: dict | None = None) -> int:
+    """A dynamic cube whose top face carries the marker texture ``texture_id`` (see
+    core/markers.py; None: none yet, `changeVisualShape` puts it on later).
 
     ``shapes``: a dict the collision and visual shapes are kept in and taken from (blocks
     made with the same dict share them); None: new shapes for this block."""
@@ -69,7 +70,8 @@ def make_block(pb, scene: SceneConfig, position, yaw: float, obj_path: str,
                           visual=visual)
     body = pb.createMultiBody(BLOCK_MASS, collision, visual, basePosition=list(position),
                               baseOrientation=pb.getQuaternionFromEuler((0, 0, yaw)))
-    pb.changeVisualShape(body, -1, textureUniqueId=texture_id)
+    if texture_id is not None:
+        pb.changeVisualShape(body, -1, textureUniqueId=texture_id)
     # Resting blocks may sleep (halves the physics step with 12 blocks); contact wakes them.
     pb.changeDynamics(body, -1, lateralFriction=1.0,
                       activationState=p.ACTIVATION_STATE_ENABLE_SLEEPING)

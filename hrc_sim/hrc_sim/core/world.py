@@ -240,7 +240,8 @@ class World:
         self._robot_links = tuple(range(-1, pb.getNumJoints(self.robot_id)))
         self._block_bodies: dict[int, int] = {}
         self._block_states: dict[int, BlockState] = {}
-        self._textures: dict[int, int] = {}
+        self._textures: dict[int, int] = {}  # block id -> texture id, loaded when rendered
+        self._untextured: set[int] = set()  # blocks whose texture is not on yet
         self._held = None
         # Kinematic: one collision and visual shape for every block of every episode (its
         # blocks are replaced at each reset, and PyBullet keeps shapes until resetSimulation);
@@ -291,16 +292,15 @@ class World:
             self._remove_blocks()
         else:
             self._build_static_world()
-        assets = write_block_assets(self.asset_dir, range(num_blocks), self.aruco_dictionary_name)
+        obj = write_block_assets(self.asset_dir, (), self.aruco_dictionary_name)["obj"]
         z = self.scene.block_size / 2
         for block_id in range(num_blocks):
-            if block_id not in self._textures:
-                self._textures[block_id] = self.pb.loadTexture(str(assets[block_id]))
             self._block_bodies[block_id] = bodies.make_block(
                 self.pb, self.scene, (centres[block_id, 0], centres[block_id, 1], z),
-                float(yaws[block_id]), str(assets["obj"]), self._textures[block_id],
-                shapes=self._block_shapes)
+                float(yaws[block_id]), str(obj), shapes=self._block_shapes)
             self._block_states[block_id] = BlockState.ON_TABLE
+        # The marker textures only show in camera images: `render_camera` puts them on.
+        self._untextured = set(self._block_bodies)
 
         self.human_model = model
         self._hands = model.reset(np.random.default_rng(human_seq))
@@ -777,6 +777,7 @@ class World:
 
     def render_camera(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(rgb (H, W, 3) uint8, K (3, 3), T_world_camera (4, 4)) of the overhead camera."""
+        self._put_on_textures()
         view, projection = self.camera.pybullet_matrices(self.pb)
         _, _, rgba, _, _ = self.pb.getCameraImage(
             self.camera.width, self.camera.height, view, projection,
@@ -784,6 +785,19 @@ class World:
         rgb = np.asarray(rgba, dtype=np.uint8).reshape(self.camera.height, self.camera.width,
                                                         4)[:, :, :3]
         return np.ascontiguousarray(rgb), self.camera.intrinsics(), self.camera.world_from_camera()
+
+    def _put_on_textures(self) -> None:
+        """Each block's marker texture on its top face (drawn once per World and loaded once
+        per PyBullet simulation: ~3 ms a block, which a World that never renders, as in
+        training, does not pay)."""
+        missing = sorted(self._untextured - set(self._textures))
+        paths = write_block_assets(self.asset_dir, missing, self.aruco_dictionary_name)
+        for block_id in missing:
+            self._textures[block_id] = self.pb.loadTexture(str(paths[block_id]))
+        for block_id in sorted(self._untextured):
+            self.pb.changeVisualShape(self._block_bodies[block_id], -1,
+                                      textureUniqueId=self._textures[block_id])
+        self._untextured.clear()
 
     # ---------------------------------------------------------------------------- teardown
     def _require_episode(self) -> None:
