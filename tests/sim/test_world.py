@@ -44,9 +44,31 @@ def assert_same_traces(first: dict, *others: dict) -> None:
             assert np.array_equal(value, other[key]), key
 
 
-def test_same_seed_gives_a_bit_identical_episode(world):
+def busy_episode(world: World, ik) -> None:
+    """An episode that leaves all it can behind: a block dropped into the bin, another held
+    by a robot still moving when the next reset comes."""
+    blocks = world.reset(6, human_model="static")
+    held, above = pick(world, ik, blocks[0])
+    assert held == blocks[0].id
+    world.follow_trajectory([2.0], [ik(np.array([*world.scene.bin_center, 0.30]), above)])
+    run_until_idle(world)
+    world.gripper_open()
+    for _ in range(30):
+        world.step_control_period()
+    assert world.all_blocks()[0].state == BlockState.IN_BIN
+    held, _ = pick(world, ik, blocks[1])
+    assert held == blocks[1].id
+    world.follow_trajectory([1.0], [Q_HOME])
+    for _ in range(10):
+        world.step_control_period()
+    assert np.abs(world.joint_velocities()).max() > 0.1
+
+
+def test_same_seed_gives_a_bit_identical_episode(world, ik):
+    """Same seed, same episode, whatever the World ran before (a reset keeps the static
+    bodies and replaces the blocks): the same as in a World built for it."""
     first = episode_trace(world, seed=5)
-    episode_trace(world, seed=6)  # something else in between
+    busy_episode(world, ik)
     again = episode_trace(world, seed=5)
     assert_same_traces(first, again, fresh_trace(seed=5))
     other = episode_trace(world, seed=6)

@@ -243,10 +243,9 @@ class World:
         self._textures: dict[int, int] = {}  # block id -> texture id, loaded when rendered
         self._untextured: set[int] = set()  # blocks whose texture is not on yet
         self._held = None
-        # Kinematic: one collision and visual shape for every block of every episode (its
-        # blocks are replaced at each reset, and PyBullet keeps shapes until resetSimulation);
-        # dynamic: None, each block gets its own.
-        self._block_shapes: dict | None = {} if self.physics == "kinematic" else None
+        # One collision and visual shape for every block of every episode (the blocks are
+        # replaced at each reset, and PyBullet keeps shapes until resetSimulation).
+        self._block_shapes: dict = {}
 
     def _remove_blocks(self) -> None:
         """Remove the episode's blocks (a held one released first) and nothing else."""
@@ -285,13 +284,12 @@ class World:
         block_seq, human_seq = np.random.SeedSequence(int(seed)).spawn(2)
         centres, yaws = scatter_blocks(np.random.default_rng(block_seq), self.scene, num_blocks)
 
-        # Rebuilding the whole simulation makes an episode independent of what ran before. A
-        # kinematic World carries no dynamic state over (no physics steps), so it keeps its
-        # static bodies (loading the Panda costs ~60 ms of CPU) and replaces only the blocks.
-        if self.physics == "kinematic":
-            self._remove_blocks()
-        else:
-            self._build_static_world()
+        # The static bodies stay (loading the Panda's meshes costs ~60 ms of CPU); only the
+        # blocks are replaced. Nothing else carries over: the robot is teleported at rest
+        # below, and its motor targets are set each tick before any physics step, so an
+        # episode is bit-identical to one in a World built for it
+        # (tests/sim/test_world.py, "independent of what ran before").
+        self._remove_blocks()
         obj = write_block_assets(self.asset_dir, (), self.aruco_dictionary_name)["obj"]
         z = self.scene.block_size / 2
         for block_id in range(num_blocks):
