@@ -94,12 +94,10 @@ class SceneConfig:
 
     def in_workspace(self, xy) -> bool:
         """True when the (2,) point lies inside the workspace rectangle (bounds included)."""
-        xy = np.asarray(xy, dtype=float)
-        return bool(
-            np.all(np.isfinite(xy))
-            and np.all(xy >= self.workspace_low)
-            and np.all(xy <= self.workspace_high)
-        )
+        x, y = (float(v) for v in np.asarray(xy, dtype=float).reshape(2))
+        (x_low, y_low), (x_high, y_high) = self.workspace_low, self.workspace_high
+        # (Comparisons with NaN are false, and the bounds are finite: no finiteness test.)
+        return x_low <= x <= x_high and y_low <= y <= y_high
 
 
 # The cell's overhead camera: this high above the workspace centre, looking straight down with

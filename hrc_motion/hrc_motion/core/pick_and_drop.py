@@ -128,13 +128,15 @@ class PickAndDrop:
         return ""
 
     def joint_goals(
-        self, target, yaw: float | None = None, q_start: np.ndarray | None = None
+        self, target, yaw: float | None = None, q_start: np.ndarray | None = None,
+        transfer: bool = True,
     ) -> tuple[dict[str, np.ndarray], str]:
         """IK for the approach, grasp and transfer configurations of a block-top target.
 
         Returns (goals by phase name, "") or ({}, reason) when the target is invalid or IK
         fails. ``yaw`` (radians) aligns the fingers with the block faces (any of a cube's four
-        equivalent yaws, nearest the current hand yaw first).
+        equivalent yaws, nearest the current hand yaw first). ``transfer`` False: the block's
+        own goals only (approach, descend, lift), without the one over the bin.
         """
         error = self.target_error(target)
         if error:
@@ -151,6 +153,8 @@ class PickAndDrop:
         q_grasp, reason = self._solve(grasp, yaw, q_above, "grasp")
         if q_grasp is None:
             return {}, reason
+        if not transfer:
+            return {"approach": q_above, "descend": q_grasp, "lift": q_above}, ""
         q_bin, reason = self._solve(over_bin, None, q_above, "over the bin")
         if q_bin is None:
             return {}, reason

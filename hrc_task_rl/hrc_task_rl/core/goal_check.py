@@ -94,7 +94,8 @@ class MotionGoalCheck:
             if len(self._cache) >= self.cache_size:
                 self._cache.pop(next(iter(self._cache)))
             top = np.asarray(block.position, dtype=float) + [0.0, 0.0, self.scene.block_size / 2]
-            goals, _ = self._goals_of(top, float(block.yaw), self._seed)
+            goals, _ = self._goals_of(top, float(block.yaw), self._seed,
+                                      transfer="transfer" in self.phases)
             self._cache[key] = (np.array([goals[p] for p in self.phases]) if goals else None)
         return self._cache[key]
 

@@ -22,6 +22,7 @@ Arm parts outside the workspace mark nothing.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable
 
 import numpy as np
@@ -58,6 +59,7 @@ class WorkspaceGrid:
         index = np.stack([ii.ravel(), jj.ravel()], axis=1).astype(np.float64)
         self._cell_low = self.low + index * self.cell_size
         self._cell_high = self._cell_low + self.cell_size
+        self._low, self._cell_size = self.low.tolist(), self.cell_size.tolist()
 
     @property
     def shape(self) -> tuple[int, int, int]:
@@ -70,10 +72,10 @@ class WorkspaceGrid:
         if not self.scene.in_workspace(xy):
             return None
         # The tiny offset keeps decimal borders (0.34 = 0.30 + 1 cell) in the higher cell
-        # despite binary rounding.
-        index = np.floor((xy - self.low) / self.cell_size + 1e-9).astype(int)
-        index = np.minimum(index, [self.rows - 1, self.cols - 1])
-        return int(index[0]), int(index[1])
+        # despite binary rounding. (Plain floats: the same operations as numpy's, per axis.)
+        (x, y), (x_low, y_low), (x_size, y_size) = xy.tolist(), self._low, self._cell_size
+        return (min(math.floor((x - x_low) / x_size + 1e-9), self.rows - 1),
+                min(math.floor((y - y_low) / y_size + 1e-9), self.cols - 1))
 
     def cell_centre(self, row: int, col: int) -> np.ndarray:
         """(2,) centre of cell (row, col), metres."""
