@@ -155,6 +155,38 @@ def safety_trace(world: World, seed: int, targets: dict) -> list:
     return trace
 
 
+def regrasp_trace(world: World, seed: int, targets: dict) -> list:
+    """`safety_trace` of a block let go on the table while the robot is away and the arms
+    move, then grasped again and carried through where a hand is: a body leaves the robot's
+    set and comes back in a new place."""
+    world.reset(seed, num_blocks=4, human_model="gaussian")
+    trace = []
+
+    def run(ticks: int) -> None:
+        for _ in range(ticks):
+            world.step_control_period()
+            stats = world.safety
+            trace.append((frozenset(world._monitor.tick_contacts), world.min_human_distance(),
+                          stats.contact_ticks, stats.contact_events, stats.min_distance))
+
+    world.follow_trajectory([1.5, 2.5], [targets["above"], targets["at"]])
+    run(80)
+    assert world.gripper_close() is not None
+    world.follow_trajectory([1.0], [targets["through_arm"]])
+    run(30)
+    world.gripper_open()  # over the table, under a hand: the block drops there
+    world.follow_trajectory([1.0], [Q_HOME])
+    run(60)
+    block = world.blocks()[0]
+    above = targets["ik"](block.position + [0.0, 0.0, 0.15], Q_HOME)
+    world.follow_trajectory([1.5, 2.5], [above, targets["ik"](block.position, above)])
+    run(80)
+    assert world.gripper_close() == block.id
+    world.follow_trajectory([1.0, 2.0], [targets["through_arm"], targets["over_bin"]])
+    run(70)
+    return trace
+
+
 @pytest.mark.parametrize("physics", ["dynamic", "kinematic"])
 @pytest.mark.parametrize("seed", [1, 7])
 def test_bounded_safety_truth_equals_querying_every_step(world, ik, seed, physics,
@@ -184,3 +216,45 @@ def test_bounded_safety_truth_equals_querying_every_step(world, ik, seed, physic
     # The per-pair bounds leave pairs out: fewer separation queries than every pair every tick.
     every_pair, per_pair = separation_queries
     assert 0 < per_pair < every_pair, separation_queries
+
+
+@pytest.mark.parametrize("physics", ["dynamic", "kinematic"])
+def test_a_block_grasped_again_is_bounded_afresh(world, ik, physics):
+    """A block let go leaves the robot's bodies; grasped again elsewhere, its old bounds
+    would be stale: the trace equals the World querying every step."""
+    targets = dict(waypoints(world, ik, 7), ik=ik)
+    reference = World(separation_bound=False, physics=physics)
+    bounded = World(physics=physics)
+    try:
+        expected = regrasp_trace(reference, 7, targets)
+        got = regrasp_trace(bounded, 7, targets)
+    finally:
+        reference.close()
+        bounded.close()
+    assert got == expected
+
+
+def test_a_body_that_left_the_robot_comes_back_without_its_old_bounds(world):
+    """A block the robot let go can move unseen (it falls, it is pushed) before it is
+    grasped again: its pairs' bounds from before are void, and the distance stays exact."""
+    world.reset(3, num_blocks=4, human_model="static", static_positions=[0.55, -0.3, 0.55, 0.3])
+    monitor, robot, client = world._monitor, world.robot_id, world.client_id
+    block = world._block_bodies[0]
+    hand = p.getBasePositionAndOrientation(monitor.arm_bodies[1], physicsClientId=client)[0]
+
+    def exact(bodies) -> float:
+        return min((point[8] for body in bodies for arm in monitor.arm_bodies
+                    for point in p.getClosestPoints(body, arm, safety.DISTANCE_HORIZON,
+                                                    physicsClientId=client)), default=np.inf)
+
+    p.resetBasePositionAndOrientation(block, (0.3, 0.0, 0.6), (0, 0, 0, 1),
+                                      physicsClientId=client)  # far from both arms
+    assert monitor.distance([robot, block], None) == exact([robot, block])
+    assert monitor.distance([robot], 0.0) == exact([robot])
+    # Let go, it lands next to the left hand; then it is held again.
+    p.resetBasePositionAndOrientation(block, (hand[0] - 0.07, hand[1], hand[2]), (0, 0, 0, 1),
+                                      physicsClientId=client)
+    assert monitor.distance([robot], 0.0) == exact([robot])
+    near = exact([robot, block])
+    assert near < exact([robot])
+    assert monitor.distance([robot, block], 0.0) == near

@@ -16,7 +16,10 @@ the separation later is in ``[d - shift, d + shift]``: a contact query is skippe
 querying every physics step). The separation is kept per (robot body, arm primitive) pair:
 a pair whose lower bound exceeds another pair's upper bound cannot hold the minimum and is
 not queried, and a queried pair looks only as far as its upper bound ``d + shift`` (the
-result is exact: the closest pair is queried, and lies within its horizon).
+result is exact: the closest pair is queried, and lies within its horizon). The bounds hold
+only while a body is one of the robot's: a block let go loses them (it can move unseen before
+it is grasped again). Bounds per link instead of per body leave the same queries: a tick's
+drift (cm at speed) covers the differences between a body's nearest links.
 """
 
 from __future__ import annotations
@@ -66,6 +69,7 @@ class SafetyMonitor:
         self._previous_contacts: set = set()
         # (robot body, arm body) -> [lower, upper] bounds on the pair's distance (`distance`).
         self._pairs: dict[tuple[int, int], list[float]] = {}
+        self._bodies: list[int] = []  # the robot bodies of the last call
 
     def begin_tick(self) -> None:
         self.tick_contacts = set()
@@ -88,11 +92,17 @@ class SafetyMonitor:
         smallest upper bound cannot hold the minimum and is not queried; the others are
         queried as far as that smallest upper bound (the narrow phase's cost grows with the
         horizon). The closest pair is queried and lies within the horizon, so the result is
-        exact.
+        exact. A body that leaves ``robot_bodies`` loses its bounds.
         """
         pairs = self._pairs
         if drift is None:
             pairs.clear()
+        elif robot_bodies != self._bodies:
+            # A body that left (a block let go) may move unseen before it comes back: its
+            # bounds are void.
+            for key in [key for key in pairs if key[0] not in robot_bodies]:
+                del pairs[key]
+        self._bodies = robot_bodies
         smallest_upper = math.inf
         for body in robot_bodies:
             for arm in self.arm_bodies:
