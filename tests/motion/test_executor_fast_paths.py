@@ -1,5 +1,6 @@
 """The executor's batched per-tick check (`Executor._tick_checks`: the goal, the robot's own
-configuration and the motion window in one collision call) answers as the separate checks do,
+configuration and the motion window in one collision call, which also yields the evasion
+clearance of the robot's configuration and next waypoint) answers as the separate checks do,
 on configurations near a moving human arm (both answers occur)."""
 
 from __future__ import annotations
@@ -41,11 +42,18 @@ def test_tick_checks_answer_as_the_separate_checks():
                 steps = rng.normal(0.0, 0.04, (rng.integers(1, 6), 7))
                 window = np.clip(q_now + np.cumsum(steps, axis=0), Q_MIN, Q_MAX)
                 for given in (window, None):
+                    executor._evasion_memo.clear()
                     got = executor._tick_checks(goal, given)
                     want = (executor._config_valid(goal), executor._config_valid(q_now),
                             None if given is None else executor._motion_free(given))
                     assert got == want
                     answers.add(got)
+                    if given is not None:
+                        # The swept clearance of q_now and the next waypoint came along,
+                        # the same bits as computing it.
+                        rows = np.vstack([q_now, given[0]])
+                        memo = [executor._evasion_memo[row.tobytes()] for row in rows]
+                        assert memo == executor._swept_clearance(rows).tolist()
         assert {a[2] for a in answers} >= {True, False, None}
         assert {a[0] for a in answers} == {a[1] for a in answers} == {True, False}
     finally:

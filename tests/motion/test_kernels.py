@@ -155,6 +155,25 @@ def test_compiled_clearance_or_self_hit_equals_numpy(held):
                   | np.isneginf(reference[:20]))
 
 
+@pytest.mark.parametrize("held", [None, 0.05])
+def test_one_call_checks_and_clearances_equal_their_own_calls(held):
+    """`path_in_collision_and_clearances`: the path check of every row and the clearance of
+    some rows against other primitives, from one FK: the same bits as the two calls."""
+    rng = np.random.default_rng(7)
+    model = CollisionModel()
+    model.set_held_object(held)
+    obstacles = HumanObstacles.from_capsules(random_arms(rng, 4))
+    other = HumanObstacles.from_capsules(random_arms(rng, 16))
+    qs = rng.uniform(Q_MIN, Q_MAX, size=(N, 7))
+    hits_seen = set()
+    for rows in (slice(1, 3), slice(0, N), slice(5, 6), slice(N - 2, N + 5)):
+        hits, clearance = model.path_in_collision_and_clearances(qs, obstacles, rows, other)
+        assert np.array_equal(hits, model.path_in_collision(qs, obstacles=obstacles))
+        assert clearance.tobytes() == model.clearances_or_self_hit(qs[rows], other).tobytes()
+        hits_seen.update(hits.tolist())
+    assert hits_seen == {True, False}
+
+
 def test_compiled_sweeps_equal_numpy():
     """swept_obstacles / obstacles_after (compiled) against their numpy forms on 10 000
     random primitives (still, below the stillness bound, slow and capped motions)."""

@@ -368,6 +368,21 @@ class CollisionModel:
             hits[n[self._bin_hits(segments, n, link)]] = True
         return hits
 
+    def path_in_collision_and_clearances(
+        self, qs, obstacles: HumanObstacles, rows: slice, other: HumanObstacles
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(`path_in_collision` of the (N, 7) configurations against ``obstacles``,
+        `clearances_or_self_hit` of ``qs[rows]`` against ``other``) from one FK, each the
+        same bits as its own call."""
+        hits, overlap, segments, clearance = kernels.path_hits_and_clearances(
+            qs, self.finger_opening, self.static_margin, self.bin_low, self.bin_high,
+            obstacles.start, obstacles.end, obstacles.radius, self.inflation,
+            self.held_radius, rows, other.start, other.end, other.radius, SELF_PAIRS)
+        n, link = np.nonzero(overlap)
+        if len(n):
+            hits[n[self._bin_hits(segments, n, link)]] = True
+        return hits, clearance
+
     def _path_in_collision_numpy(
         self, qs, margin: float = 0.0, self_collision: bool = False,
         obstacles: HumanObstacles | None = None,

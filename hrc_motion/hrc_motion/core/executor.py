@@ -73,6 +73,7 @@ from .arms_view import ArmsView
 from .executor_config import (
     LATENCY_CHARGES,
     STRATEGIES,
+    ChecksAndClearanceFunction,
     CollisionChecker,
     DistanceFunction,
     EePositionFunction,
@@ -105,6 +106,9 @@ _TRAIL_GAP = 0.2  # rad; a kept trail farther than this from the robot is anothe
 # Calls of at most this many configurations share a per-observation memo of the swept
 # clearance (the approach, slow-down and retreat checks of one tick ask for the same ones).
 _EVASION_MEMO_ROWS = 2
+# The rows of `_motion_configs` (goal first) holding the robot's configuration and the next
+# waypoint: the evasion rules' configurations, whose clearance the tick checks compute too.
+_NOW_AND_NEXT = slice(1, 3)
 
 
 class Executor:
@@ -126,6 +130,8 @@ class Executor:
             candidates (retreat.py); None: none.
         grasp_jacobian: (7,) configuration -> (grasp point (3,), its (3, 7) position
             Jacobian), for the retreat's ``sweep_height`` rule; None: no such rule.
+        checks_and_clearance: ``checker.configs_valid`` and ``clearance`` in one call (one
+            forward kinematics; the same answers as the two calls); None: two calls.
     """
 
     def __init__(
@@ -140,6 +146,7 @@ class Executor:
         clearance: ClearanceFunction | None = None,
         lift: Callable[[np.ndarray], np.ndarray] | None = None,
         grasp_jacobian: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]] | None = None,
+        checks_and_clearance: ChecksAndClearanceFunction | None = None,
     ) -> None:
         self.robot = robot
         self.checker = checker
@@ -151,6 +158,7 @@ class Executor:
         self.clearance = clearance
         self.lift = lift
         self.grasp_jacobian = grasp_jacobian
+        self.checks_and_clearance = checks_and_clearance if clearance is not None else None
         self.max_step = QD_MAX * self.config.speed_scale * robot.control_period
         self.retreat_step = QD_MAX * self.config.retreat_speed_scale * robot.control_period
         # Called after every tick with the current (K, 7) remaining path (for visualisation).
@@ -285,7 +293,17 @@ class Executor:
         if window is None:
             valid = self._configs_valid(np.array((q_goal, q_now)))
             return bool(valid[0]), bool(valid[1]), None
-        valid = self._configs_valid(self._motion_configs(q_now, window, q_goal))
+        rows = self._motion_configs(q_now, window, q_goal)
+        if self.checks_and_clearance is None:
+            valid = self._configs_valid(rows)
+        else:
+            # The evasion rules ask next for the swept clearance of q_now and the next
+            # waypoint: from the same forward kinematics, into their memo.
+            valid, ahead = self.checks_and_clearance(rows, self._view.checked, _NOW_AND_NEXT,
+                                                     self._view.ahead)
+            memo = self._evasion_memo
+            for row, value in zip(rows[_NOW_AND_NEXT], ahead.tolist(), strict=True):
+                memo.setdefault(row.tobytes(), value)
         return bool(valid[0]), bool(valid[1]), bool(valid[2:].all())
 
     def _config_valid(self, q: np.ndarray) -> bool:

@@ -233,3 +233,7 @@ PlanFunction = Callable[[np.ndarray, np.ndarray], PlanOutcome]
 EePositionFunction = Callable[[np.ndarray], np.ndarray]
 # (7,) configuration -> metres to the nearest human-arm primitive (<= 0: contact).
 DistanceFunction = Callable[[np.ndarray], float]
+# (qs (N, 7), obstacles, rows, other) -> (the checker's configs_valid(qs, obstacles), the
+# clearance function of qs[rows] against other), from one forward kinematics of qs.
+ChecksAndClearanceFunction = Callable[
+    [np.ndarray, HumanObstacles, slice, HumanObstacles], tuple[np.ndarray, np.ndarray]]

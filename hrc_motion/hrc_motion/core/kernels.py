@@ -428,6 +428,18 @@ def _path_hits(qs, finger, frame_of, local, joint_cos, joint_sin, joint_one, fla
     bin-box overlaps (N, L) of the configurations not hit, segments (N, L, 2, 3))."""
     segments, grasp = _segments(qs, finger, frame_of, local, joint_cos, joint_sin, joint_one,
                                 flange, hand, grasp_in_hand, finger_z, grasp_frame)
+    hits, overlap = _segment_hits(segments, grasp, radii, base_index, static_margin, bin_low,
+                                  bin_high, human_start, human_end, human_radius, inflation,
+                                  held_radius, self_first, self_second)
+    return hits, overlap, segments
+
+
+@numba.njit(cache=True)
+def _segment_hits(segments, grasp, radii, base_index, static_margin, bin_low, bin_high,
+                  human_start, human_end, human_radius, inflation, held_radius, self_first,
+                  self_second):
+    """`_path_hits` of configurations given by their FK (segments (N, L, 2, 3), grasp points
+    (N, 3)): (hits (N,), bin-box overlaps (N, L))."""
     hits, overlap = _static_hits(segments, radii, base_index, static_margin, bin_low,
                                  bin_high)
     n = hits.shape[0]
@@ -449,7 +461,7 @@ def _path_hits(qs, finger, frame_of, local, joint_cos, joint_sin, joint_one, fla
     for m in range(n):
         if hits[m]:
             overlap[m, :] = False
-    return hits, overlap, segments
+    return hits, overlap
 
 
 def path_hits(qs: np.ndarray, finger: float, static_margin: float, bin_low: np.ndarray,
@@ -478,16 +490,71 @@ def _clearances_or_self_hit(qs, finger, frame_of, local, joint_cos, joint_sin, j
     where the arm collides with itself (stack.py's ``CheckerAdapter.clearances``), one call."""
     segments, grasp = _segments(qs, finger, frame_of, local, joint_cos, joint_sin, joint_one,
                                 flange, hand, grasp_in_hand, finger_z, grasp_frame)
+    return _segment_clearances(segments, grasp, radii, human_start, human_end, human_radius,
+                               held_radius, self_first, self_second)
+
+
+@numba.njit(cache=True)
+def _segment_clearances(segments, grasp, radii, human_start, human_end, human_radius,
+                        held_radius, self_first, self_second):
+    """`_clearances_or_self_hit` of configurations given by their FK (segments (N, L, 2, 3),
+    grasp points (N, 3))."""
     if human_start.shape[0]:
         out = _clearances(segments, grasp, radii, human_start, human_end, human_radius,
                           held_radius)
     else:
-        out = np.full(qs.shape[0], np.inf)
+        out = np.full(segments.shape[0], np.inf)
     hits = _self_hits(segments, radii, self_first, self_second)
     for m in range(out.shape[0]):
         if hits[m]:
             out[m] = -np.inf
     return out
+
+
+@numba.njit(cache=True)
+def _path_hits_and_clearances(qs, finger, frame_of, local, joint_cos, joint_sin, joint_one,
+                              flange, hand, grasp_in_hand, finger_z, grasp_frame, radii,
+                              base_index, static_margin, bin_low, bin_high, human_start,
+                              human_end, human_radius, inflation, held_radius, self_first,
+                              self_second, first_row, rows, other_start, other_end,
+                              other_radius, clearance_first, clearance_second):
+    """`_path_hits` of (N, 7) configurations and, from the same FK, the
+    `_clearances_or_self_hit` of rows ``first_row`` .. ``first_row + rows - 1`` against the
+    primitives ``other_*`` (the self-collision pairs ``clearance_*``): (hits, overlaps,
+    segments, clearances (rows,))."""
+    segments, grasp = _segments(qs, finger, frame_of, local, joint_cos, joint_sin, joint_one,
+                                flange, hand, grasp_in_hand, finger_z, grasp_frame)
+    hits, overlap = _segment_hits(segments, grasp, radii, base_index, static_margin, bin_low,
+                                  bin_high, human_start, human_end, human_radius, inflation,
+                                  held_radius, self_first, self_second)
+    end = first_row + rows
+    clearance = _segment_clearances(segments[first_row:end], grasp[first_row:end], radii,
+                                    other_start, other_end, other_radius, held_radius,
+                                    clearance_first, clearance_second)
+    return hits, overlap, segments, clearance
+
+
+def path_hits_and_clearances(qs: np.ndarray, finger: float, static_margin: float,
+                             bin_low: np.ndarray, bin_high: np.ndarray,
+                             human_start: np.ndarray, human_end: np.ndarray,
+                             human_radius: np.ndarray, inflation: float,
+                             held_radius: float | None, rows: slice, other_start: np.ndarray,
+                             other_end: np.ndarray, other_radius: np.ndarray,
+                             pairs: np.ndarray):
+    """`path_hits` of (N, 7) configurations (no self-collision check) and the
+    `clearances_or_self_hit` of ``qs[rows]`` (a slice of step 1) against the ``other_*``
+    primitives (self-collision ``pairs``), from one FK: (hits, overlaps, segments,
+    clearances); each the same bits as its own call."""
+    qs = np.ascontiguousarray(qs, dtype=np.float64).reshape(-1, 7)
+    first_row, stop, _ = rows.indices(len(qs))
+    first, second = _pair_columns(pairs)
+    return _path_hits_and_clearances(
+        qs, float(finger), FRAMES, LOCAL_HOMOGENEOUS, _JOINT_COS, _JOINT_SIN, _JOINT_ONE,
+        _FLANGE, _HAND, _GRASP_IN_HAND, FINGER_BASE_Z, GRASP_FRAME, RADII, BASE_INDEX,
+        float(static_margin), bin_low, bin_high, human_start, human_end, human_radius,
+        float(inflation), 0.0 if held_radius is None else float(held_radius), _NO_PAIRS,
+        _NO_PAIRS, first_row, max(0, stop - first_row), other_start, other_end, other_radius,
+        first, second)
 
 
 def clearances_or_self_hit(qs: np.ndarray, finger: float, human_start: np.ndarray,
@@ -537,6 +604,9 @@ def warm_up() -> None:
               0.02, 0.05, pairs)
     human_balls(point, arm.end, arm.radius)
     clearances_or_self_hit(qs, 0.04, point, arm.end, arm.radius, 0.05, pairs)
+    path_hits_and_clearances(qs, 0.04, 0.0, -one.repeat(3), one.repeat(3), point, arm.end,
+                             arm.radius, 0.02, 0.05, slice(0, 1), point, arm.end, arm.radius,
+                             pairs)
     change = np.full((2, 3), 0.01)
     swept(point, point, arm.radius, change, 1.0, 0.005, 2, 1e-6)
     moved(point, point, change, 1.0, 0.005)

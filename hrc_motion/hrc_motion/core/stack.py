@@ -120,6 +120,16 @@ class CheckerAdapter:
                       obstacles: HumanObstacles | None = None) -> np.ndarray:
         return ~self.model.path_in_collision(qs, obstacles=obstacles)
 
+    def configs_valid_and_clearances(self, qs: np.ndarray, obstacles: HumanObstacles,
+                                     rows: slice, other: HumanObstacles
+                                     ) -> tuple[np.ndarray, np.ndarray]:
+        """(`configs_valid` of the (N, 7) configurations against ``obstacles``, `clearances`
+        of ``qs[rows]`` against ``other``) from one FK: the executor's per-tick checks and
+        the evasion clearance of the robot's state and next waypoint in one call."""
+        hits, clearance = self.model.path_in_collision_and_clearances(qs, obstacles, rows,
+                                                                      other)
+        return ~hits, clearance
+
     def distance(self, q: np.ndarray) -> float:
         """Metres from the robot (and a held block) to the nearest human primitive."""
         return self.model.min_distance(q)
@@ -213,6 +223,7 @@ def build_stack(
         distance=checker.distance,
         should_stop=should_stop,
         clearance=checker.clearances,
+        checks_and_clearance=checker.configs_valid_and_clearances,
         lift=lambda q: cartesian_directions(q, LIFT_DIRECTIONS),
         grasp_jacobian=grasp_jacobian,
     )
