@@ -65,13 +65,17 @@ def _fma(typingctx, a, b, c):
 
 @numba.njit(cache=True)
 def _matmul4(a, b, out):
-    """out = a @ b for (4, 4) matrices, accumulated as OpenBLAS does."""
-    for i in range(4):
+    """out = a @ b for (4, 4) rigid transforms (bottom rows (0, 0, 0, 1)), accumulated as
+    OpenBLAS does. The product's bottom row is (0, 0, 0, 1) to the bit (+0.0 zeros): set,
+    not computed."""
+    for i in range(3):
         for j in range(4):
             c = a[i, 0] * b[0, j]
             c = _fma(a[i, 1], b[1, j], c)
             c = _fma(a[i, 2], b[2, j], c)
             out[i, j] = _fma(a[i, 3], b[3, j], c)
+    out[3, 0] = out[3, 1] = out[3, 2] = 0.0
+    out[3, 3] = 1.0
 
 
 @numba.njit(cache=True)
@@ -84,10 +88,12 @@ def _frames(q, finger, joint_cos, joint_sin, joint_one, flange, hand, grasp_in_h
             out[0, r, c] = 1.0 if r == c else 0.0
     for k in range(7):
         cos_q, sin_q = np.cos(q[k]), np.sin(q[k])
-        for r in range(4):
+        for r in range(3):
             for c in range(4):
                 joint[r, c] = (cos_q * joint_cos[k, r, c] + sin_q * joint_sin[k, r, c]
                                + joint_one[k, r, c])
+        joint[3, 0] = joint[3, 1] = joint[3, 2] = 0.0  # (what the sum gives, to the bit)
+        joint[3, 3] = 1.0
         if k == 0:
             out[1] = joint
         else:
