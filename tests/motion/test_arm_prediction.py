@@ -101,15 +101,18 @@ def test_a_moved_capsule_equals_one_built_and_validated_there():
             source.moved(np.array([np.nan, 0.0, 0.0]), shift)
 
 
-def test_arms_view_holds_the_sweeps_of_the_latest_observations():
+@pytest.mark.parametrize("predict", [True, False])
+def test_arms_view_holds_the_sweeps_of_the_latest_observations(predict):
     """ArmsView's arrays are the primitives of swept_arms / arms_after, bit for bit, over a
-    sequence of observations (a first one, moving ones, a repeated stamp, a restarted clock)."""
-    view = ArmsView(PERIOD, 0.3, predict_arms=True, horizon_ticks=9)
+    sequence of observations (a first one, moving ones, a repeated stamp, a restarted clock,
+    still arms)."""
+    view = ArmsView(PERIOD, 0.3, predict_arms=predict, horizon_ticks=9)
     rng = np.random.default_rng(0)
     hands = np.array([[0.5, -0.2], [0.5, 0.2]])
     observed = []
-    for tick in range(12):
-        hands = hands + rng.normal(size=(2, 2)) * 0.01
+    for tick in range(14):
+        if tick not in (10, 11):  # still at ticks 10 and 11
+            hands = hands + rng.normal(size=(2, 2)) * 0.01
         t = (tick - 8 if tick >= 8 else tick) * PERIOD  # the clock restarts at tick 8
         state = arms(t, hands)
         if tick == 5:
@@ -118,7 +121,7 @@ def test_arms_view_holds_the_sweeps_of_the_latest_observations():
         older, newer = view._observed
         observed.append(state)
         expected = {
-            "checked": swept_arms(older, state, PERIOD, 0.3),
+            "checked": swept_arms(older, state, PERIOD, 0.3) if predict else state,
             "ahead": swept_arms(older, state, 9 * PERIOD, 0.3, copies=9),
         }
         for name, want in expected.items():

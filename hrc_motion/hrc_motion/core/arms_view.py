@@ -17,8 +17,11 @@ from __future__ import annotations
 
 from hrc_domain.types import HumanArmsState
 
-from .arm_prediction import _change, _comparable, obstacles_after, swept_obstacles
+from . import kernels
+from .arm_prediction import _STILL, _change, _comparable, obstacles_after
 from .obstacles import EMPTY, HumanObstacles
+
+_UNKNOWN = object()  # `ArmsView._change` not computed yet
 
 
 class ArmsView:
@@ -57,25 +60,33 @@ class ArmsView:
             older, newer = newer, arms
         self._observed = (older, newer)
         now = HumanObstacles.from_capsules(arms)
-        change = _change(older, arms) if _comparable(older, arms) else None
-        period, speed = self.control_period, self.max_human_speed
-        self.ahead = swept_obstacles(older, arms, now, self.horizon_ticks * period, speed,
-                                     copies=self.horizon_ticks, change=change)
-        self.checked = (swept_obstacles(older, arms, now, period, speed, change=change)
-                        if self.predict_arms else now)
+        if _comparable(older, arms):
+            # arm_prediction.swept_obstacles over both horizons, in one compiled call (the
+            # same rows and values).
+            period, speed, ticks = self.control_period, self.max_human_speed, self.horizon_ticks
+            elapsed = arms.stamp - older.stamp
+            old_start, old_end, _ = older.arrays()
+            horizon = ticks * period
+            swept = kernels.two_sweeps(now.start, now.end, now.radius, old_start, old_end,
+                                       horizon / elapsed, speed * horizon, ticks,
+                                       period / elapsed, speed * period,
+                                       1 if self.predict_arms else 0, _STILL)
+            self.ahead = now if len(swept[2]) == len(now) else HumanObstacles(*swept[:3])
+            self.checked = now if len(swept[5]) == len(now) else HumanObstacles(*swept[3:])
+        else:
+            self.ahead = self.checked = now
         # `after` extrapolates from the newer of the two kept observations (it is ``arms``
         # unless ``arms`` repeats its stamp).
-        if newer is arms:
-            self._newer_now, self._change = now, change
-        else:
-            self._newer_now = HumanObstacles.from_capsules(newer)
-            self._change = _change(older, newer) if _comparable(older, newer) else None
+        self._newer_now = now if newer is arms else HumanObstacles.from_capsules(newer)
+        self._change = _UNKNOWN  # (the newer's velocity, computed when `after` asks)
         self._after = []
 
     def after(self, ticks: int) -> HumanObstacles:
         """The arms ``ticks`` (>= 1) control ticks after the newer observation (the observed
         arms without a velocity); built once per observation."""
         older, newer = self._observed
+        if self._change is _UNKNOWN:
+            self._change = _change(older, newer) if _comparable(older, newer) else None
         after = self._after
         while len(after) < ticks:
             after.append(obstacles_after(older, newer, self._newer_now,

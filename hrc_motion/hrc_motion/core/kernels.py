@@ -615,6 +615,7 @@ def warm_up() -> None:
                              pairs)
     change = np.full((2, 3), 0.01)
     swept(point, point, arm.radius, change, 1.0, 0.005, 2, 1e-6)
+    two_sweeps(point, arm.end, arm.radius, point, arm.end, 1.0, 0.005, 2, 1.0, 0.005, 1, 1e-6)
     moved(point, point, change, 1.0, 0.005)
     segment_distance_one((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (1.0, 1.0, 0.0))
     per_tick_waypoints(np.vstack([qs, qs + 0.1]), np.full(7, 0.05))
@@ -753,6 +754,38 @@ def _swept(start, end, radius, change, scale, cap, copies, still):
             out_radius[row] = radius[i]
             row += 1
     return out_start, out_end, out_radius
+
+
+@numba.njit(cache=True)
+def _two_sweeps(start, end, radius, old_start, old_end, scale_a, cap_a, copies_a, scale_b,
+                cap_b, copies_b, still):
+    """`_swept` of the primitives (start, end, radius) twice, over two horizons (``scale_*``,
+    ``cap_*``, ``copies_*``; ``copies_b`` 0: the second is the primitives alone), with the
+    end points' change from ``old_start``/``old_end`` (arm_prediction.py's ``_change``)
+    computed here: (start, end, radius) of each."""
+    h = start.shape[0]
+    change = np.empty((2 * h, 3))
+    for i in range(h):
+        for c in range(3):
+            change[2 * i, c] = start[i, c] - old_start[i, c]
+            change[2 * i + 1, c] = end[i, c] - old_end[i, c]
+    a_start, a_end, a_radius = _swept(start, end, radius, change, scale_a, cap_a, copies_a,
+                                      still)
+    if copies_b == 0:
+        return a_start, a_end, a_radius, start, end, radius
+    b_start, b_end, b_radius = _swept(start, end, radius, change, scale_b, cap_b, copies_b,
+                                      still)
+    return a_start, a_end, a_radius, b_start, b_end, b_radius
+
+
+def two_sweeps(start: np.ndarray, end: np.ndarray, radius: np.ndarray, old_start: np.ndarray,
+               old_end: np.ndarray, scale_a: float, cap_a: float, copies_a: int,
+               scale_b: float, cap_b: float, copies_b: int, still: float):
+    """`_two_sweeps` of H primitives ((H, 3), (H, 3), (H,)) observed before at
+    (``old_start``, ``old_end``): one compiled call for both views of an observation."""
+    return _two_sweeps(start, end, radius, old_start, old_end, float(scale_a), float(cap_a),
+                       int(copies_a), float(scale_b), float(cap_b), int(copies_b),
+                       float(still))
 
 
 @numba.njit(cache=True)
