@@ -56,7 +56,8 @@ class HeldBlock:
         # createConstraint's parent frame is the link's inertial (centre-of-mass) frame, not
         # its URDF frame: the offset must be taken in that frame, or the held block sits off
         # by the link's inertial offset (the Panda hand: 4 cm lower than grasped).
-        return self.pb.getLinkState(self.robot, self.link, computeForwardKinematics=1)[0:2]
+        return p.getLinkState(self.robot, self.link, computeForwardKinematics=1,
+                              physicsClientId=self.pb._client)[0:2]
 
     def _set_robot_collisions(self, enabled: bool) -> None:
         for link in self._robot_links:
@@ -64,9 +65,11 @@ class HeldBlock:
 
     def carry(self) -> None:
         """Teleport the block to its held pose (after the robot itself was teleported)."""
+        client = self.pb._client  # (direct calls: the kinematic World carries every tick)
         link_pos, link_orn = self._link_pose()
-        pos, orn = self.pb.multiplyTransforms(link_pos, link_orn, *self.offset)
-        self.pb.resetBasePositionAndOrientation(self.body, pos, orn)
+        pos, orn = p.multiplyTransforms(link_pos, link_orn, *self.offset,
+                                        physicsClientId=client)
+        p.resetBasePositionAndOrientation(self.body, pos, orn, physicsClientId=client)
 
     def release(self) -> np.ndarray:
         """Let go; returns the block centre (3,) at release."""

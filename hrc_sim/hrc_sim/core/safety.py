@@ -244,16 +244,14 @@ def points_shift(points_a, points_b, forearm_length: float, forearm_radius: floa
     ``|d centre| + (L/2 + r) |d axis|``."""
     shift = 0.0
     lever = forearm_length / 2 + forearm_radius
-    for (elbow_a, wrist_a, hand_a), (elbow_b, wrist_b, hand_b) in zip(points_a, points_b,
-                                                                      strict=True):
-        centre = math.dist([(e + w) / 2 for e, w in zip(elbow_a, wrist_a, strict=True)],
-                           [(e + w) / 2 for e, w in zip(elbow_b, wrist_b, strict=True)])
-        axis = math.dist(_unit(elbow_a, wrist_a), _unit(elbow_b, wrist_b))
-        shift = max(shift, centre + lever * axis, math.dist(hand_a, hand_b))
+    dist = math.dist
+    # Per arm, component by component (it runs every tick).
+    for ((ex, ey, ez), (wx, wy, wz), hand_a), ((fx, fy, fz), (vx, vy, vz), hand_b) in zip(
+            points_a, points_b, strict=True):
+        centre = dist(((ex + wx) / 2, (ey + wy) / 2, (ez + wz) / 2),
+                      ((fx + vx) / 2, (fy + vy) / 2, (fz + vz) / 2))
+        length_a, length_b = dist((ex, ey, ez), (wx, wy, wz)), dist((fx, fy, fz), (vx, vy, vz))
+        axis = dist(((wx - ex) / length_a, (wy - ey) / length_a, (wz - ez) / length_a),
+                    ((vx - fx) / length_b, (vy - fy) / length_b, (vz - fz) / length_b))
+        shift = max(shift, centre + lever * axis, dist(hand_a, hand_b))
     return shift
-
-
-def _unit(start: list, end: list) -> list:
-    """Unit vector start -> end (plain floats)."""
-    length = math.dist(start, end)
-    return [(e - s) / length for s, e in zip(start, end, strict=True)]
