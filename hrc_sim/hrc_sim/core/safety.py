@@ -231,8 +231,8 @@ class ReachBound:
 def rigid_displacement(pose_a, pose_b, radius: float) -> float:
     """Upper bound (metres) on how far any point within ``radius`` of a rigid body's origin
     moves between two poses ((position (3,), quaternion xyzw) each)."""
-    (pa, qa), (pb_, qb) = pose_a, pose_b
-    dot = min(1.0, abs(sum(x * y for x, y in zip(qa, qb, strict=True))))
+    (pa, (ax, ay, az, aw)), (pb_, (bx, by, bz, bw)) = pose_a, pose_b
+    dot = min(1.0, abs(ax * bx + ay * by + az * bz + aw * bw))
     angle = 2.0 * math.acos(dot)
     return math.dist(pa, pb_) + radius * angle
 
