@@ -148,3 +148,23 @@ def test_cartesian_directions_move_the_grasp_point_along_each_direction():
             moved = kinematics.grasp_pose(q + step)[:3, 3] - before
             cosine = moved @ axis / (np.linalg.norm(moved) * np.linalg.norm(axis))
             assert cosine > 0.99
+
+
+def test_ik_iteration_pieces_equal_their_numpy_forms():
+    """The pose error (plain floats) and the Jacobian (compiled) IK runs every iteration give
+    the bits of their numpy forms, on 10 000 random configurations and targets, yaw given
+    and free: seeded IK answers stay identical."""
+    rng = np.random.default_rng(3)
+    for _ in range(10_000):
+        frames = kinematics.forward_kinematics(rng.uniform(Q_MIN, Q_MAX))
+        position = rng.normal(size=3) * 0.3 + [0.5, 0.0, 0.2]
+        rotation = kinematics.down_rotation(float(rng.uniform(-3.0, 3.0)))
+        for yaw_free in (False, True):
+            error, position_error, angle = kinematics._pose_error(frames, position, rotation,
+                                                                  yaw_free)
+            want = kinematics._pose_error_numpy(frames, position, rotation, yaw_free)
+            assert error.tobytes() == want[0].tobytes()
+            assert (position_error, angle) == want[1:]
+        point = frames[kinematics.GRASP_FRAME, :3, 3]
+        assert (kinematics._jacobian(frames, point).tobytes()
+                == kinematics._jacobian_numpy(frames, point).tobytes())

@@ -118,6 +118,28 @@ def frames(q: np.ndarray, finger: float) -> np.ndarray:
     return out
 
 
+@numba.njit(cache=True)
+def _jacobian(frames, point):
+    """(6, 7) geometric Jacobian of ``point`` fixed to the flange (kinematics.py's
+    ``_jacobian_numpy``: the same products and differences)."""
+    jac = np.empty((6, 7))
+    for j in range(7):
+        a0, a1, a2 = frames[j + 1, 0, 2], frames[j + 1, 1, 2], frames[j + 1, 2, 2]
+        b0 = point[0] - frames[j + 1, 0, 3]
+        b1 = point[1] - frames[j + 1, 1, 3]
+        b2 = point[2] - frames[j + 1, 2, 3]
+        jac[0, j] = a1 * b2 - a2 * b1
+        jac[1, j] = a2 * b0 - a0 * b2
+        jac[2, j] = a0 * b1 - a1 * b0
+        jac[3, j], jac[4, j], jac[5, j] = a0, a1, a2
+    return jac
+
+
+def jacobian(frames: np.ndarray, point: np.ndarray) -> np.ndarray:
+    """`_jacobian` of (13, 4, 4) link frames and a (3,) point."""
+    return _jacobian(_writable(frames), _writable(point))
+
+
 def _writable(array) -> np.ndarray:
     """``array`` as a C-contiguous, writable float64 array (a copy only when needed): numba
     compiles a kernel once per argument type, and a read-only array (Q_HOME) is another."""
@@ -601,7 +623,7 @@ def warm_up() -> None:
     arm = HumanObstacles(np.zeros((1, 3)), np.full((1, 3), 0.1), np.full(1, 0.05))
     point, one = arm.start, np.ones(1)
     segments, grasp = segments_and_grasp(qs, 0.04)
-    frames(qs[0], 0.04)
+    jacobian(frames(qs[0], 0.04), np.zeros(3))
     clearances(segments, grasp, point, arm.end, arm.radius, 0.05)
     human_hits(segments, point, arm.end, arm.radius, point, one, 0.02)
     pairs = np.array([[1, 8]])

@@ -27,6 +27,7 @@ Trans(0, 0, d).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -156,7 +157,16 @@ def down_rotation(yaw: float) -> np.ndarray:
 
 
 def _jacobian(frames: np.ndarray, point: np.ndarray) -> np.ndarray:
-    """(6, 7) geometric Jacobian (linear rows first) of ``point`` (3,) fixed to the flange."""
+    """(6, 7) geometric Jacobian (linear rows first) of ``point`` (3,) fixed to the flange
+    (compiled: kernels.jacobian, the same bits as `_jacobian_numpy`; IK runs it every
+    iteration)."""
+    from . import kernels
+
+    return kernels.jacobian(frames, point)
+
+
+def _jacobian_numpy(frames: np.ndarray, point: np.ndarray) -> np.ndarray:
+    """The numpy form of `_jacobian` (the reference of the compiled one)."""
     axes = frames[1:8, :3, 2]
     lever = point - frames[1:8, :3, 3]
     jac = np.empty((6, 7))
@@ -215,6 +225,35 @@ class IKResult:
 
 
 def _pose_error(frames, position, rotation, yaw_free) -> tuple[np.ndarray, float, float]:
+    """(error (6,): position then rotation, position error m, angle rad) of the grasp frame
+    against the wanted pose: `_pose_error_numpy`'s operations in plain floats (the same
+    bits; IK runs it every iteration). The rotation matrices' product stays numpy's."""
+    grasp = frames[GRASP_FRAME]
+    error_position = position - grasp[:3, 3]
+    if yaw_free:
+        error_rotation = _cross(grasp[:3, 2], rotation[:, 2]).tolist()
+        angle = float(np.arccos(min(max(grasp[:3, 2] @ rotation[:, 2], -1.0), 1.0)))
+    else:
+        current = grasp[:3, :3]
+        (c00, c01, c02), (c10, c11, c12), (c20, c21, c22) = current.tolist()
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rotation.tolist()
+        # 0.5 * sum(cross(current[:, i], rotation[:, i])): sum() starts from 0, then adds
+        # column 0, 1, 2's cross products component by component.
+        x = ((0.0 + (c10 * r20 - c20 * r10)) + (c11 * r21 - c21 * r11)) + (c12 * r22 - c22 * r12)
+        y = ((0.0 + (c20 * r00 - c00 * r20)) + (c21 * r01 - c01 * r21)) + (c22 * r02 - c02 * r22)
+        z = ((0.0 + (c00 * r10 - c10 * r00)) + (c01 * r11 - c11 * r01)) + (c02 * r12 - c12 * r02)
+        error_rotation = [0.5 * x, 0.5 * y, 0.5 * z]
+        product = current.T @ rotation
+        # np.trace adds the diagonal in order.
+        cos_angle = ((product[0, 0] + product[1, 1]) + product[2, 2] - 1.0) / 2.0
+        angle = float(np.arccos(min(max(cos_angle, -1.0), 1.0)))
+    return (np.array(error_position.tolist() + error_rotation),
+            math.sqrt(error_position.dot(error_position)),  # = np.linalg.norm, bit for bit
+            angle)
+
+
+def _pose_error_numpy(frames, position, rotation, yaw_free) -> tuple[np.ndarray, float, float]:
+    """The numpy form of `_pose_error` (its reference)."""
     grasp = frames[GRASP_FRAME]
     error_position = position - grasp[:3, 3]
     if yaw_free:
@@ -234,6 +273,7 @@ def _pose_error(frames, position, rotation, yaw_free) -> tuple[np.ndarray, float
 
 def _dls(q, position, rotation, yaw_free, iterations, damping) -> tuple[np.ndarray, float, float]:
     """Damped least squares from q, clipped to the limits every step."""
+    damped = damping**2 * np.eye(6)
     for _ in range(iterations):
         frames = forward_kinematics(q)
         error, position_error, angle = _pose_error(frames, position, rotation, yaw_free)
@@ -241,10 +281,10 @@ def _dls(q, position, rotation, yaw_free, iterations, damping) -> tuple[np.ndarr
             break
         jac = _jacobian(frames, frames[GRASP_FRAME, :3, 3])
         # Limit the task-space step so the linearisation stays valid far from the goal.
-        step_norm = np.linalg.norm(error)
+        step_norm = math.sqrt(error.dot(error))  # = np.linalg.norm(error), bit for bit
         if step_norm > 0.2:
             error = error * (0.2 / step_norm)
-        dq = jac.T @ np.linalg.solve(jac @ jac.T + damping**2 * np.eye(6), error)
+        dq = jac.T @ np.linalg.solve(jac @ jac.T + damped, error)
         q = np.clip(q + dq, Q_MIN, Q_MAX)
     frames = forward_kinematics(q)
     _, position_error, angle = _pose_error(frames, position, rotation, yaw_free)
