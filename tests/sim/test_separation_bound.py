@@ -87,8 +87,9 @@ def test_points_shift_and_rigid_displacement_bound_the_motion(world):
 
 def test_a_pair_that_cannot_hold_the_minimum_is_not_queried(world, monkeypatch):
     """`SafetyMonitor.distance`: once every pair's distance is known, a drift of 0 leaves
-    only the closest pair to query, and a drift d every pair within 2 d of it; each time the
-    same distance as querying every pair."""
+    only the closest pair to query, and a drift d every pair within d of it (within 2 d of
+    it the pairs may hold the minimum; queried nearest first, the closest pair's distance
+    rules out the rest); each time the same distance as querying every pair."""
     world.reset(3, num_blocks=4, human_model="gaussian")
     monitor, bodies = world._monitor, world._safety_bodies()
     queried = []
@@ -111,7 +112,7 @@ def test_a_pair_that_cannot_hold_the_minimum_is_not_queried(world, monkeypatch):
     for drift in (0.0, 0.05):
         queried.clear()
         assert monitor.distance(bodies, drift) == nearest
-        within = [pair for pair, d in every.items() if d - 2 * drift <= nearest]
+        within = [pair for pair, d in every.items() if d - drift <= nearest]
         assert sorted(queried) == sorted(within)
     assert len(within) < len(pairs)  # the arms are not all as near: some pair was left out
 

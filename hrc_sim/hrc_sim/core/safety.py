@@ -15,11 +15,13 @@ the separation later is in ``[d - shift, d + shift]``: a contact query is skippe
 ``d - shift > CONTACT_MARGIN`` (no contact is possible; the contact set is the same as
 querying every physics step). The separation is kept per (robot body, arm primitive) pair:
 a pair whose lower bound exceeds another pair's upper bound cannot hold the minimum and is
-not queried, and a queried pair looks only as far as its upper bound ``d + shift`` (the
-result is exact: the closest pair is queried, and lies within its horizon). The bounds hold
-only while a body is one of the robot's: a block let go loses them (it can move unseen before
-it is grasped again). Bounds per link instead of per body leave the same queries: a tick's
-drift (cm at speed) covers the differences between a body's nearest links.
+not queried, and a queried pair looks only as far as the smallest upper bound ``d + shift``.
+The pairs are queried lowest bound first, and a distance found tightens both for the pairs
+after it (the result is exact: the closest pair is queried, and lies within its horizon).
+The bounds hold only while a body is one of the robot's: a block let go loses them (it can
+move unseen before it is grasped again). Bounds per link instead of per body were tried: a
+tick's drift (cm at speed) covers the differences between a body's nearest links, so about as
+many queries remain (docs/performance.md).
 """
 
 from __future__ import annotations
@@ -121,25 +123,31 @@ class SafetyMonitor:
         return best
 
     def _closest(self, robot_bodies, smallest_upper: float, horizon: float) -> float:
-        """Query every pair that may hold the minimum (`distance`) within ``horizon``; record
-        each pair's distance, or ``horizon`` as its lower bound when it lies beyond."""
+        """Query every pair that may hold the minimum (`distance`) within ``horizon``, the
+        lowest lower bound first; record each pair's distance, or ``horizon`` as its lower
+        bound when it lies beyond. A distance found bounds the minimum: the pairs after it
+        are skipped when they cannot be closer, and looked for only as far as it."""
         pairs, client = self._pairs, self._client
+        candidates = sorted((bounds[0], body, arm, bounds) for (body, arm), bounds in
+                            pairs.items() if bounds[0] <= smallest_upper
+                            and body in robot_bodies)
         best = math.inf
-        for body in robot_bodies:
-            for arm in self.arm_bodies:
-                bounds = pairs[(body, arm)]
-                if bounds[0] > smallest_upper:
-                    continue  # farther than a pair known to be closer: not the minimum
-                found = math.inf
-                for point in p.getClosestPoints(body, arm, horizon, physicsClientId=client):
-                    if point[8] < found:
-                        found = point[8]
-                if math.isinf(found):
-                    bounds[0] = horizon
-                else:
-                    bounds[0] = bounds[1] = found
-                    if found < best:
-                        best = found
+        for lower, body, arm, bounds in candidates:
+            if lower > smallest_upper:
+                continue  # farther than a pair known to be closer: not the minimum
+            found = math.inf
+            for point in p.getClosestPoints(body, arm, horizon, physicsClientId=client):
+                if point[8] < found:
+                    found = point[8]
+            if math.isinf(found):
+                bounds[0] = horizon
+            else:
+                bounds[0] = bounds[1] = found
+                if found < best:
+                    best = found
+                    if found < smallest_upper:
+                        smallest_upper = found
+                        horizon = min(horizon, found + HORIZON_MARGIN)
         return float(best)
 
     def end_tick(self, robot_bodies, drift: float | None = None) -> None:
