@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pybullet as p
 import pytest
 from conftest import run_until_idle
 from hrc_domain.panda import Q_HOME, Q_MAX
@@ -244,3 +245,30 @@ def test_human_arms_follow_the_skeleton_convention(world):
         assert np.linalg.norm(sphere.start - cylinder.end) == pytest.approx(world.hand_offset)
         assert cylinder.start[0] > cylinder.end[0]  # arms enter from +x (the human's side)
         assert np.allclose([cylinder.start[2], sphere.start[2]], scene.arm_height)
+
+
+def test_a_block_that_comes_to_lie_in_the_bin_is_in_the_bin(world):
+    """Blocks thrown about near the bin (not released by the gripper): after every tick each
+    block's state is what the rule gives when every block's centre is read (over the bin's
+    inner floor and below its rim: IN_BIN, for good); some land in the bin, some do not."""
+    world.reset(4, num_blocks=12, human_model="static")
+    rng = np.random.default_rng(2)
+    (x_centre, y_centre), (x_half, y_half) = world._bin_centre_half
+    top = world.scene.bin_size[2]
+    client = world.client_id
+    for body in world._block_bodies.values():
+        start = (x_centre + rng.uniform(-0.25, 0.25), y_centre + rng.uniform(-0.25, 0.25),
+                 rng.uniform(0.05, 0.4))
+        p.resetBasePositionAndOrientation(body, start, (0, 0, 0, 1), physicsClientId=client)
+        p.resetBaseVelocity(body, rng.normal(0.0, 0.8, 3).tolist(), [0, 0, 0],
+                            physicsClientId=client)
+    expected = dict(world._block_states)
+    for _ in range(90):
+        world.step_control_period()
+        for block_id, body in world._block_bodies.items():
+            x, y, z = p.getBasePositionAndOrientation(body, physicsClientId=client)[0]
+            if (expected[block_id] == BlockState.ON_TABLE and abs(x - x_centre) <= x_half
+                    and abs(y - y_centre) <= y_half and z < top):
+                expected[block_id] = BlockState.IN_BIN
+        assert world._block_states == expected
+    assert set(expected.values()) == {BlockState.ON_TABLE, BlockState.IN_BIN}

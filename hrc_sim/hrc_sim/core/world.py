@@ -118,6 +118,9 @@ FINGER_FORCE = 20.0  # N
 MAX_SEED = 2**32 - 1
 PHYSICS_MODES = ("dynamic", "kinematic")
 _BOUND_JOINTS = ARM_JOINTS + FINGER_JOINTS
+# Metres the bin's inner column is widened by when the broadphase is asked which blocks may
+# lie in the bin (a block would have to move this far in one 240 Hz step to be missed).
+BIN_SEARCH_MARGIN = 0.1
 _ZERO_VELOCITY = (0.0,) * 7
 # The limits follow_trajectory accepts (with validate_waypoints' tolerance), as plain floats
 # for the per-tick check of follow_waypoint.
@@ -221,6 +224,11 @@ class World:
         half = bodies.bin_inner_half_extents(self.scene)
         self._bin_centre_half = (tuple(float(v) for v in self.scene.bin_center),
                                  tuple(float(v) for v in half))
+        (x_centre, y_centre), (x_half, y_half) = self._bin_centre_half
+        margin = BIN_SEARCH_MARGIN
+        self._bin_search_box = ((x_centre - x_half - margin, y_centre - y_half - margin, -10.0),
+                                (x_centre + x_half + margin, y_centre + y_half + margin,
+                                 self.scene.bin_size[2] + margin))
 
     # ----------------------------------------------------------------------------- episodes
     def _build_static_world(self) -> None:
@@ -239,6 +247,7 @@ class World:
         self._arm_bodies = bodies.make_arm_bodies(pb, self.scene)
         self._robot_links = tuple(range(-1, pb.getNumJoints(self.robot_id)))
         self._block_bodies: dict[int, int] = {}
+        self._block_of_body: dict[int, int] = {}  # body id -> block id
         self._block_states: dict[int, BlockState] = {}
         self._textures: dict[int, int] = {}  # block id -> texture id, loaded when rendered
         self._untextured: set[int] = set()  # blocks whose texture is not on yet
@@ -297,6 +306,7 @@ class World:
                 self.pb, self.scene, (centres[block_id, 0], centres[block_id, 1], z),
                 float(yaws[block_id]), str(obj), shapes=self._block_shapes)
             self._block_states[block_id] = BlockState.ON_TABLE
+        self._block_of_body = {body: block_id for block_id, body in self._block_bodies.items()}
         # The marker textures only show in camera images: `render_camera` puts them on.
         self._untextured = set(self._block_bodies)
 
@@ -616,8 +626,14 @@ class World:
         (x_centre, y_centre), (x_half, y_half) = self._bin_centre_half
         top = self.scene.bin_size[2]
         client = self.client_id
-        for block_id, body in self._block_bodies.items():
-            if self._block_states[block_id] != BlockState.ON_TABLE:
+        # Only a block near the bin can lie in it: the broadphase names the bodies whose
+        # boxes overlap the bin's inner column widened by BIN_SEARCH_MARGIN (its boxes may be
+        # a physics step old; a block moves millimetres in a step), and the rule below
+        # decides on their centres.
+        near = p.getOverlappingObjects(*self._bin_search_box, physicsClientId=client) or ()
+        for body, _ in near:
+            block_id = self._block_of_body.get(body)
+            if block_id is None or self._block_states[block_id] != BlockState.ON_TABLE:
                 continue
             x, y, z = p.getBasePositionAndOrientation(body, physicsClientId=client)[0]
             # The rule of _over_bin in plain floats (it runs every tick), plus "below the rim".
