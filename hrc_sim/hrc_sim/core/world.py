@@ -293,7 +293,7 @@ class World:
         block_seq, human_seq = np.random.SeedSequence(int(seed)).spawn(2)
         centres, yaws = scatter_blocks(np.random.default_rng(block_seq), self.scene, num_blocks)
 
-        # The static bodies stay (loading the Panda's meshes costs ~60 ms of CPU); only the
+        # The static bodies stay (loading the Panda's meshes is most of a rebuild); only the
         # blocks are replaced. Nothing else carries over: the robot is teleported at rest
         # below, and its motor targets are set each tick before any physics step, so an
         # episode is bit-identical to one in a World built for it
@@ -801,9 +801,9 @@ class World:
         return np.ascontiguousarray(rgb), self.camera.intrinsics(), self.camera.world_from_camera()
 
     def _put_on_textures(self) -> None:
-        """Each block's marker texture on its top face (drawn once per World and loaded once
-        per PyBullet simulation: ~3 ms a block, which a World that never renders, as in
-        training, does not pay)."""
+        """Each block's marker texture on its top face, drawn once per World and loaded once
+        per PyBullet simulation when a frame is first rendered (a World that never renders,
+        as in training, draws and loads none)."""
         missing = sorted(self._untextured - set(self._textures))
         paths = write_block_assets(self.asset_dir, missing, self.aruco_dictionary_name)
         for block_id in missing:
