@@ -131,61 +131,55 @@ def waypoints(world: World, ik, seed: int) -> dict:
             "over_bin": ik(np.array([*scene.bin_center, 0.30]), above)}
 
 
+def safety_ticks(world: World, ticks: int) -> list:
+    """Per tick of ``ticks`` World ticks: contacts (set), separation and episode stats."""
+    trace = []
+    for _ in range(ticks):
+        world.step_control_period()
+        stats = world.safety
+        trace.append((frozenset(world._monitor.tick_contacts), world.min_human_distance(),
+                      stats.contact_ticks, stats.contact_events, stats.min_distance))
+    return trace
+
+
+def approach_trace(world: World, seed: int, targets: dict) -> list:
+    """`safety_ticks` of an episode's start: the gripper moves onto the first block."""
+    world.reset(seed, num_blocks=4, human_model="gaussian")
+    world.follow_trajectory([1.5, 2.5], [targets["above"], targets["at"]])
+    return safety_ticks(world, 80)
+
+
 def safety_trace(world: World, seed: int, targets: dict) -> list:
     """Per tick: contacts (set), separation and episode stats, while the gripper picks a
     block, carries it through where a hand is and on over the bin, drops it, goes home."""
-    world.reset(seed, num_blocks=4, human_model="gaussian")
-    trace = []
-
-    def run(ticks: int) -> None:
-        for _ in range(ticks):
-            world.step_control_period()
-            stats = world.safety
-            trace.append((frozenset(world._monitor.tick_contacts), world.min_human_distance(),
-                          stats.contact_ticks, stats.contact_events, stats.min_distance))
-
-    world.follow_trajectory([1.5, 2.5], [targets["above"], targets["at"]])
-    run(80)
+    trace = approach_trace(world, seed, targets)
     world.gripper_close()
     world.follow_trajectory([1.0, 2.0, 3.0],
                             [targets["through_arm"], targets["above"], targets["over_bin"]])
-    run(100)
+    trace += safety_ticks(world, 100)
     world.gripper_open()
     world.follow_trajectory([1.0], [Q_HOME])
-    run(40)
-    return trace
+    return trace + safety_ticks(world, 40)
 
 
 def regrasp_trace(world: World, seed: int, targets: dict) -> list:
     """`safety_trace` of a block let go on the table while the robot is away and the arms
     move, then grasped again and carried through where a hand is: a body leaves the robot's
     set and comes back in a new place."""
-    world.reset(seed, num_blocks=4, human_model="gaussian")
-    trace = []
-
-    def run(ticks: int) -> None:
-        for _ in range(ticks):
-            world.step_control_period()
-            stats = world.safety
-            trace.append((frozenset(world._monitor.tick_contacts), world.min_human_distance(),
-                          stats.contact_ticks, stats.contact_events, stats.min_distance))
-
-    world.follow_trajectory([1.5, 2.5], [targets["above"], targets["at"]])
-    run(80)
+    trace = approach_trace(world, seed, targets)
     assert world.gripper_close() is not None
     world.follow_trajectory([1.0], [targets["through_arm"]])
-    run(30)
+    trace += safety_ticks(world, 30)
     world.gripper_open()  # over the table, under a hand: the block drops there
     world.follow_trajectory([1.0], [Q_HOME])
-    run(60)
+    trace += safety_ticks(world, 60)
     block = world.blocks()[0]
     above = targets["ik"](block.position + [0.0, 0.0, 0.15], Q_HOME)
     world.follow_trajectory([1.5, 2.5], [above, targets["ik"](block.position, above)])
-    run(80)
+    trace += safety_ticks(world, 80)
     assert world.gripper_close() == block.id
     world.follow_trajectory([1.0, 2.0], [targets["through_arm"], targets["over_bin"]])
-    run(70)
-    return trace
+    return trace + safety_ticks(world, 70)
 
 
 @pytest.mark.parametrize("physics", ["dynamic", "kinematic"])
