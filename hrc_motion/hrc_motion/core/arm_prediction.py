@@ -101,19 +101,32 @@ def _moves(moves: tuple[np.ndarray, np.ndarray]) -> bool:
 
 
 def swept_obstacles(previous: HumanArmsState | None, current: HumanArmsState,
-                    now: HumanObstacles, horizon: float, max_speed: float, copies: int = 1,
-                    change: np.ndarray | None = None) -> HumanObstacles:
+                    now: HumanObstacles, horizon: float, max_speed: float,
+                    copies: int = 1) -> HumanObstacles:
     """`swept_arms` as arrays: the primitives of ``swept_arms(previous, current, horizon,
     max_speed, copies)`` in the same order with the same values, without a Capsule per copy
     (compiled: kernels.py, the same bits as `_swept_obstacles_numpy`). ``now``:
-    ``current``'s primitives as HumanObstacles; ``change``: their `_change` (or None)."""
+    ``current``'s primitives as HumanObstacles."""
+    return swept_obstacles_twice(previous, current, now, (horizon, 0.0), (copies, 0),
+                                 max_speed)[0]
+
+
+def swept_obstacles_twice(previous: HumanArmsState | None, current: HumanArmsState,
+                          now: HumanObstacles, horizons: tuple[float, float],
+                          copies: tuple[int, int], max_speed: float
+                          ) -> tuple[HumanObstacles, HumanObstacles]:
+    """`swept_obstacles` over two horizons (seconds) with their ``copies``, in one compiled
+    call (kernels.two_sweeps); a second ``copies`` of 0 gives ``now`` for the second."""
     if not _comparable(previous, current):
-        return now
-    change = _change(previous, current) if change is None else change
-    start, end, radius = kernels.swept(now.start, now.end, now.radius, change,
-                                       horizon / (current.stamp - previous.stamp),
-                                       max_speed * horizon, copies, _STILL)
-    return now if len(radius) == len(now) else HumanObstacles(start, end, radius)
+        return now, now
+    elapsed = current.stamp - previous.stamp
+    old_start, old_end, _ = previous.arrays()
+    (first, second), (first_copies, second_copies) = horizons, copies
+    swept = kernels.two_sweeps(now.start, now.end, now.radius, old_start, old_end,
+                               first / elapsed, max_speed * first, first_copies,
+                               second / elapsed, max_speed * second, second_copies, _STILL)
+    return tuple(now if len(radius) == len(now) else HumanObstacles(start, end, radius)
+                 for start, end, radius in (swept[:3], swept[3:]))
 
 
 def _swept_obstacles_numpy(previous: HumanArmsState | None, current: HumanArmsState,

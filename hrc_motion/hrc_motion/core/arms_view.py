@@ -17,8 +17,7 @@ from __future__ import annotations
 
 from hrc_domain.types import HumanArmsState
 
-from . import kernels
-from .arm_prediction import _STILL, _change, _comparable, obstacles_after
+from .arm_prediction import _change, _comparable, obstacles_after, swept_obstacles_twice
 from .obstacles import EMPTY, HumanObstacles
 
 _UNKNOWN = object()  # `ArmsView._change` not computed yet
@@ -60,21 +59,10 @@ class ArmsView:
             older, newer = newer, arms
         self._observed = (older, newer)
         now = HumanObstacles.from_capsules(arms)
-        if _comparable(older, arms):
-            # arm_prediction.swept_obstacles over both horizons, in one compiled call (the
-            # same rows and values).
-            period, speed, ticks = self.control_period, self.max_human_speed, self.horizon_ticks
-            elapsed = arms.stamp - older.stamp
-            old_start, old_end, _ = older.arrays()
-            horizon = ticks * period
-            swept = kernels.two_sweeps(now.start, now.end, now.radius, old_start, old_end,
-                                       horizon / elapsed, speed * horizon, ticks,
-                                       period / elapsed, speed * period,
-                                       1 if self.predict_arms else 0, _STILL)
-            self.ahead = now if len(swept[2]) == len(now) else HumanObstacles(*swept[:3])
-            self.checked = now if len(swept[5]) == len(now) else HumanObstacles(*swept[3:])
-        else:
-            self.ahead = self.checked = now
+        period, ticks = self.control_period, self.horizon_ticks
+        self.ahead, self.checked = swept_obstacles_twice(
+            older, arms, now, (ticks * period, period), (ticks, 1 if self.predict_arms else 0),
+            self.max_human_speed)
         # `after` extrapolates from the newer of the two kept observations (it is ``arms``
         # unless ``arms`` repeats its stamp).
         self._newer_now = now if newer is arms else HumanObstacles.from_capsules(newer)

@@ -636,7 +636,6 @@ def warm_up() -> None:
                              arm.radius, 0.02, 0.05, slice(0, 1), point, arm.end, arm.radius,
                              pairs)
     change = np.full((2, 3), 0.01)
-    swept(point, point, arm.radius, change, 1.0, 0.005, 2, 1e-6)
     two_sweeps(point, arm.end, arm.radius, point, arm.end, 1.0, 0.005, 2, 1.0, 0.005, 1, 1e-6)
     moved(point, point, change, 1.0, 0.005)
     segment_distance_one((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (1.0, 1.0, 0.0))
@@ -821,14 +820,6 @@ def _moved(start, end, change, scale, cap):
             out_start[i, c] = start[i, c] + moves[2 * i, c]
             out_end[i, c] = end[i, c] + moves[2 * i + 1, c]
     return out_start, out_end
-
-
-def swept(start: np.ndarray, end: np.ndarray, radius: np.ndarray, change: np.ndarray,
-          scale: float, cap: float, copies: int, still: float):
-    """`_swept` of H primitives ((H, 3), (H, 3), (H,)) and their end points' (2H, 3) change
-    (rows start_0, end_0, start_1, ...)."""
-    return _swept(start, end, radius, change, float(scale), float(cap), int(copies),
-                  float(still))
 
 
 def moved(start: np.ndarray, end: np.ndarray, change: np.ndarray, scale: float, cap: float):
