@@ -363,10 +363,7 @@ class CollisionModel:
             obstacles.start, obstacles.end, obstacles.radius, self.inflation + margin,
             self.held_radius,
             SELF_PAIRS if self_collision else None)
-        n, link = np.nonzero(overlap)
-        if len(n):
-            hits[n[self._bin_hits(segments, n, link)]] = True
-        return hits
+        return self._with_bin_hits(hits, overlap, segments)
 
     def path_in_collision_and_clearances(
         self, qs, obstacles: HumanObstacles, rows: slice, other: HumanObstacles
@@ -378,10 +375,16 @@ class CollisionModel:
             qs, self.finger_opening, self.static_margin, self.bin_low, self.bin_high,
             obstacles.start, obstacles.end, obstacles.radius, self.inflation,
             self.held_radius, rows, other.start, other.end, other.radius, SELF_PAIRS)
+        return self._with_bin_hits(hits, overlap, segments), clearance
+
+    def _with_bin_hits(self, hits: np.ndarray, overlap: np.ndarray,
+                       segments: np.ndarray) -> np.ndarray:
+        """``hits`` of the compiled check with the bin's exact distance decided where a
+        capsule's box overlaps the bin's (``overlap`` (N, L) of (N, L, 2, 3) ``segments``)."""
         n, link = np.nonzero(overlap)
         if len(n):
             hits[n[self._bin_hits(segments, n, link)]] = True
-        return hits, clearance
+        return hits
 
     def _path_in_collision_numpy(
         self, qs, margin: float = 0.0, self_collision: bool = False,
